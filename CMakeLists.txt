@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.16)
+project(confmap VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+option(CONFMAP_BUILD_TESTS "Build the unit tests" ON)
+option(CONFMAP_BUILD_BENCH "Build the benchmarks" ON)
+set(CONFMAP_OPENCV_SAMPLES_DIR /usr/share/doc/opencv-doc/examples/data CACHE PATH
+    "OpenCV sample data (Debian opencv-doc): Middlebury Aloe pair, chessboard stereo set")
+option(CONFMAP_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+
+if(CONFMAP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+add_compile_options(-Wall -Wextra)
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+if(CONFMAP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# confmap_add_test(NAME src...): one GoogleTest executable, its tests registered with CTest.
+function(confmap_add_test name)
+  if(CONFMAP_BUILD_TESTS)
+    add_executable(${name} ${ARGN})
+    target_link_libraries(${name} PRIVATE confmap confmap_test_support GTest::gtest_main)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
+endfunction()
+
+add_subdirectory(confmap)
+if(CONFMAP_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+add_subdirectory(apps)
+if(CONFMAP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

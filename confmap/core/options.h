@@ -1,0 +1,147 @@
+// Reading and writing options structs as YAML. Each options struct lists its fields once, in a
+// `template <class V> void VisitFields(V& v, Options& o)` function next to it; the same list drives
+// the loader (which rejects unknown keys and wrong types, naming the key's path) and the writer
+// that echoes the effective options into every output folder.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "confmap/core/error.h"
+
+namespace confmap {
+
+// Specialise for an enum used in options:
+//   template <> struct EnumNames<Weighting> { static const std::vector<std::pair<Weighting, std::string>>& Get(); };
+template <typename E>
+struct EnumNames;
+
+template <typename E>
+const std::string& EnumToString(E value) {
+  for (const auto& [e, name] : EnumNames<E>::Get())
+    if (e == value) return name;
+  throw Error("internal: enum value without a name");
+}
+
+template <typename E>
+std::string EnumChoices() {
+  std::string out;
+  for (const auto& [e, name] : EnumNames<E>::Get()) out += (out.empty() ? "" : "|") + name;
+  return out;
+}
+
+// Throws naming `context` and the valid names if `text` is not one of them.
+template <typename E>
+E EnumFromString(std::string_view text, std::string_view context) {
+  for (const auto& [e, name] : EnumNames<E>::Get())
+    if (name == text) return e;
+  Fail("{}: '{}' is not one of {}", context, text, EnumChoices<E>());
+}
+
+// Fills fields from one YAML map. `path` prefixes error messages ("cfg.yaml: tsdf").
+class OptionsReader {
+ public:
+  OptionsReader(YAML::Node node, std::string path);
+
+  template <typename T>
+  void operator()(const char* key, T& value) {
+    YAML::Node child = Take(key);
+    if (!child) return;
+    const std::string where = path_ + "." + key;
+    if constexpr (std::is_enum_v<T>) {
+      value = EnumFromString<T>(Scalar(child, where, "a name"), where);
+    } else if constexpr (std::is_same_v<T, bool>) {
+      value = Convert<bool>(child, where, "true or false");
+    } else if constexpr (std::is_arithmetic_v<T>) {
+      value = Convert<T>(child, where, std::is_integral_v<T> ? "an integer" : "a number");
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      value = Scalar(child, where, "a string");
+    } else {
+      // A nested options struct.
+      if (!child.IsMap()) Fail("{}: expected a map of options", where);
+      OptionsReader nested(child, where);
+      VisitFields(nested, value);
+      nested.Finish();
+    }
+  }
+
+  // Throws if the map holds a key no field claimed.
+  void Finish() const;
+
+ private:
+  YAML::Node Take(const char* key);
+  static std::string Scalar(const YAML::Node& node, const std::string& where, const char* expected);
+  template <typename T>
+  static T Convert(const YAML::Node& node, const std::string& where, const char* expected) {
+    const std::string text = Scalar(node, where, expected);
+    T out{};
+    if (!YAML::convert<T>::decode(node, out)) Fail("{}: expected {}, got '{}'", where, expected, text);
+    return out;
+  }
+
+  YAML::Node node_;
+  std::string path_;
+  std::vector<std::string> taken_;
+};
+
+// Writes fields as a YAML map into an emitter.
+class OptionsWriter {
+ public:
+  explicit OptionsWriter(YAML::Emitter& out) : out_(out) {}
+
+  template <typename T>
+  void operator()(const char* key, T& value) {
+    out_ << YAML::Key << key << YAML::Value;
+    if constexpr (std::is_enum_v<T>) {
+      out_ << EnumToString(value);
+    } else if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, std::string>) {
+      out_ << value;
+    } else {
+      out_ << YAML::BeginMap;
+      VisitFields(*this, value);
+      out_ << YAML::EndMap;
+    }
+  }
+
+ private:
+  YAML::Emitter& out_;
+};
+
+// Loads `options` from the YAML file at `path` (a map whose keys are the struct's fields).
+template <typename Options>
+void LoadOptionsFile(const std::string& path, Options& options) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    Fail("{}: cannot open the config file", path);
+  } catch (const YAML::Exception& e) {
+    Fail("{}: line {}: {}", path, e.mark.line + 1, e.msg);
+  }
+  if (root.IsNull()) return;
+  if (!root.IsMap()) Fail("{}: expected a map of options at the top level", path);
+  OptionsReader reader(root, path);
+  VisitFields(reader, options);
+  reader.Finish();
+}
+
+template <typename Options>
+std::string OptionsToYaml(Options& options) {
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  OptionsWriter writer(out);
+  VisitFields(writer, options);
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+// Scans argv for `--config FILE` / `--config=FILE` so the file can be loaded before the command
+// line is parsed on top of it (command-line values win). Empty if absent.
+std::string FindConfigArgument(int argc, const char* const* argv);
+
+}  // namespace confmap

@@ -1,0 +1,106 @@
+#include "confmap/core/options.h"
+
+#include <gtest/gtest.h>
+
+namespace confmap {
+namespace {
+
+enum class Color { kRed, kGreen };
+
+struct Inner {
+  int count = 3;
+};
+struct Outer {
+  float size = 0.5f;
+  bool enabled = false;
+  std::string name = "x";
+  Color color = Color::kRed;
+  Inner inner;
+};
+
+template <class V>
+void VisitFields(V& v, Inner& o) {
+  v("count", o.count);
+}
+template <class V>
+void VisitFields(V& v, Outer& o) {
+  v("size", o.size);
+  v("enabled", o.enabled);
+  v("name", o.name);
+  v("color", o.color);
+  v("inner", o.inner);
+}
+
+}  // namespace
+
+template <>
+struct EnumNames<Color> {
+  static const std::vector<std::pair<Color, std::string>>& Get() {
+    static const std::vector<std::pair<Color, std::string>> names{{Color::kRed, "red"}, {Color::kGreen, "green"}};
+    return names;
+  }
+};
+
+namespace {
+
+Outer Load(const std::string& text) {
+  Outer o;
+  OptionsReader reader(YAML::Load(text), "cfg.yaml");
+  VisitFields(reader, o);
+  reader.Finish();
+  return o;
+}
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    Load(text);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Options, ReadsEveryFieldKindAndKeepsDefaults) {
+  Outer o = Load("size: 0.25\ncolor: green\ninner: {count: 7}\n");
+  EXPECT_FLOAT_EQ(o.size, 0.25f);
+  EXPECT_EQ(o.color, Color::kGreen);
+  EXPECT_EQ(o.inner.count, 7);
+  EXPECT_FALSE(o.enabled);
+  EXPECT_EQ(o.name, "x");
+}
+
+TEST(Options, UnknownKeyNamesItsPath) {
+  EXPECT_EQ(ErrorOf("inner: {cuont: 7}\n"), "cfg.yaml.inner: unknown option 'cuont'");
+}
+
+TEST(Options, WrongTypeNamesKeyAndExpectation) {
+  EXPECT_EQ(ErrorOf("size: big\n"), "cfg.yaml.size: expected a number, got 'big'");
+  EXPECT_EQ(ErrorOf("inner: {count: 1.5}\n"), "cfg.yaml.inner.count: expected an integer, got '1.5'");
+  EXPECT_EQ(ErrorOf("color: blue\n"), "cfg.yaml.color: 'blue' is not one of red|green");
+  EXPECT_EQ(ErrorOf("inner: 3\n"), "cfg.yaml.inner: expected a map of options");
+}
+
+TEST(Options, WrittenYamlLoadsBackToTheSameValues) {
+  Outer o;
+  o.size = 0.125f;
+  o.enabled = true;
+  o.color = Color::kGreen;
+  o.inner.count = 11;
+  const Outer back = Load(OptionsToYaml(o));
+  EXPECT_FLOAT_EQ(back.size, 0.125f);
+  EXPECT_TRUE(back.enabled);
+  EXPECT_EQ(back.color, Color::kGreen);
+  EXPECT_EQ(back.inner.count, 11);
+}
+
+TEST(Options, FindsConfigArgumentInBothSpellings) {
+  const char* a[] = {"confmap", "run", "--config", "a.yaml"};
+  const char* b[] = {"confmap", "run", "--config=b.yaml"};
+  const char* c[] = {"confmap", "run"};
+  EXPECT_EQ(FindConfigArgument(4, a), "a.yaml");
+  EXPECT_EQ(FindConfigArgument(3, b), "b.yaml");
+  EXPECT_EQ(FindConfigArgument(2, c), "");
+}
+
+}  // namespace
+}  // namespace confmap

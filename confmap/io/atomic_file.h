@@ -1,0 +1,20 @@
+// Writing output files so that no half-written file is ever left under the final name: data go to
+// `<path>.tmp-<pid>` and are renamed into place only after a successful close.
+#pragma once
+
+#include <functional>
+#include <ostream>
+#include <string>
+
+namespace confmap {
+
+// Calls write(stream) on a temporary file next to `path`, then renames it to `path`. On any error
+// (thrown by write, or a failed stream) the temporary is removed and confmap::Error names `path`.
+void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write);
+
+void WriteTextFileAtomically(const std::string& path, const std::string& text);
+
+// Creates the folder (and parents) or throws naming it.
+void EnsureDirectory(const std::string& path);
+
+}  // namespace confmap

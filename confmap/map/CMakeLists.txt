@@ -1,0 +1,1 @@
+confmap_add_test(map_test index_test.cc layer_test.cc)
