@@ -1,0 +1,171 @@
+#include "confmap/stereo/calibration.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <spdlog/fmt/fmt.h>
+
+#include "confmap/core/error.h"
+
+namespace confmap {
+namespace {
+
+namespace fs = std::filesystem;
+
+class CalibrationFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           fmt::format("confmap_calib_{}_{}", ::getpid(), ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Write(const std::string& name, const std::string& text) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path) << text;
+    return path;
+  }
+  // Throws and returns the message.
+  static std::string ErrorOf(const std::string& path) {
+    try {
+      LoadStereoCalibration(path);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "no error";
+  }
+  fs::path dir_;
+};
+
+// A Kalibr camchain with cam1 11 cm to the right of cam0 and rotated by a small known rotation.
+std::string Kalibr(const std::string& model, const std::string& cam1_extra = "", bool with_transform = true,
+                   const cv::Matx33d& R = cv::Matx33d::eye()) {
+  std::string transform;
+  if (with_transform)
+    transform = fmt::format(
+        "  T_cn_cnm1:\n  - [{:.17g}, {:.17g}, {:.17g}, -0.11]\n  - [{:.17g}, {:.17g}, {:.17g}, 0.0004]\n"
+        "  - [{:.17g}, {:.17g}, {:.17g}, -0.0008]\n  - [0.0, 0.0, 0.0, 1.0]\n",
+        R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2));
+  return fmt::format(
+      "cam0:\n  camera_model: pinhole\n  intrinsics: [458.654, 457.296, 367.215, 248.375]\n"
+      "  distortion_model: {0}\n  distortion_coeffs: [-0.2834, 0.0739, 0.00019, 1.76e-05]\n"
+      "  resolution: [752, 480]\n  rostopic: /cam0/image_raw\n"
+      "cam1:\n{1}  camera_model: pinhole\n  intrinsics: [457.587, 456.134, 379.999, 255.238]\n"
+      "  distortion_model: {0}\n  distortion_coeffs: [-0.2837, 0.0745, -0.0001, -3.55e-05]\n"
+      "  resolution: [752, 480]\n{2}",
+      model, transform, cam1_extra);
+}
+
+cv::Matx33d SmallRotation() {
+  cv::Matx33d R;
+  cv::Rodrigues(cv::Vec3d(0.01, -0.02, 0.005), R);
+  return R;
+}
+
+TEST_F(CalibrationFiles, ReadsKalibrRadtan) {
+  const cv::Matx33d R = SmallRotation();
+  const StereoCalibration c = LoadStereoCalibration(Write("camchain.yaml", Kalibr("radtan", "", true, R)));
+  EXPECT_EQ(c.cam0.model, DistortionModel::kRadtan);
+  EXPECT_DOUBLE_EQ(c.cam0.K(0, 0), 458.654);
+  EXPECT_DOUBLE_EQ(c.cam0.K(1, 1), 457.296);
+  EXPECT_DOUBLE_EQ(c.cam0.K(0, 2), 367.215);
+  EXPECT_DOUBLE_EQ(c.cam1.K(1, 2), 255.238);
+  ASSERT_EQ(c.cam1.distortion.size(), 4u);
+  EXPECT_DOUBLE_EQ(c.cam1.distortion[3], -3.55e-05);
+  EXPECT_EQ(c.cam0.size, cv::Size(752, 480));
+  EXPECT_LT(cv::norm(c.R - R, cv::NORM_INF), 1e-12);
+  EXPECT_DOUBLE_EQ(c.T[0], -0.11);
+  EXPECT_DOUBLE_EQ(c.T[2], -0.0008);
+}
+
+TEST_F(CalibrationFiles, ReadsKalibrEquidistant) {
+  const StereoCalibration c = LoadStereoCalibration(Write("camchain.yaml", Kalibr("equidistant")));
+  EXPECT_EQ(c.cam0.model, DistortionModel::kEquidistant);
+  EXPECT_EQ(c.cam1.model, DistortionModel::kEquidistant);
+}
+
+TEST_F(CalibrationFiles, KalibrErrorsNameFileAndField) {
+  const std::string unknown = Write("a.yaml", Kalibr("kannala"));
+  EXPECT_NE(ErrorOf(unknown).find("a.yaml: cam0.distortion_model"), std::string::npos) << ErrorOf(unknown);
+  const std::string no_transform = Write("b.yaml", Kalibr("radtan", "", false));
+  EXPECT_NE(ErrorOf(no_transform).find("b.yaml: cam1.T_cn_cnm1"), std::string::npos) << ErrorOf(no_transform);
+  std::string text = Kalibr("radtan");
+  const std::string line = "  intrinsics: [458.654, 457.296, 367.215, 248.375]\n";
+  text.replace(text.find(line), line.size(), "");
+  const std::string no_intrinsics = Write("c.yaml", text);
+  EXPECT_NE(ErrorOf(no_intrinsics).find("c.yaml: cam0.intrinsics: missing"), std::string::npos)
+      << ErrorOf(no_intrinsics);
+  cv::Matx33d scaled = SmallRotation() * 1.1;
+  const std::string not_rotation = Write("d.yaml", Kalibr("radtan", "", true, scaled));
+  EXPECT_NE(ErrorOf(not_rotation).find("not a rotation"), std::string::npos) << ErrorOf(not_rotation);
+  EXPECT_NE(ErrorOf(not_rotation).find("d.yaml"), std::string::npos);
+  EXPECT_NE(ErrorOf((dir_ / "missing.yaml").string()).find("missing.yaml: cannot open"), std::string::npos);
+}
+
+TEST_F(CalibrationFiles, OpenCvYamlAndXmlRoundTrip) {
+  StereoCalibration c;
+  c.cam0.K = cv::Matx33d(700, 0, 320, 0, 701, 240, 0, 0, 1);
+  c.cam0.distortion = {0.1, -0.2, 0.001, 0.002, 0.05};
+  c.cam1 = c.cam0;
+  c.cam1.K(0, 2) = 330;
+  c.cam0.size = c.cam1.size = cv::Size(640, 480);
+  c.R = SmallRotation();
+  c.T = cv::Vec3d(-0.12, 0.001, 0.002);
+  for (const char* name : {"stereo.yml", "stereo.xml"}) {
+    const std::string path = (dir_ / name).string();
+    SaveStereoCalibration(path, c);
+    const StereoCalibration back = LoadStereoCalibration(path);
+    EXPECT_LT(cv::norm(back.cam0.K - c.cam0.K, cv::NORM_INF), 1e-12) << name;
+    EXPECT_DOUBLE_EQ(back.cam1.K(0, 2), 330) << name;
+    EXPECT_EQ(back.cam1.distortion, c.cam1.distortion) << name;
+    EXPECT_LT(cv::norm(back.R - c.R, cv::NORM_INF), 1e-12) << name;
+    EXPECT_LT(cv::norm(back.T - c.T), 1e-12) << name;
+    EXPECT_EQ(back.cam0.size, cv::Size(640, 480)) << name;
+  }
+}
+
+TEST_F(CalibrationFiles, OpenCvSampleNamesAndErrors) {
+  // OpenCV's stereo_calib sample writes M1/M2 for the camera matrices.
+  const std::string sample = Write("intr.yml",
+                                   "%YAML:1.0\n"
+                                   "M1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 534.8, 0., 335.7, 0., 534.8, 240.7, 0., 0., 1. ]\n"
+                                   "D1: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ 0.29, -1.03, 0., 0., 0. ]\n"
+                                   "M2: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 534.8, 0., 334.6, 0., 534.8, 242.1, 0., 0., 1. ]\n"
+                                   "D2: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ -0.17, -0.11, 0., 0., 0. ]\n"
+                                   "R: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1., 0., 0., 0., 1., 0., 0., 0., 1. ]\n"
+                                   "T: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n   data: [ -3.33, 0.04, -0.01 ]\n");
+  const StereoCalibration c = LoadStereoCalibration(sample);
+  EXPECT_DOUBLE_EQ(c.cam1.K(0, 2), 334.6);
+  EXPECT_DOUBLE_EQ(c.T[0], -3.33);
+  EXPECT_TRUE(c.cam0.size.empty());
+
+  // The intrinsics file OpenCV's sample data ship lacks the extrinsics.
+  const std::string intrinsics_only = std::string(CONFMAP_OPENCV_SAMPLES_DIR) + "/intrinsics.yml";
+  if (fs::exists(intrinsics_only)) {
+    EXPECT_NE(ErrorOf(intrinsics_only).find("intrinsics.yml: R: missing"), std::string::npos) << ErrorOf(intrinsics_only);
+  }
+
+  const std::string bad_r = Write("badr.yml",
+                                  "%YAML:1.0\nK1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n"
+                                  "D1: !!opencv-matrix\n   rows: 1\n   cols: 4\n   dt: d\n   data: [ 0., 0., 0., 0. ]\n"
+                                  "K2: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n"
+                                  "D2: !!opencv-matrix\n   rows: 1\n   cols: 4\n   dt: d\n   data: [ 0., 0., 0., 0. ]\n"
+                                  "R: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1., 0.5, 0., 0., 1., 0., 0., 0., 1. ]\n"
+                                  "T: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n   data: [ -0.1, 0., 0. ]\n");
+  EXPECT_NE(ErrorOf(bad_r).find("badr.yml: R: R is not a rotation"), std::string::npos) << ErrorOf(bad_r);
+  const std::string bad_t = Write("badt.xml",
+                                  "<?xml version=\"1.0\"?>\n<opencv_storage>\n"
+                                  "<K1 type_id=\"opencv-matrix\"><rows>3</rows><cols>3</cols><dt>d</dt><data>500. 0. 320. 0. 500. 240. 0. 0. 1.</data></K1>\n"
+                                  "<D1 type_id=\"opencv-matrix\"><rows>1</rows><cols>4</cols><dt>d</dt><data>0. 0. 0. 0.</data></D1>\n"
+                                  "<K2 type_id=\"opencv-matrix\"><rows>3</rows><cols>3</cols><dt>d</dt><data>500. 0. 320. 0. 500. 240. 0. 0. 1.</data></K2>\n"
+                                  "<D2 type_id=\"opencv-matrix\"><rows>1</rows><cols>4</cols><dt>d</dt><data>0. 0. 0. 0.</data></D2>\n"
+                                  "<R type_id=\"opencv-matrix\"><rows>3</rows><cols>3</cols><dt>d</dt><data>1. 0. 0. 0. 1. 0. 0. 0. 1.</data></R>\n"
+                                  "<T type_id=\"opencv-matrix\"><rows>2</rows><cols>1</cols><dt>d</dt><data>-0.1 0.</data></T>\n"
+                                  "</opencv_storage>\n");
+  EXPECT_NE(ErrorOf(bad_t).find("badt.xml: T: expected 3x1"), std::string::npos) << ErrorOf(bad_t);
+}
+
+}  // namespace
+}  // namespace confmap

@@ -1,0 +1,153 @@
+#include "confmap/stereo/confidence.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "confmap/core/error.h"
+#include "confmap/core/parallel.h"
+
+namespace confmap {
+
+const std::vector<std::pair<ConfidenceMode, std::string>>& EnumNames<ConfidenceMode>::Get() {
+  static const std::vector<std::pair<ConfidenceMode, std::string>> names = {
+      {ConfidenceMode::kCosine, "cosine"},
+      {ConfidenceMode::kCosineTimesLr, "cosine_x_lr"},
+      {ConfidenceMode::kLr, "lr"},
+  };
+  return names;
+}
+
+bool NeedsRightDisparity(ConfidenceMode mode) { return mode != ConfidenceMode::kCosine; }
+
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// One bilinear sample: up to four taps with weights.
+struct Taps {
+  const float* p[4];
+  float w[4];
+};
+
+// Cosine of two interpolated feature vectors; NL/NR taps are used on each side. The channel loop
+// is a plain reduction over contiguous floats, so it vectorises (see CMakeLists: -fopenmp-simd).
+template <int NL, int NR>
+inline float Cosine(const Taps& l, const Taps& r, int channels) {
+  float dot = 0, nl = 0, nr = 0;
+#pragma omp simd reduction(+ : dot, nl, nr)
+  for (int c = 0; c < channels; ++c) {
+    float a = l.w[0] * l.p[0][c];
+    for (int k = 1; k < NL; ++k) a += l.w[k] * l.p[k][c];
+    float b = r.w[0] * r.p[0][c];
+    for (int k = 1; k < NR; ++k) b += r.w[k] * r.p[k][c];
+    dot += a * b;
+    nl += a * a;
+    nr += b * b;
+  }
+  const float denom = nl * nr;
+  if (!(denom > 1e-20f)) return 0.0f;
+  return std::clamp(dot / std::sqrt(denom), 0.0f, 1.0f);
+}
+
+// Bilinear taps of `map` at feature coordinates (u, v), clamped to the map.
+inline Taps Bilinear(const FeatureMap& map, float u, float v) {
+  const int w = map.Width(), h = map.Height();
+  u = std::clamp(u, 0.0f, static_cast<float>(w - 1));
+  v = std::clamp(v, 0.0f, static_cast<float>(h - 1));
+  const int j = std::min(static_cast<int>(u), std::max(w - 2, 0));
+  const int i = std::min(static_cast<int>(v), std::max(h - 2, 0));
+  const int j1 = std::min(j + 1, w - 1), i1 = std::min(i + 1, h - 1);
+  const float a = u - j, b = v - i;
+  return {{map.Pixel(i, j), map.Pixel(i, j1), map.Pixel(i1, j), map.Pixel(i1, j1)},
+          {(1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b}};
+}
+
+}  // namespace
+
+cv::Mat CosineConfidence(const cv::Mat& disparity, const FeatureMap& left, const FeatureMap& right, int threads) {
+  if (disparity.empty() || disparity.type() != CV_32F) Fail("confidence: expected a CV_32F disparity map");
+  if (left.Empty() || right.Empty()) Fail("confidence: the matcher returned no feature maps");
+  if (left.channels != right.channels || left.stride != right.stride || left.data.size() != right.data.size())
+    Fail("confidence: left and right feature maps differ (channels {} / {}, stride {} / {}, size {}x{} / {}x{})",
+         left.channels, right.channels, left.stride, right.stride, left.Width(), left.Height(), right.Width(),
+         right.Height());
+  const int s = left.stride, width = disparity.cols, height = disparity.rows;
+  if (left.Width() < (width + s - 1) / s || left.Height() < (height + s - 1) / s)
+    Fail("confidence: feature maps ({}x{} at stride {}) do not cover the {}x{} image", left.Width(), left.Height(), s,
+         width, height);
+  const int channels = left.channels;
+  const float inv_s = 1.0f / s;
+
+  cv::Mat out(disparity.size(), CV_32F);
+  ParallelFor(height, threads, [&](std::size_t row) {
+    const int y = static_cast<int>(row);
+    const float* d = disparity.ptr<float>(y);
+    float* c = out.ptr<float>(y);
+    for (int x = 0; x < width; ++x) {
+      const float xr = x - d[x];
+      if (!(xr >= 0.0f && xr <= static_cast<float>(width - 1))) {  // also catches NaN
+        c[x] = kNaN;
+        continue;
+      }
+      if (s == 1) {
+        // Left taps fall on one feature pixel, right taps on one row: 1 + 2 taps.
+        const int j = std::min(static_cast<int>(xr), width - 2 < 0 ? 0 : width - 2);
+        const int j1 = std::min(j + 1, width - 1);
+        const float a = xr - j;
+        const Taps l{{left.Pixel(y, x)}, {1.0f}};
+        const Taps r{{right.Pixel(y, j), right.Pixel(y, j1)}, {1.0f - a, a}};
+        c[x] = Cosine<1, 2>(l, r, channels);
+      } else {
+        const Taps l = Bilinear(left, x * inv_s, y * inv_s);
+        const Taps r = Bilinear(right, xr * inv_s, y * inv_s);
+        c[x] = Cosine<4, 4>(l, r, channels);
+      }
+    }
+  });
+  return out;
+}
+
+cv::Mat LeftRightConsistency(const cv::Mat& disparity, const cv::Mat& disparity_right, float scale) {
+  if (disparity.type() != CV_32F || disparity_right.type() != CV_32F || disparity.size() != disparity_right.size())
+    Fail("confidence: left-right consistency needs left and right CV_32F disparities of one size");
+  if (!(scale > 0)) Fail("confidence.lr_scale: expected a positive number, got {}", scale);
+  const float inv = 1.0f / scale;
+  cv::Mat out(disparity.size(), CV_32F);
+  for (int y = 0; y < disparity.rows; ++y) {
+    const float* dl = disparity.ptr<float>(y);
+    const float* dr = disparity_right.ptr<float>(y);
+    float* c = out.ptr<float>(y);
+    for (int x = 0; x < disparity.cols; ++x) {
+      const float xr = x - dl[x];
+      if (!(xr >= 0.0f && xr <= disparity.cols - 1.0f)) {
+        c[x] = kNaN;
+        continue;
+      }
+      const float other = dr[static_cast<int>(std::lround(xr))];
+      c[x] = std::isnan(other) ? 0.0f : std::exp(-std::abs(dl[x] - other) * inv);
+    }
+  }
+  return out;
+}
+
+cv::Mat ComputeConfidence(const StereoMatch& match, const ConfidenceOptions& options, int threads) {
+  if (NeedsRightDisparity(options.mode) && match.disparity_right.empty())
+    Fail("confidence.mode: '{}' needs the right view's disparity, which this matcher did not compute",
+         EnumToString(options.mode));
+  switch (options.mode) {
+    case ConfidenceMode::kCosine:
+      return CosineConfidence(match.disparity, match.left_features, match.right_features, threads);
+    case ConfidenceMode::kLr:
+      return LeftRightConsistency(match.disparity, match.disparity_right, options.lr_scale);
+    case ConfidenceMode::kCosineTimesLr: {
+      cv::Mat cosine = CosineConfidence(match.disparity, match.left_features, match.right_features, threads);
+      const cv::Mat lr = LeftRightConsistency(match.disparity, match.disparity_right, options.lr_scale);
+      cosine = cosine.mul(lr);  // NaN stays NaN
+      return cosine;
+    }
+  }
+  throw Error("internal: unknown confidence mode");
+}
+
+}  // namespace confmap

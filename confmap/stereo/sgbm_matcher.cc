@@ -1,0 +1,117 @@
+#include "confmap/stereo/sgbm_matcher.h"
+
+#include <limits>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "confmap/core/error.h"
+#include "confmap/core/timer.h"
+#include "confmap/stereo/features.h"
+
+namespace confmap {
+
+const std::vector<std::pair<SgbmMode, std::string>>& EnumNames<SgbmMode>::Get() {
+  static const std::vector<std::pair<SgbmMode, std::string>> names = {
+      {SgbmMode::kSgbm, "sgbm"}, {SgbmMode::kHh, "hh"}, {SgbmMode::kThreeWay, "3way"}};
+  return names;
+}
+
+const std::vector<std::pair<FeatureKind, std::string>>& EnumNames<FeatureKind>::Get() {
+  static const std::vector<std::pair<FeatureKind, std::string>> names = {
+      {FeatureKind::kZeroMeanPatch, "zero_mean_patch"}, {FeatureKind::kPatchGradient, "patch_gradient"}};
+  return names;
+}
+
+namespace {
+
+void ValidateSgbm(const SgbmOptions& o) {
+  if (o.num_disparities < 16 || o.num_disparities % 16 != 0)
+    Fail("sgbm.num_disparities: expected a positive multiple of 16, got {}", o.num_disparities);
+  if (o.block_size < 1 || o.block_size % 2 == 0)
+    Fail("sgbm.block_size: expected an odd positive number, got {}", o.block_size);
+  if (o.p1 < 0 || o.p2 < 0 || (o.p1 > 0 && o.p2 > 0 && o.p2 <= o.p1))
+    Fail("sgbm.p2: expected p2 > p1 ≥ 0, got p1 = {}, p2 = {}", o.p1, o.p2);
+  if (o.uniqueness < 0 || o.uniqueness > 100) Fail("sgbm.uniqueness: expected 0..100 percent, got {}", o.uniqueness);
+}
+
+int OpenCvMode(SgbmMode mode) {
+  switch (mode) {
+    case SgbmMode::kSgbm: return cv::StereoSGBM::MODE_SGBM;
+    case SgbmMode::kHh: return cv::StereoSGBM::MODE_HH;
+    case SgbmMode::kThreeWay: return cv::StereoSGBM::MODE_SGBM_3WAY;
+  }
+  return cv::StereoSGBM::MODE_SGBM;
+}
+
+// Left-view disparity of (left, right) as float pixels, NaN where OpenCV found none.
+cv::Mat RunSgbm(const cv::Mat& left, const cv::Mat& right, const SgbmOptions& o) {
+  const int channels = left.channels(), area = o.block_size * o.block_size;
+  const int p1 = o.p1 > 0 ? o.p1 : 8 * channels * area;
+  const int p2 = o.p2 > 0 ? o.p2 : 32 * channels * area;
+  auto sgbm = cv::StereoSGBM::create(0, o.num_disparities, o.block_size, p1, p2, o.disp12_max_diff, 0, o.uniqueness,
+                                     o.speckle_window, o.speckle_range, OpenCvMode(o.mode));
+  cv::Mat l = left, r = right;
+  const int pad = o.pad_left ? o.num_disparities : 0;
+  if (pad > 0) {
+    // Replicated edge columns give the leftmost pixels something to match; the search then lets
+    // pixels whose true match lies inside the image find it (OpenCV skips columns x < numDisparities).
+    cv::copyMakeBorder(left, l, 0, 0, pad, 0, cv::BORDER_REPLICATE);
+    cv::copyMakeBorder(right, r, 0, 0, pad, 0, cv::BORDER_REPLICATE);
+  }
+  cv::Mat fixed;
+  sgbm->compute(l, r, fixed);
+  fixed = fixed(cv::Rect(pad, 0, left.cols, left.rows));
+  cv::Mat out(left.size(), CV_32F);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int y = 0; y < out.rows; ++y) {
+    const int16_t* in = fixed.ptr<int16_t>(y);
+    float* o_row = out.ptr<float>(y);
+    for (int x = 0; x < out.cols; ++x) o_row[x] = in[x] < 0 ? nan : in[x] * (1.0f / cv::StereoMatcher::DISP_SCALE);
+  }
+  return out;
+}
+
+void ValidatePair(const cv::Mat& left, const cv::Mat& right) {
+  if (left.empty() || right.empty()) Fail("stereo: empty {} image", left.empty() ? "left" : "right");
+  if (left.size() != right.size())
+    Fail("stereo: left image is {}x{} but right image is {}x{}", left.cols, left.rows, right.cols, right.rows);
+  if (left.type() != right.type()) Fail("stereo: left and right images differ in type (channels or bit depth)");
+  if (left.depth() != CV_8U || (left.channels() != 1 && left.channels() != 3))
+    Fail("stereo: expected 8-bit grey or BGR images, got {} channels of depth {}", left.channels(), left.depth());
+}
+
+}  // namespace
+
+SgbmMatcher::SgbmMatcher(const SgbmOptions& sgbm, const FeatureOptions& features, bool compute_right, int threads)
+    : sgbm_(sgbm), features_(features), compute_right_(compute_right), threads_(threads) {
+  ValidateSgbm(sgbm_);
+  ValidateFeatureOptions(features_);
+}
+
+cv::Mat SgbmMatcher::MatchDisparity(const cv::Mat& left, const cv::Mat& right) const {
+  ValidatePair(left, right);
+  return RunSgbm(left, right, sgbm_);
+}
+
+StereoMatch SgbmMatcher::Match(const cv::Mat& left, const cv::Mat& right) const {
+  ValidatePair(left, right);
+  Timer timer;
+  StereoMatch match;
+  match.disparity = RunSgbm(left, right, sgbm_);
+  if (compute_right_) {
+    // The right view's disparity is the left-view disparity of the mirrored, swapped pair.
+    cv::Mat left_flipped, right_flipped;
+    cv::flip(right, left_flipped, 1);
+    cv::flip(left, right_flipped, 1);
+    cv::flip(RunSgbm(left_flipped, right_flipped, sgbm_), match.disparity_right, 1);
+  }
+  Timer feature_timer;
+  match.left_features = ComputeFeatures(left, features_, threads_);
+  match.right_features = ComputeFeatures(right, features_, threads_);
+  match.features_ms = feature_timer.Seconds() * 1e3;
+  match.matcher_ms = timer.Seconds() * 1e3;
+  return match;
+}
+
+}  // namespace confmap

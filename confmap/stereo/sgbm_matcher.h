@@ -1,0 +1,30 @@
+// The classical matcher: OpenCV's semi-global block matching, with handcrafted features for the
+// confidence. Owns: padding the pair on the left so every column is searched, converting OpenCV's
+// fixed-point output to float pixels with NaN for invalid, the right-view disparity (by matching the
+// mirrored pair) when a confidence mode needs it. Does not own: the confidence formula or depth.
+#pragma once
+
+#include "confmap/stereo/stereo_matcher.h"
+
+namespace confmap {
+
+class SgbmMatcher : public StereoMatcher {
+ public:
+  // compute_right: also match the mirrored pair to return disparity_right (doubles the time).
+  // OpenCV's own threads are whatever cv::setNumThreads last set; `threads` drives feature building.
+  SgbmMatcher(const SgbmOptions& sgbm, const FeatureOptions& features, bool compute_right, int threads);
+
+  StereoMatch Match(const cv::Mat& left, const cv::Mat& right) const override;
+  std::string Name() const override { return "sgbm"; }
+
+  // Disparity of the left image only (CV_32F, NaN invalid), without features.
+  cv::Mat MatchDisparity(const cv::Mat& left, const cv::Mat& right) const;
+
+ private:
+  SgbmOptions sgbm_;
+  FeatureOptions features_;
+  bool compute_right_;
+  int threads_;
+};
+
+}  // namespace confmap

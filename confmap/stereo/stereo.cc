@@ -1,0 +1,39 @@
+#include "confmap/stereo/stereo.h"
+
+#include "confmap/core/timer.h"
+#include "confmap/stereo/sgbm_matcher.h"
+
+namespace confmap {
+
+const std::vector<std::pair<MatcherKind, std::string>>& EnumNames<MatcherKind>::Get() {
+  static const std::vector<std::pair<MatcherKind, std::string>> names = {{MatcherKind::kSgbm, "sgbm"}};
+  return names;
+}
+
+std::unique_ptr<StereoMatcher> MakeStereoMatcher(const StereoOptions& options) {
+  switch (options.matcher) {
+    case MatcherKind::kSgbm:
+      return std::make_unique<SgbmMatcher>(options.sgbm, options.features,
+                                           NeedsRightDisparity(options.confidence.mode), options.threads);
+  }
+  throw Error("internal: unknown matcher");
+}
+
+StereoDepth::StereoDepth(const StereoOptions& options) : options_(options), matcher_(MakeStereoMatcher(options)) {}
+
+StereoFrame StereoDepth::Compute(const cv::Mat& left, const cv::Mat& right, double focal, double baseline) const {
+  StereoFrame frame;
+  StereoMatch match = matcher_->Match(left, right);
+  frame.matcher_ms = match.matcher_ms;
+  frame.features_ms = match.features_ms;
+  Timer timer;
+  frame.confidence = ComputeConfidence(match, options_.confidence, options_.threads);
+  frame.confidence_ms = timer.Seconds() * 1e3;
+  timer.Reset();
+  frame.depth = DisparityToDepth(match.disparity, frame.confidence, focal, baseline, options_.depth);
+  frame.depth_ms = timer.Seconds() * 1e3;
+  frame.disparity = std::move(match.disparity);
+  return frame;
+}
+
+}  // namespace confmap
