@@ -1,6 +1,7 @@
 #include "confmap/eval/stereo_metrics.h"
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <vector>
 
@@ -19,6 +20,7 @@ cv::Mat ReadGroundTruthDisparity(const std::string& path, double scale) {
   if (pfm) {
     raw = ReadPfm(path);
   } else {
+    if (!std::filesystem::is_regular_file(path)) Fail("{}: cannot read the ground-truth image (no such file)", path);
     raw = cv::imread(path, cv::IMREAD_UNCHANGED);
     if (raw.empty()) Fail("{}: cannot read the ground-truth image", path);
   }

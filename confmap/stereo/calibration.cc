@@ -1,6 +1,7 @@
 #include "confmap/stereo/calibration.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include <opencv2/core/persistence.hpp>
@@ -23,7 +24,7 @@ void CheckRotation(const cv::Matx33d& R, const std::string& what) {
   const double orthogonality = cv::norm(R.t() * R - cv::Matx33d::eye(), cv::NORM_INF);
   const double det = cv::determinant(R);
   if (orthogonality > 1e-4 || std::abs(det - 1.0) > 1e-4)
-    Fail("{}: R is not a rotation matrix (max |RᵀR − I| = {:.3g}, det R = {:.6g})", what, orthogonality, det);
+    Fail("{}: not a rotation matrix (max |RᵀR − I| = {:.3g}, det R = {:.6g})", what, orthogonality, det);
 }
 
 namespace {
@@ -189,7 +190,7 @@ StereoCalibration LoadOpenCv(const std::string& path) {
 
 bool LooksLikeOpenCv(const std::string& path) {
   std::ifstream in(path);
-  if (!in) Fail("{}: cannot open the calibration file", path);
+  if (!in || std::filesystem::is_directory(path)) Fail("{}: cannot open the calibration file", path);
   std::string first;
   std::getline(in, first);
   return first.rfind("%YAML", 0) == 0 || first.rfind("<?xml", 0) == 0 || first.rfind("<opencv_storage", 0) == 0;

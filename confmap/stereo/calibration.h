@@ -38,7 +38,7 @@ struct StereoCalibration {
 
 // Reads either format, told apart by content (a `cam0:` map is Kalibr; `%YAML:1.0` or XML is
 // OpenCV). Throws confmap::Error naming the file and field: missing or malformed field, unknown
-// distortion model, R not a rotation (‖RᵀR − I‖ > 1e-4 or det R < 0).
+// distortion model, R not a rotation (any |RᵀR − I| entry or |det R − 1| over 1e-4).
 StereoCalibration LoadStereoCalibration(const std::string& path);
 
 // Writes OpenCV's FileStorage format (K1 D1 K2 D2 R T, image_width/image_height, distortion_model).

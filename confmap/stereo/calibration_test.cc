@@ -154,7 +154,7 @@ TEST_F(CalibrationFiles, OpenCvSampleNamesAndErrors) {
                                   "D2: !!opencv-matrix\n   rows: 1\n   cols: 4\n   dt: d\n   data: [ 0., 0., 0., 0. ]\n"
                                   "R: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1., 0.5, 0., 0., 1., 0., 0., 0., 1. ]\n"
                                   "T: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n   data: [ -0.1, 0., 0. ]\n");
-  EXPECT_NE(ErrorOf(bad_r).find("badr.yml: R: R is not a rotation"), std::string::npos) << ErrorOf(bad_r);
+  EXPECT_NE(ErrorOf(bad_r).find("badr.yml: R: not a rotation"), std::string::npos) << ErrorOf(bad_r);
   const std::string bad_t = Write("badt.xml",
                                   "<?xml version=\"1.0\"?>\n<opencv_storage>\n"
                                   "<K1 type_id=\"opencv-matrix\"><rows>3</rows><cols>3</cols><dt>d</dt><data>500. 0. 320. 0. 500. 240. 0. 0. 1.</data></K1>\n"

@@ -79,6 +79,12 @@ void ValidateFeatureOptions(const FeatureOptions& options) {
 }
 
 FeatureMap ComputeFeatures(const cv::Mat& image, const FeatureOptions& options, int threads) {
+  FeatureMap map;
+  ComputeFeatures(image, options, threads, map);
+  return map;
+}
+
+void ComputeFeatures(const cv::Mat& image, const FeatureOptions& options, int threads, FeatureMap& map) {
   ValidateFeatureOptions(options);
   if (image.empty() || image.depth() != CV_8U) Fail("features: expected a non-empty 8-bit image");
 
@@ -102,7 +108,6 @@ FeatureMap ComputeFeatures(const cv::Mat& image, const FeatureOptions& options, 
     cv::copyMakeBorder(sy, gy, radius, radius, radius, radius, cv::BORDER_REPLICATE);
   }
 
-  FeatureMap map;
   map.channels = FeatureChannels(options);
   map.stride = stride;
   const int width = (image.cols + stride - 1) / stride, height = (image.rows + stride - 1) / stride;
@@ -123,7 +128,6 @@ FeatureMap ComputeFeatures(const cv::Mat& image, const FeatureOptions& options, 
       }
     }
   });
-  return map;
 }
 
 }  // namespace confmap

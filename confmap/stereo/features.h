@@ -21,5 +21,7 @@ int FeatureChannels(const FeatureOptions& options);
 //  kPatchGradient: three blocks over the window (zero-mean grey, Sobel x, Sobel y), each scaled
 //    to unit length, so the cosine of two descriptors is the mean of the three blocks' cosines.
 FeatureMap ComputeFeatures(const cv::Mat& image, const FeatureOptions& options, int threads);
+// The same into `out`, reusing its buffer when the size matches.
+void ComputeFeatures(const cv::Mat& image, const FeatureOptions& options, int threads, FeatureMap& out);
 
 }  // namespace confmap

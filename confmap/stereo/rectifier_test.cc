@@ -74,27 +74,38 @@ TEST(StereoRectifier, ChessboardCornersShareRowsAfterCalibrateAndRectify) {
   const StereoCalibration loaded = LoadStereoCalibration(file.string());
   fs::remove(file);
 
-  const StereoRectifier rectifier(loaded);
-  EXPECT_GT(rectifier.camera().fx, 0);
-  EXPECT_NEAR(rectifier.baseline(), cv::norm(T), 0.05 * cv::norm(T));
-
-  std::vector<double> row_error;
-  for (const auto& [l, r] : pairs) {
-    const auto [rl, rr] = rectifier.Rectify(l, r);
-    std::vector<cv::Point2f> c0, c1;
-    if (!FindCorners(rl, c0) || !FindCorners(rr, c1)) continue;
-    for (std::size_t k = 0; k < c0.size(); ++k) row_error.push_back(std::abs(c0[k].y - c1[k].y));
+  // alpha 0 (the default: crop to pixels valid in both views) and alpha 1 (OpenCV's sample).
+  for (double alpha : {0.0, 1.0}) {
+    RectifyOptions options;
+    options.alpha = alpha;
+    const StereoRectifier rectifier(loaded, cv::Size(), options);
+    EXPECT_GT(rectifier.camera().fx, 0);
+    EXPECT_NEAR(rectifier.baseline(), cv::norm(T), 0.05 * cv::norm(T));
+    // The raw corners mapped through the rectification (no re-detection), for comparison.
+    double mapped_mean = 0;
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      const auto p0 = rectifier.RectifyPoints(corners0[i], 0), p1 = rectifier.RectifyPoints(corners1[i], 1);
+      for (std::size_t k = 0; k < p0.size(); ++k) mapped_mean += std::abs(p0[k].y - p1[k].y);
+    }
+    mapped_mean /= pairs.size() * kBoard.area();
+    EXPECT_LT(mapped_mean, 0.3);
+    std::vector<double> row_error;
+    for (const auto& [l, r] : pairs) {
+      const auto [rl, rr] = rectifier.Rectify(l, r);
+      std::vector<cv::Point2f> c0, c1;
+      if (!FindCorners(rl, c0) || !FindCorners(rr, c1)) continue;
+      for (std::size_t k = 0; k < c0.size(); ++k) row_error.push_back(std::abs(c0[k].y - c1[k].y));
+    }
+    ASSERT_GE(row_error.size(), 10u * kBoard.area()) << "corners found in too few rectified pairs, alpha " << alpha;
+    double mean = 0;
+    for (double e : row_error) mean += e / row_error.size();
+    std::sort(row_error.begin(), row_error.end());
+    const double p99 = row_error[static_cast<std::size_t>(0.99 * (row_error.size() - 1))];
+    std::printf("alpha %.0f: rectified row error over %zu corners: mean %.3f px, p99 %.3f px (raw corners mapped: "
+                "mean %.3f px)\n", alpha, row_error.size(), mean, p99, mapped_mean);
+    EXPECT_LT(mean, 0.3) << "alpha " << alpha;
+    EXPECT_LT(p99, 1.0) << "alpha " << alpha;
   }
-  ASSERT_GE(row_error.size(), 10u * kBoard.area()) << "corners found in too few rectified pairs";
-  double mean = 0;
-  for (double e : row_error) mean += e / row_error.size();
-  std::sort(row_error.begin(), row_error.end());
-  const double p99 = row_error[static_cast<std::size_t>(0.99 * (row_error.size() - 1))];
-  RecordProperty("row_error_mean", std::to_string(mean));
-  RecordProperty("row_error_p99", std::to_string(p99));
-  std::printf("rectified row error over %zu corners: mean %.3f px, p99 %.3f px\n", row_error.size(), mean, p99);
-  EXPECT_LT(mean, 0.3);
-  EXPECT_LT(p99, 1.0);
 }
 
 StereoCalibration SyntheticRig() {

@@ -94,10 +94,9 @@ cv::Mat SgbmMatcher::MatchDisparity(const cv::Mat& left, const cv::Mat& right) c
   return RunSgbm(left, right, sgbm_);
 }
 
-StereoMatch SgbmMatcher::Match(const cv::Mat& left, const cv::Mat& right) const {
+void SgbmMatcher::Match(const cv::Mat& left, const cv::Mat& right, StereoMatch& match) const {
   ValidatePair(left, right);
   Timer timer;
-  StereoMatch match;
   match.disparity = RunSgbm(left, right, sgbm_);
   if (compute_right_) {
     // The right view's disparity is the left-view disparity of the mirrored, swapped pair.
@@ -105,13 +104,14 @@ StereoMatch SgbmMatcher::Match(const cv::Mat& left, const cv::Mat& right) const 
     cv::flip(right, left_flipped, 1);
     cv::flip(left, right_flipped, 1);
     cv::flip(RunSgbm(left_flipped, right_flipped, sgbm_), match.disparity_right, 1);
+  } else {
+    match.disparity_right.release();
   }
   Timer feature_timer;
-  match.left_features = ComputeFeatures(left, features_, threads_);
-  match.right_features = ComputeFeatures(right, features_, threads_);
+  ComputeFeatures(left, features_, threads_, match.left_features);
+  ComputeFeatures(right, features_, threads_, match.right_features);
   match.features_ms = feature_timer.Seconds() * 1e3;
   match.matcher_ms = timer.Seconds() * 1e3;
-  return match;
 }
 
 }  // namespace confmap

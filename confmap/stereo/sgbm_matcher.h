@@ -14,7 +14,8 @@ class SgbmMatcher : public StereoMatcher {
   // OpenCV's own threads are whatever cv::setNumThreads last set; `threads` drives feature building.
   SgbmMatcher(const SgbmOptions& sgbm, const FeatureOptions& features, bool compute_right, int threads);
 
-  StereoMatch Match(const cv::Mat& left, const cv::Mat& right) const override;
+  using StereoMatcher::Match;
+  void Match(const cv::Mat& left, const cv::Mat& right, StereoMatch& out) const override;
   std::string Name() const override { return "sgbm"; }
 
   // Disparity of the left image only (CV_32F, NaN invalid), without features.

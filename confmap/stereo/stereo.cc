@@ -21,9 +21,10 @@ std::unique_ptr<StereoMatcher> MakeStereoMatcher(const StereoOptions& options) {
 
 StereoDepth::StereoDepth(const StereoOptions& options) : options_(options), matcher_(MakeStereoMatcher(options)) {}
 
-StereoFrame StereoDepth::Compute(const cv::Mat& left, const cv::Mat& right, double focal, double baseline) const {
+StereoFrame StereoDepth::Compute(const cv::Mat& left, const cv::Mat& right, double focal, double baseline) {
   StereoFrame frame;
-  StereoMatch match = matcher_->Match(left, right);
+  StereoMatch& match = match_;
+  matcher_->Match(left, right, match);
   frame.matcher_ms = match.matcher_ms;
   frame.features_ms = match.features_ms;
   Timer timer;
@@ -32,7 +33,7 @@ StereoFrame StereoDepth::Compute(const cv::Mat& left, const cv::Mat& right, doub
   timer.Reset();
   frame.depth = DisparityToDepth(match.disparity, frame.confidence, focal, baseline, options_.depth);
   frame.depth_ms = timer.Seconds() * 1e3;
-  frame.disparity = std::move(match.disparity);
+  frame.disparity = match.disparity;
   return frame;
 }
 

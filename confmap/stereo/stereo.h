@@ -53,16 +53,18 @@ struct StereoFrame {
 };
 
 // Runs matcher, confidence and depth on a rectified pair with focal length f (pixels) and baseline
-// B (metres).
+// B (metres). Keeps the matcher's buffers from one frame to the next (not thread-safe).
 class StereoDepth {
  public:
   explicit StereoDepth(const StereoOptions& options);
-  StereoFrame Compute(const cv::Mat& left, const cv::Mat& right, double focal, double baseline) const;
+  StereoFrame Compute(const cv::Mat& left, const cv::Mat& right, double focal, double baseline);
   const StereoMatcher& matcher() const { return *matcher_; }
+  const StereoMatch& last_match() const { return match_; }  // features etc. of the last frame
 
  private:
   StereoOptions options_;
   std::unique_ptr<StereoMatcher> matcher_;
+  StereoMatch match_;
 };
 
 }  // namespace confmap

@@ -102,8 +102,14 @@ class StereoMatcher {
  public:
   virtual ~StereoMatcher() = default;
   // `left` and `right` are a rectified pair of the same size (8-bit grey or BGR). Throws
-  // confmap::Error if they are not.
-  virtual StereoMatch Match(const cv::Mat& left, const cv::Mat& right) const = 0;
+  // confmap::Error if they are not. Fills `out`, reusing its buffers when the sizes match: a frame
+  // loop that keeps one StereoMatch avoids re-faulting hundreds of MB of feature pages per frame.
+  virtual void Match(const cv::Mat& left, const cv::Mat& right, StereoMatch& out) const = 0;
+  StereoMatch Match(const cv::Mat& left, const cv::Mat& right) const {
+    StereoMatch out;
+    Match(left, right, out);
+    return out;
+  }
   virtual std::string Name() const = 0;
 };
 
