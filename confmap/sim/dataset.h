@@ -1,0 +1,48 @@
+// Writing a simulation to disk in the layouts other tools read. Owns: the EuRoC/ASL layout (stereo
+// images, sensor.yaml, ground-truth poses, plus ground-truth depth and region labels of the left
+// camera), the TUM RGB-D layout (left image, depth ×5000, groundtruth.txt, intrinsics), and the
+// ground-truth mesh and echoed options beside them. Every file is written atomically; the index
+// files (data.csv, rgb.txt, …) come last, so an interrupted run never looks finished.
+// Does not own: rendering (simulator.h) or reading data sets back (that is the pipeline's).
+//
+// EuRoC layout under OUT:
+//   mav0/cam0/data/<ns>.png, mav0/cam0/data.csv, mav0/cam0/sensor.yaml   left, 8-bit grey
+//   mav0/cam1/...                                                         right (T_BS: +baseline in x)
+//   mav0/depth0/data/<ns>.png, data.csv, sensor.yaml   z-depth of cam0, 16-bit millimetres, 0 = none
+//   mav0/region0/data/<ns>.png, data.csv               Region label of cam0's pixels (8-bit)
+//   mav0/state_groundtruth_estimate0/data.csv          body (= cam0) pose in the world, EuRoC columns
+//   ground_truth_mesh.ply, simulation.yaml
+// TUM layout under OUT:
+//   rgb.txt, rgb/<t>.png (left image), depth.txt, depth/<t>.png (16-bit, metres × 5000, 0 = none or
+//   beyond 13.1 m), groundtruth.txt (t tx ty tz qx qy qz qw, camera to world), intrinsics.txt
+//   (fx fy cx cy width height), ground_truth_mesh.ply, simulation.yaml
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "confmap/sim/simulator.h"
+
+namespace confmap::sim {
+
+// Called after each frame is written: (frames done, frames in all).
+using Progress = std::function<void(std::size_t, std::size_t)>;
+
+struct DatasetPaths {
+  std::string root;       // OUT
+  std::string mesh;       // OUT/ground_truth_mesh.ply
+  std::size_t frames = 0;
+};
+
+void WriteEuroc(const Simulation& sim, const std::string& out_dir, double mesh_resolution,
+                const std::string& options_yaml, const Progress& progress = {});
+void WriteTum(const Simulation& sim, const std::string& out_dir, double mesh_resolution,
+              const std::string& options_yaml, const Progress& progress = {});
+
+// Builds the simulation from `options` and writes it in options.format.
+DatasetPaths WriteDataset(const SimulatorOptions& options, const std::string& out_dir, const Progress& progress = {});
+
+// EuRoC nanosecond stamps as TUM seconds ("1.100000"), the name TUM files use.
+std::string TumStamp(int64_t stamp_ns);
+
+}  // namespace confmap::sim

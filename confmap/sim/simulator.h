@@ -1,0 +1,77 @@
+// The simulator as one thing to configure and run: which world, camera, water and trajectory, and
+// the frames they give. Owns: SimulatorOptions (every knob, with defaults, loadable from YAML) and
+// Simulation (world + rig + poses → a rendered frame on request). Does not own: the worlds, the
+// image formation or the paths themselves (worlds.h, render.h, trajectory.h), files (dataset.h).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "confmap/core/options.h"
+#include "confmap/sim/render.h"
+#include "confmap/sim/trajectory.h"
+#include "confmap/sim/worlds.h"
+
+namespace confmap::sim {
+
+enum class SceneKind { kTank, kFjord };
+enum class DatasetFormat { kEuroc, kTum };
+
+}  // namespace confmap::sim
+
+namespace confmap {
+template <>
+struct EnumNames<sim::SceneKind> {
+  static const std::vector<std::pair<sim::SceneKind, std::string>>& Get();
+};
+template <>
+struct EnumNames<sim::DatasetFormat> {
+  static const std::vector<std::pair<sim::DatasetFormat, std::string>>& Get();
+};
+}  // namespace confmap
+
+namespace confmap::sim {
+
+struct SimulatorOptions {
+  SceneKind scene = SceneKind::kTank;            // tank | fjord
+  int64_t seed = 1;                              // textures, rocks and sensor noise; same seed, same files
+  DatasetFormat format = DatasetFormat::kEuroc;  // euroc | tum: the layout `confmap simulate` writes
+  double mesh_resolution = 0.1;                  // metres: edge length of the ground-truth mesh's flat faces
+  TankOptions tank;
+  FjordOptions fjord;
+  CameraOptions camera;
+  ImageOptions image;
+  TrajectoryOptions trajectory;
+};
+
+template <class V>
+void VisitFields(V& v, SimulatorOptions& o) {
+  v("scene", o.scene);
+  v("seed", o.seed);
+  v("format", o.format);
+  v("mesh_resolution", o.mesh_resolution);
+  v("tank", o.tank);
+  v("fjord", o.fjord);
+  v("camera", o.camera);
+  v("image", o.image);
+  v("trajectory", o.trajectory);
+}
+
+// Throws confmap::Error naming the option's path (e.g. "image.turbidity") and what was expected.
+void Validate(const SimulatorOptions& options);
+
+struct Simulation {
+  World world;
+  StereoRig rig;
+  std::vector<StampedPose> poses;  // T_world_cam of the left camera (= the body frame)
+  ImageOptions image;
+  uint64_t seed = 1;
+
+  // The pair, ground-truth depth and regions of frame k (0 ≤ k < poses.size()).
+  StereoFrame Render(std::size_t k) const;
+};
+
+Simulation MakeSimulation(const SimulatorOptions& options);
+
+}  // namespace confmap::sim
