@@ -1,6 +1,7 @@
 // confmap simulate: render an underwater stereo sequence with ground truth (depth, poses, mesh)
 // into an EuRoC/ASL or TUM RGB-D folder.
 #include <map>
+#include <utility>
 #include <memory>
 
 #include <spdlog/spdlog.h>
@@ -43,7 +44,19 @@ std::function<void()> SetupSimulate(CLI::App& app) {
   app.add_option("--height", o->camera.height, "Image height, pixels")->capture_default_str();
   AddChoice(app, "--format", o->format, "Output layout");
   app.add_option("--out", *out, "Output folder")->required();
-  return [o, out] {
+  return [o, out, config] {
+    try {
+      sim::Validate(*o);
+    } catch (const Error& e) {
+      // Name the flag the user typed as well as the option's path in the config file.
+      static const std::pair<const char*, const char*> kFlags[] = {
+          {"image.turbidity:", "--turbidity"}, {"trajectory.laps:", "--laps"}, {"trajectory.frames:", "--frames"},
+          {"camera.width:", "--width"},        {"camera.height:", "--height"}, {"seed:", "--seed"}};
+      const std::string message = e.what();
+      for (const auto& [path, flag] : kFlags)
+        if (message.rfind(path, 0) == 0) throw Error(std::string(flag) + " (" + message + ")");
+      throw;
+    }
     Timer timer;
     const std::string scene = EnumToString(o->scene);
     spdlog::info("simulate: {} scene, {}x{} stereo, turbidity {}/m, seed {}, writing {} to {}", scene, o->camera.width,

@@ -20,11 +20,14 @@ double GradientNoise(const Eigen::Vector3d& p, uint64_t seed) {
   const double fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
   const auto ix = static_cast<int64_t>(fx), iy = static_cast<int64_t>(fy), iz = static_cast<int64_t>(fz);
   const double rx = p.x() - fx, ry = p.y() - fy, rz = p.z() - fz;
-  // A 32-bit lattice hash (murmur3's finaliser over a linear mix): the noise's hottest line.
+  // A 32-bit lattice hash (murmur3's finaliser over a linear mix of the cell's corners): the
+  // noise's hottest lines.
   const uint32_t s32 = static_cast<uint32_t>(seed ^ (seed >> 32));
+  const uint32_t hx[2] = {static_cast<uint32_t>(ix) * 0x8da6b343u, static_cast<uint32_t>(ix + 1) * 0x8da6b343u};
+  const uint32_t hy[2] = {static_cast<uint32_t>(iy) * 0xd8163841u, static_cast<uint32_t>(iy + 1) * 0xd8163841u};
+  const uint32_t hz[2] = {static_cast<uint32_t>(iz) * 0xcb1ab31fu ^ s32, static_cast<uint32_t>(iz + 1) * 0xcb1ab31fu ^ s32};
   auto corner = [&](int dx, int dy, int dz) {
-    uint32_t h = static_cast<uint32_t>(ix + dx) * 0x8da6b343u ^ static_cast<uint32_t>(iy + dy) * 0xd8163841u ^
-                 static_cast<uint32_t>(iz + dz) * 0xcb1ab31fu ^ s32;
+    uint32_t h = hx[dx] ^ hy[dy] ^ hz[dz];
     h ^= h >> 16;
     h *= 0x85ebca6bu;
     h ^= h >> 13;

@@ -83,6 +83,15 @@ TEST(Render, GroundTruthDepthIsTheAnalyticRayCast) {
     EXPECT_EQ(cv::norm(frame.depth, expected, cv::NORM_INF), 0);
     EXPECT_EQ(cv::norm(frame.regions, RenderRegions(tank.scene, rig.camera, pose), cv::NORM_INF), 0);
   }
+  // Supersampling changes the pixels' colour, not their ground truth.
+  ImageOptions supersampled;
+  supersampled.supersample = 2;
+  const Transform pose = LookPose({10, 1.5, 0.9}, -1.0, 0.28);
+  const StereoFrame fine = RenderStereo(tank.scene, rig, pose, supersampled, 1);
+  EXPECT_EQ(cv::norm(fine.depth, RenderDepth(tank.scene, rig.camera, pose), cv::NORM_INF), 0);
+  cv::Mat diff;
+  cv::absdiff(fine.left, RenderStereo(tank.scene, rig, pose, ImageOptions{}, 1).left, diff);
+  EXPECT_LT(cv::mean(diff)[0], 10.0);
   // And against geometry written out: a fronto-parallel wall 2 m away.
   const StereoFrame wall = RenderStereo(TexturedWall(2.0), rig, Transform::Identity(), ImageOptions{}, 1);
   double lo, hi;
