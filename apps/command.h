@@ -9,6 +9,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "confmap/core/options.h"
+
 namespace confmap::cli {
 
 // Adds the subcommand's options to `app` and returns what to run once the line is parsed.
@@ -30,6 +32,31 @@ struct CommandRegistrar {
 // argc/argv of the whole process, for `--config` pre-scanning.
 int Argc();
 const char* const* Argv();
+
+// Options come from defaults, then the `--config` YAML file, then the command line. Subcommand
+// setup runs before parsing, so the file is loaded here when this subcommand is the one invoked;
+// the CLI options bound afterwards start from the file's values and override them.
+template <typename Options>
+void AddConfigOption(CLI::App& app, Options& options) {
+  static std::string config_path;
+  app.add_option("--config", config_path, "YAML file of options (keys as in the echoed config.yaml); "
+                                          "command-line options override it");
+  bool invoked = false;
+  for (int i = 1; i < Argc(); ++i)
+    if (app.get_name() == Argv()[i]) invoked = true;
+  const std::string path = ::confmap::FindConfigArgument(Argc(), Argv());
+  if (invoked && !path.empty()) ::confmap::LoadOptionsFile(path, options);
+}
+
+// An option taking one of an enum's names, listed in --help.
+template <typename E>
+CLI::Option* AddEnumOption(CLI::App& app, const std::string& flag, E& value, const std::string& description) {
+  return app
+      .add_option_function<std::string>(
+          flag, [&value, flag](const std::string& text) { value = ::confmap::EnumFromString<E>(text, flag); },
+          description + " (" + ::confmap::EnumChoices<E>() + ")")
+      ->default_str(::confmap::EnumToString(value));
+}
 
 }  // namespace confmap::cli
 

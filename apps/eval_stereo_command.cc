@@ -86,14 +86,12 @@ void Run(EvalArgs& a) {
 
 std::function<void()> Setup(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
-  const std::string config = FindConfigArgument(Argc(), Argv());
-  if (!config.empty()) LoadOptionsFile(config, a->options);
+  AddConfigOption(app, a->options);
   StereoOptions& o = a->options;
   a->matcher = EnumToString(o.matcher);
   a->confidence = EnumToString(o.confidence.mode);
   a->features = EnumToString(o.features.kind);
   a->sgbm_mode = EnumToString(o.sgbm.mode);
-  app.add_option("--config", "YAML file of stereo options (matcher, sgbm, features, confidence, depth, threads)");
   app.add_option("--left", a->left, "Rectified left image")->required();
   app.add_option("--right", a->right, "Rectified right image")->required();
   app.add_option("--gt", a->gt, "Ground-truth disparity of the left image (PNG or PFM; 0 = unknown)")->required();

@@ -36,15 +36,22 @@ int main(int argc, char** argv) {
   auto& registry = Registry();
   std::sort(registry.begin(), registry.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
   std::function<void()> run;
-  for (const auto& command : registry) {
-    CLI::App* sub = app.add_subcommand(command.name, command.description);
-    auto action = std::make_shared<std::function<void()>>(command.setup(*sub));
-    sub->callback([&run, action] { run = *action; });
-  }
   try {
+    for (const auto& command : registry) {
+      CLI::App* sub = app.add_subcommand(command.name, command.description);
+      auto action = std::make_shared<std::function<void()>>(command.setup(*sub));
+      sub->callback([&run, action] { run = *action; });
+    }
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "confmap: error: %s (see --help)\n", e.what());
+    return e.get_exit_code() != 0 ? e.get_exit_code() : 2;
   } catch (const confmap::Error& e) {
     std::fprintf(stderr, "confmap: error: %s\n", e.what());
     return 1;

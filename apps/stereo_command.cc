@@ -190,10 +190,8 @@ void Run(StereoArgs& a) {
 
 std::function<void()> Setup(CLI::App& app) {
   auto a = std::make_shared<StereoArgs>();
-  const std::string config = FindConfigArgument(Argc(), Argv());
-  if (!config.empty()) LoadOptionsFile(config, a->options);
+  AddConfigOption(app, a->options);
   StereoOptions& o = a->options;
-  app.add_option("--config", "YAML file of stereo options (matcher, sgbm, features, confidence, depth, threads)");
   app.add_option("--left", a->left, "Left image")->required();
   app.add_option("--right", a->right, "Right image")->required();
   auto* calib = app.add_option("--calib", a->calib, "Kalibr camchain YAML or OpenCV stereo YAML/XML (raw pair)");

@@ -1,4 +1,9 @@
-# Benchmarks (Google Benchmark); each prints its figures.
+# Benchmarks (Google Benchmark); each prints its figures as counters. Release builds only.
+add_library(confmap_bench_support STATIC tank_sequence.cc)
+target_link_libraries(confmap_bench_support PUBLIC confmap)
+
+add_executable(tsdf_bench tsdf_bench.cc)
+target_link_libraries(tsdf_bench PRIVATE confmap_bench_support benchmark::benchmark)
 
 # Stereo stage at 720×540, 128 disparities: matcher against confidence + depth (plain main, JSON).
 add_executable(stereo_bench stereo_bench.cc)

@@ -99,6 +99,8 @@ class OptionsWriter {
     out_ << YAML::Key << key << YAML::Value;
     if constexpr (std::is_enum_v<T>) {
       out_ << EnumToString(value);
+    } else if constexpr (std::is_floating_point_v<T>) {
+      out_ << fmt::format("{}", value);  // shortest text that reads back to the same value
     } else if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, std::string>) {
       out_ << value;
     } else {

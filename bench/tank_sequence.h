@@ -1,0 +1,25 @@
+// The benchmarks' input: a 40 × 6.45 × 1.5 m test tank with a few objects, seen at 720×540 by a
+// camera gliding along it, tilted 16° down, looking at a long wall and the floor. Depth frames
+// are rendered from the analytic scene, which also gives the exact error of every mesh vertex.
+#pragma once
+
+#include <vector>
+
+#include "confmap/sim/scene.h"
+#include "confmap/tsdf/tsdf_integrator.h"
+
+namespace confmap::bench {
+
+struct TankSequence {
+  sim::Scene scene;
+  PinholeCamera camera;
+  std::vector<DepthFrame> frames;
+};
+
+// `frames` poses over one pass along the tank (and back along the other wall for the second half).
+TankSequence MakeTankSequence(int frames, int width = 720, int height = 540);
+
+// Frame count from CONFMAP_BENCH_FRAMES, else `fallback`.
+int BenchFrames(int fallback);
+
+}  // namespace confmap::bench

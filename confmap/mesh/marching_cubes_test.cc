@@ -1,0 +1,121 @@
+#include "confmap/mesh/marching_cubes.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+
+#include "tests/support/scenes.h"
+
+namespace confmap {
+namespace {
+
+constexpr float kVoxel = 0.05f;
+
+TsdfLayer FuseSphere(const Eigen::Vector3d& center, double radius, int voxels_per_side) {
+  TsdfOptions o;
+  o.voxel_size = kVoxel;
+  o.voxels_per_side = voxels_per_side;
+  o.truncation = 4 * kVoxel;
+  o.weighting = Weighting::kConstant;
+  o.weight_update = WeightUpdate::kAccumulate;
+  TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+  auto integrator = MakeTsdfIntegrator(o);
+  std::vector<Transform> poses = testing::OrbitPoses(center, 2.6, 0.8, 8);
+  for (const auto& p : testing::OrbitPoses(center, 2.0, -1.6, 4)) poses.push_back(p);
+  poses.push_back(testing::LookAt(center + Eigen::Vector3d(0.05, 0.02, 2.8), center));
+  poses.push_back(testing::LookAt(center + Eigen::Vector3d(-0.04, 0.03, -2.8), center));
+  const sim::Scene scene = testing::SphereScene(center, radius);
+  for (const auto& p : poses) integrator->Integrate(testing::RenderFrame(scene, testing::SmallCamera(), p), layer);
+  return layer;
+}
+
+TEST(MarchingCubes, SphereMeshIsAccurateWatertightAndFacesOutward) {
+  const Eigen::Vector3d center(0.13, -0.07, 0.21);  // off the grid, across many block borders
+  const double radius = 0.8;
+  for (int side : {8, 16}) {
+    const TsdfLayer layer = FuseSphere(center, radius, side);
+    const Mesh mesh = ExtractMesh(layer, MeshOptions{});
+    ASSERT_GT(mesh.triangles.size(), 1000u);
+    std::vector<double> errors;
+    for (const auto& v : mesh.vertices) errors.push_back(std::abs((v.cast<double>() - center).norm() - radius) / kVoxel);
+    std::sort(errors.begin(), errors.end());
+    double mean = 0;
+    for (double e : errors) mean += e;
+    mean /= errors.size();
+    // Most vertices sit within a few hundredths of a voxel; the tail comes from grazing views,
+    // where the tangent-plane distance misfits the curvature (see the TSDF sphere test).
+    EXPECT_LT(mean, 0.1) << side;
+    EXPECT_LT(errors[errors.size() / 2], 0.05) << side;
+    EXPECT_LT(errors[errors.size() * 9 / 10], 0.2) << side;
+    EXPECT_LT(errors.back(), 1.0) << side;
+
+    // Watertight: every edge is shared by exactly two triangles, used once in each direction.
+    std::map<std::pair<int, int>, int> directed;
+    for (const auto& t : mesh.triangles)
+      for (int k = 0; k < 3; ++k) ++directed[{t[k], t[(k + 1) % 3]}];
+    for (const auto& [edge, count] : directed) {
+      ASSERT_EQ(count, 1) << "edge used twice in one direction";
+      ASSERT_EQ(directed.count({edge.second, edge.first}), 1u) << "open edge " << edge.first << "-" << edge.second;
+    }
+    // A closed genus-0 surface: V − E + F = 2.
+    const long euler = static_cast<long>(mesh.vertices.size()) - static_cast<long>(directed.size() / 2) +
+                       static_cast<long>(mesh.triangles.size());
+    EXPECT_EQ(euler, 2) << side;
+
+    double mean_cos = 0;
+    for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+      const double c = mesh.normals[i].dot((mesh.vertices[i].cast<double>() - center).cast<float>().normalized());
+      ASSERT_GT(c, 0.0) << "normal faces inward";
+      mean_cos += c;
+    }
+    EXPECT_GT(mean_cos / mesh.vertices.size(), 0.98);
+  }
+}
+
+TEST(MarchingCubes, PlaneMeshVerticesWithinFifthOfVoxel) {
+  TsdfOptions o;
+  o.voxel_size = kVoxel;
+  o.voxels_per_side = 8;
+  o.truncation = 4 * kVoxel;
+  o.weighting = Weighting::kConstant;
+  TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+  auto integrator = MakeTsdfIntegrator(o);
+  // A tilted plane through (0, 0, 0.013) with normal (0.2, −0.1, 1).
+  sim::Scene scene;
+  const Eigen::Vector3d normal = Eigen::Vector3d(0.2, -0.1, 1.0).normalized();
+  scene.Add(std::make_shared<sim::Plane>(Eigen::Vector3d(0, 0, 0.013), normal));
+  for (const auto& p : testing::OrbitPoses(Eigen::Vector3d::Zero(), 1.2, 1.6, 6))
+    integrator->Integrate(testing::RenderFrame(scene, testing::SmallCamera(), p), layer);
+  const Mesh mesh = ExtractMesh(layer, MeshOptions{});
+  ASSERT_GT(mesh.vertices.size(), 1000u);
+  double worst = 0;
+  for (const auto& v : mesh.vertices) worst = std::max(worst, std::abs(scene.SignedDistance(v.cast<double>())));
+  EXPECT_LT(worst, 0.2 * kVoxel);
+  for (const auto& n : mesh.normals) ASSERT_GT(n.cast<double>().dot(normal), 0.9);
+}
+
+TEST(MarchingCubes, SurfaceVoxelsLieOnTheSphereAndCarryConfidence) {
+  const Eigen::Vector3d center(0.0, 0.0, 0.0);
+  const TsdfLayer layer = FuseSphere(center, 0.7, 8);
+  MeshOptions options;
+  const PointCloud cloud = ExtractSurfaceVoxels(layer, options);
+  ASSERT_GT(cloud.points.size(), 1000u);
+  ASSERT_EQ(cloud.properties.size(), 3u);
+  EXPECT_EQ(cloud.properties[0].name, "confidence");
+  for (std::size_t i = 0; i < cloud.points.size(); ++i) {
+    // |Φ| < μ/2 and Φ accurate: the centre is within a voxel of the surface.
+    EXPECT_LT(std::abs(cloud.points[i].cast<double>().norm() - 0.7), kVoxel);
+    EXPECT_GT(cloud.properties[0].values[i], 0.0f);
+  }
+}
+
+TEST(MarchingCubes, VoxelsUnderMinimumWeightMakeNoSurface) {
+  const TsdfLayer layer = FuseSphere(Eigen::Vector3d::Zero(), 0.7, 8);
+  MeshOptions options;
+  options.min_weight = 1e6f;
+  EXPECT_TRUE(ExtractMesh(layer, options).triangles.empty());
+}
+
+}  // namespace
+}  // namespace confmap

@@ -1,0 +1,1 @@
+target_sources(confmap PRIVATE depth_fusion.cc)

@@ -1,0 +1,100 @@
+#include "confmap/pipeline/depth_fusion.h"
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <spdlog/spdlog.h>
+
+#include "confmap/core/error.h"
+#include "confmap/core/options.h"
+#include "confmap/core/progress.h"
+#include "confmap/core/timer.h"
+#include "confmap/io/atomic_file.h"
+#include "confmap/io/ply.h"
+#include "confmap/io/tum.h"
+
+namespace confmap {
+
+void DepthFusionOptions::Validate() const {
+  if (tum.empty()) Fail("--tum: a TUM RGB-D folder is required");
+  for (auto [value, name] : {std::pair{fx, "--fx"}, std::pair{fy, "--fy"}, std::pair{cx, "--cx"}, std::pair{cy, "--cy"}})
+    if (std::isnan(value)) Fail("{}: is required (camera intrinsics, pixels)", name);
+  for (auto [value, name] : {std::pair{fx, "--fx"}, std::pair{fy, "--fy"}})
+    if (!(std::isfinite(value) && value > 0)) Fail("{}: must be a positive focal length in pixels, got {}", name, value);
+  for (auto [value, name] : {std::pair{cx, "--cx"}, std::pair{cy, "--cy"}})
+    if (!(std::isfinite(value) && value >= 0)) Fail("{}: must be a principal point coordinate in pixels, got {}", name, value);
+  if (!(depth_scale > 0)) Fail("--depth-scale: must be positive, got {}", depth_scale);
+  if (!(max_time_difference > 0)) Fail("max_time_difference: must be positive, got {}", max_time_difference);
+  tsdf.Validate("tsdf");
+  if (!(mesh.confidence_max > mesh.confidence_min))
+    Fail("mesh.confidence_max: must exceed mesh.confidence_min ({}), got {}", mesh.confidence_min, mesh.confidence_max);
+}
+
+DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::string& out_dir) {
+  options.Validate();
+  int skipped = 0;
+  const std::vector<TumFrame> frames = ReadTumRgbd(options.tum, options.max_time_difference, &skipped);
+  if (skipped > 0) spdlog::warn("{}: {} depth images have no pose within {} s and are skipped", options.tum, skipped,
+                                options.max_time_difference);
+
+  // The image size comes from the first depth image; every later one must match it.
+  const cv::Mat first = cv::imread(frames.front().depth_path, cv::IMREAD_ANYDEPTH);
+  if (first.empty()) Fail("{}: cannot read depth image", frames.front().depth_path);
+  PinholeCamera camera{options.fx, options.fy, options.cx, options.cy, first.cols, first.rows};
+  camera.Validate("camera");
+  EnsureDirectory(out_dir);
+
+  TsdfLayer layer(GridGeometry(options.tsdf.voxel_size, options.tsdf.voxels_per_side));
+  const auto integrator = MakeTsdfIntegrator(options.tsdf);
+  DepthFusionReport report;
+  ProgressLine progress("fuse-depth", frames.size());
+  for (const TumFrame& f : frames) {
+    DepthFrame frame;
+    frame.camera = camera;
+    frame.T_world_cam = f.T_world_cam;
+    frame.depth = ReadDepthPng(f.depth_path, options.depth_scale, camera.width, camera.height);
+    if (!f.intensity_path.empty()) {
+      frame.intensity = cv::imread(f.intensity_path, cv::IMREAD_GRAYSCALE);
+      if (frame.intensity.empty()) Fail("{}: cannot read image", f.intensity_path);
+      if (frame.intensity.size() != frame.depth.size())
+        Fail("{}: image is {}x{}, expected {}x{} like the depth", f.intensity_path, frame.intensity.cols,
+             frame.intensity.rows, camera.width, camera.height);
+    }
+    Timer timer;
+    integrator->Integrate(frame, layer);
+    report.integration_s += timer.Seconds();
+    ++report.frames;
+    progress.Update(report.frames, fmt::format("{:.1f} ms/frame integration", 1e3 * report.integration_s / report.frames));
+  }
+  progress.Finish();
+
+  Timer mesh_timer;
+  const Mesh mesh = ExtractMesh(layer, options.mesh);
+  report.mesh_s = mesh_timer.Seconds();
+  const PointCloud voxels = ExtractSurfaceVoxels(layer, options.mesh);
+  report.blocks = layer.size();
+  report.mesh_vertices = mesh.vertices.size();
+  report.mesh_triangles = mesh.triangles.size();
+  report.surface_voxels = voxels.points.size();
+  report.peak_rss_mb = PeakRssMb();
+
+  DepthFusionOptions effective = options;
+  WritePly(out_dir + "/mesh.ply", mesh);
+  WritePly(out_dir + "/surface_voxels.ply", voxels);
+  WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(effective));
+  const nlohmann::json timing = {{"frames", report.frames},
+                                 {"integration_s", report.integration_s},
+                                 {"integration_ms_per_frame", 1e3 * report.integration_s / std::max<std::size_t>(1, report.frames)},
+                                 {"mesh_s", report.mesh_s},
+                                 {"blocks", report.blocks},
+                                 {"bytes_per_block", layer.geometry().voxels_per_block() * TsdfLayer::BytesPerVoxel()},
+                                 {"mesh_vertices", report.mesh_vertices},
+                                 {"mesh_triangles", report.mesh_triangles},
+                                 {"surface_voxels", report.surface_voxels},
+                                 {"peak_rss_mb", report.peak_rss_mb}};
+  WriteTextFileAtomically(out_dir + "/timing.json", timing.dump(2) + "\n");
+  return report;
+}
+
+}  // namespace confmap

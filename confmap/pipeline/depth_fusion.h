@@ -1,0 +1,55 @@
+// The depth-only mapping job behind `confmap fuse-depth`: a TUM RGB-D sequence in, a TSDF map's
+// mesh, surface voxels, effective options and timings out. Owns: the per-frame loop (read depth
+// and intensity, integrate), the output folder's contents and the figures reported.
+// Does not own: stereo (stereo/), the stereo Mapper (mapper.h), or any file format's details (io/).
+#pragma once
+
+#include <cmath>
+#include <functional>
+#include <string>
+
+#include "confmap/core/camera.h"
+#include "confmap/mesh/marching_cubes.h"
+#include "confmap/tsdf/tsdf_integrator.h"
+
+namespace confmap {
+
+struct DepthFusionOptions {
+  std::string tum;             // TUM RGB-D folder
+  double fx = NAN, fy = NAN;   // pixels; required
+  double cx = NAN, cy = NAN;   // pixels; required
+  double depth_scale = 5000;   // depth PNG value per metre (TUM: 5000)
+  double max_time_difference = 0.02;  // seconds between a depth image and its pose
+  TsdfOptions tsdf;
+  MeshOptions mesh;
+
+  void Validate() const;
+};
+
+template <class V>
+void VisitFields(V& v, DepthFusionOptions& o) {
+  v("tum", o.tum);
+  v("fx", o.fx);
+  v("fy", o.fy);
+  v("cx", o.cx);
+  v("cy", o.cy);
+  v("depth_scale", o.depth_scale);
+  v("max_time_difference", o.max_time_difference);
+  v("tsdf", o.tsdf);
+  v("mesh", o.mesh);
+}
+
+struct DepthFusionReport {
+  std::size_t frames = 0;
+  double integration_s = 0;  // integration only, no file I/O
+  double mesh_s = 0;
+  std::size_t blocks = 0;
+  std::size_t mesh_vertices = 0, mesh_triangles = 0, surface_voxels = 0;
+  double peak_rss_mb = 0;
+};
+
+// Runs the whole job and writes OUT/mesh.ply, OUT/surface_voxels.ply, OUT/config.yaml and
+// OUT/timing.json (every file written atomically, and only after every frame was fused).
+DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::string& out_dir);
+
+}  // namespace confmap

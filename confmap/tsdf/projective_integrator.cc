@@ -1,0 +1,111 @@
+#include "confmap/tsdf/projective_integrator.h"
+
+#include <atomic>
+#include <cmath>
+
+#include "confmap/core/parallel.h"
+
+namespace confmap {
+namespace {
+
+// Whether a block's bounding sphere can reach the frustum between the camera and max_depth.
+bool BlockMayBeVisible(const Eigen::Vector3f& center_cam, float radius, const PinholeCamera& cam, float max_depth) {
+  const float z = center_cam.z();
+  if (z + radius <= 0.0f || z - radius > max_depth) return false;
+  if (z <= radius) return true;  // straddles the image plane: keep it, the voxel loop decides
+  const float u = static_cast<float>(cam.fx) * center_cam.x() / z + static_cast<float>(cam.cx);
+  const float v = static_cast<float>(cam.fy) * center_cam.y() / z + static_cast<float>(cam.cy);
+  // Radius in pixels, grown for the perspective of a sphere seen off-axis.
+  const float r_px = static_cast<float>(std::max(cam.fx, cam.fy)) * radius / (z - radius) * 1.5f;
+  return u > -r_px && v > -r_px && u < cam.width + r_px && v < cam.height + r_px;
+}
+
+}  // namespace
+
+IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLayer& layer) const {
+  frame.Validate();
+  const GridGeometry& g = layer.geometry();
+  const TsdfOptions& o = options_;
+  IntegrationStats stats;
+
+  const cv::Mat normals = EstimateSurfaceNormals(frame, o);
+  std::vector<TsdfLayer::BlockType*> blocks;
+  for (const BlockIndex& index : BlocksNearSurface(frame, g, o)) {
+    const bool existed = layer.Find(index) != nullptr;
+    TsdfLayer::BlockType& block = layer.Allocate(index);
+    if (!existed) ++stats.blocks_allocated;
+    if (!o.carving) blocks.push_back(&block);
+  }
+  const Transform T_cam_world = frame.T_world_cam.inverse();
+  const Eigen::Matrix3f R = T_cam_world.rotation().cast<float>();
+  const Eigen::Vector3f t = T_cam_world.translation().cast<float>();
+  if (o.carving) {
+    const float half = 0.5f * g.block_size();
+    const float radius = half * std::sqrt(3.0f);
+    for (const BlockIndex& index : layer.SortedIndices()) {
+      const Eigen::Vector3f center = g.BlockOrigin(index) + Eigen::Vector3f::Constant(half);
+      if (BlockMayBeVisible(R * center + t, radius, frame.camera, o.max_depth + o.truncation))
+        blocks.push_back(layer.Find(index));
+    }
+  }
+
+  const PinholeCamera& cam = frame.camera;
+  const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy);
+  const float cx = static_cast<float>(cam.cx), cy = static_cast<float>(cam.cy);
+  const int n = g.voxels_per_side();
+  const float mu = g.voxel_size(), tau = o.truncation;
+  const bool has_confidence = !frame.confidence.empty(), has_intensity = !frame.intensity.empty();
+  std::atomic<std::size_t> voxels_updated{0}, blocks_updated{0};
+
+  ParallelFor(blocks.size(), o.threads, [&](std::size_t bi) {
+    TsdfLayer::BlockType& block = *blocks[bi];
+    const Eigen::Vector3f origin = g.BlockOrigin(block.index());
+    const Eigen::Vector3f dx = R.col(0) * mu;
+    std::size_t updated = 0;
+    for (int z = 0; z < n; ++z) {
+      for (int y = 0; y < n; ++y) {
+        const Eigen::Vector3f row_start = R * (origin + Eigen::Vector3f(0.5f * mu, (y + 0.5f) * mu, (z + 0.5f) * mu)) + t;
+        TsdfVoxel* voxel = &block.voxel(n * (y + n * z));
+        for (int x = 0; x < n; ++x, ++voxel) {
+          const Eigen::Vector3f p = row_start + dx * static_cast<float>(x);
+          if (p.z() <= 1e-3f) continue;
+          const float inv_z = 1.0f / p.z();
+          const float uf = fx * p.x() * inv_z + cx, vf = fy * p.y() * inv_z + cy;
+          const int u = static_cast<int>(std::floor(uf + 0.5f)), v = static_cast<int>(std::floor(vf + 0.5f));
+          if (u < 0 || v < 0 || u >= cam.width || v >= cam.height) continue;
+          const float depth = frame.depth.ptr<float>(v)[u];
+          if (!(depth >= o.min_depth && depth <= o.max_depth)) continue;
+          // ρ along the ray through the voxel: the depth difference scaled to ray length.
+          const float along = (depth - p.z()) * p.norm() * inv_z;
+          if (along <= -tau) continue;
+          float sdf = tau;
+          if (along > tau) {
+            // Free space in front of the band: only a voxel held as inside learns anything.
+            if (!o.carving || voxel->weight <= 0.0f || voxel->distance >= 0.0f) continue;
+          } else {
+            const Eigen::Vector3f q(depth * (u - cx) / fx, depth * (v - cy) / fy, depth);
+            sdf = StoredDistance(p, q, along, normals.empty() ? nullptr : normals.ptr<float>(v) + 3 * u, tau);
+          }
+          const float c = has_confidence ? frame.confidence.ptr<float>(v)[u] : 1.0f;
+          if (!(c >= 0.0f)) continue;  // NaN: the pixel has no confidence
+          const WeightInputs in{sdf, tau, mu, depth, c, c};
+          const float w = ComputeWeight(o.weighting, in);
+          if (w <= 0.0f) continue;
+          const float intensity = has_intensity ? frame.intensity.ptr<uint8_t>(v)[u] : voxel->intensity;
+          FuseVoxel(*voxel, o.weight_update, o.max_weight, sdf, w, ConfidenceWeight(in), intensity);
+          ++updated;
+        }
+      }
+    }
+    if (updated > 0) {
+      block.updated = true;
+      voxels_updated += updated;
+      ++blocks_updated;
+    }
+  });
+  stats.voxels_updated = voxels_updated;
+  stats.blocks_updated = blocks_updated;
+  return stats;
+}
+
+}  // namespace confmap

@@ -1,0 +1,16 @@
+// Projective TSDF integration (KinectFusion / nvblox style): every voxel of every block near the
+// frame's surfaces, and with carving every already-allocated block in the view frustum, is
+// projected into the depth image and updated from the pixel it lands on (nearest pixel).
+#pragma once
+
+#include "confmap/tsdf/tsdf_integrator.h"
+
+namespace confmap {
+
+class ProjectiveIntegrator : public TsdfIntegrator {
+ public:
+  using TsdfIntegrator::TsdfIntegrator;
+  IntegrationStats Integrate(const DepthFrame& frame, TsdfLayer& layer) const override;
+};
+
+}  // namespace confmap

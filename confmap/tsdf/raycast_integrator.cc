@@ -1,0 +1,185 @@
+#include "confmap/tsdf/raycast_integrator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "confmap/core/parallel.h"
+
+namespace confmap {
+namespace {
+
+struct Bundle {
+  Eigen::Vector3d point_sum = Eigen::Vector3d::Zero();
+  double depth_sum = 0, confidence_sum = 0, intensity_sum = 0;
+  Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();  // world frame
+  int count = 0;
+};
+
+struct VoxelUpdate {
+  TsdfLayer::BlockType* block;
+  int linear;
+  float sdf, weight, confidence_weight, intensity;
+};
+
+struct GlobalVoxelHash {
+  std::size_t operator()(const GlobalVoxelIndex& v) const {
+    return static_cast<std::size_t>(v.x * 73856093ll ^ v.y * 19349669ll ^ v.z * 83492791ll);
+  }
+};
+
+}  // namespace
+
+IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer& layer) const {
+  frame.Validate();
+  const GridGeometry& g = layer.geometry();
+  const TsdfOptions& o = options_;
+  const PinholeCamera& cam = frame.camera;
+  IntegrationStats stats;
+
+  // 1. Bundle points per voxel, in pixel order.
+  std::vector<Bundle> bundles;
+  std::unordered_map<GlobalVoxelIndex, std::size_t, GlobalVoxelHash> bundle_of;
+  bundle_of.reserve(static_cast<std::size_t>(cam.width) * cam.height / 8);
+  const bool has_confidence = !frame.confidence.empty(), has_intensity = !frame.intensity.empty();
+  const cv::Mat normals = EstimateSurfaceNormals(frame, o);
+  const bool has_normals = !normals.empty();
+  const Eigen::Matrix3d R_wc = frame.T_world_cam.rotation();
+  for (int v = 0; v < cam.height; ++v) {
+    const float* depth_row = frame.depth.ptr<float>(v);
+    for (int u = 0; u < cam.width; ++u) {
+      const float z = depth_row[u];
+      if (!(z >= o.min_depth && z <= o.max_depth)) continue;
+      const float c = has_confidence ? frame.confidence.ptr<float>(v)[u] : 1.0f;
+      if (!(c >= 0.0f)) continue;
+      const Eigen::Vector3d q = frame.T_world_cam * cam.Backproject(u, v, z);
+      auto [it, inserted] = bundle_of.try_emplace(g.VoxelOf(q.cast<float>()), bundles.size());
+      if (inserted) bundles.emplace_back();
+      Bundle& b = bundles[it->second];
+      b.point_sum += q;
+      b.depth_sum += z;
+      b.confidence_sum += c;
+      if (has_normals) {
+        const float* n = normals.ptr<float>(v) + 3 * u;
+        b.normal_sum += R_wc * Eigen::Vector3d(n[0], n[1], n[2]);
+      }
+      b.intensity_sum += has_intensity ? frame.intensity.ptr<uint8_t>(v)[u] : 0;
+      ++b.count;
+    }
+  }
+
+  // 2. Allocate the same near-surface blocks as the projective integrator.
+  for (const BlockIndex& index : BlocksNearSurface(frame, g, o)) {
+    if (!layer.Find(index)) ++stats.blocks_allocated;
+    layer.Allocate(index);
+  }
+
+  // 3. Cast one ray per bundle (parallel, layer read-only), gathering updates in bundle order.
+  const Eigen::Vector3f origin = frame.T_world_cam.translation().cast<float>();
+  const Transform T_cam_world = frame.T_world_cam.inverse();
+  const Eigen::Matrix3f R_cw = T_cam_world.rotation().cast<float>();
+  const Eigen::Vector3f t_cw = T_cam_world.translation().cast<float>();
+  const float mu = g.voxel_size(), tau = o.truncation;
+  const std::size_t chunk = 256;
+  const std::size_t chunks = (bundles.size() + chunk - 1) / chunk;
+  std::vector<std::vector<VoxelUpdate>> gathered(chunks);
+  ParallelFor(chunks, o.threads, [&](std::size_t ci) {
+    auto& out = gathered[ci];
+    for (std::size_t bi = ci * chunk; bi < std::min(bundles.size(), (ci + 1) * chunk); ++bi) {
+      const Bundle& b = bundles[bi];
+      const Eigen::Vector3f q = (b.point_sum / b.count).cast<float>();
+      const float depth = static_cast<float>(b.depth_sum / b.count);
+      const float c_point = static_cast<float>(b.confidence_sum / b.count);
+      const float intensity = static_cast<float>(b.intensity_sum / b.count);
+      const Eigen::Vector3f normal =
+          b.normal_sum.squaredNorm() > 0 ? Eigen::Vector3f(b.normal_sum.normalized().cast<float>()) : Eigen::Vector3f::Zero();
+      const Eigen::Vector3f to_point = q - origin;
+      const float range = to_point.norm();
+      const Eigen::Vector3f dir = to_point / range;
+      const Eigen::Vector3f start = o.carving ? origin : Eigen::Vector3f(q - tau * dir);
+      const Eigen::Vector3f end = q + tau * dir;
+      // Amanatides–Woo traversal of the voxels the segment crosses, in voxel units.
+      const Eigen::Vector3f s = start / mu, e = end / mu;
+      const Eigen::Vector3f d = e - s;
+      Eigen::Vector3i cur = s.array().floor().cast<int>();
+      const Eigen::Vector3i last = e.array().floor().cast<int>();
+      Eigen::Vector3i step;
+      Eigen::Vector3f t_max, t_delta;
+      for (int k = 0; k < 3; ++k) {
+        step[k] = d[k] > 0 ? 1 : (d[k] < 0 ? -1 : 0);
+        t_delta[k] = step[k] != 0 ? std::abs(1.0f / d[k]) : INFINITY;
+        const float boundary = step[k] > 0 ? cur[k] + 1.0f : static_cast<float>(cur[k]);
+        t_max[k] = step[k] != 0 ? (boundary - s[k]) / d[k] : INFINITY;
+      }
+      TsdfLayer::BlockType* block = nullptr;
+      BlockIndex block_index{INT32_MIN, 0, 0};
+      const int max_steps = std::abs(last.x() - cur.x()) + std::abs(last.y() - cur.y()) + std::abs(last.z() - cur.z()) + 1;
+      for (int stepped = 0; stepped < max_steps; ++stepped) {
+        const GlobalVoxelIndex gv{cur.x(), cur.y(), cur.z()};
+        const BlockIndex bidx = g.BlockOf(gv);
+        if (bidx != block_index) {
+          block_index = bidx;
+          block = const_cast<TsdfLayer&>(layer).Find(bidx);
+        }
+        if (block) {
+          const Eigen::Vector3f center = g.VoxelCenter(gv);
+          const float along = range - (center - origin).dot(dir);
+          const int linear = g.LinearIndex(g.LocalOf(gv));
+          float sdf = tau;
+          bool keep = along > -tau;
+          if (along > tau) {
+            // Free space in front of the band: only a voxel held as inside learns anything.
+            const TsdfVoxel& voxel = block->voxel(linear);
+            keep = voxel.weight > 0.0f && voxel.distance < 0.0f;
+          } else {
+            sdf = StoredDistance(center, q, along, has_normals ? normal.data() : nullptr, tau);
+          }
+          if (keep) {
+            // C₁: confidence of the pixel the voxel centre projects to (C₂ if it leaves the image).
+            float c_voxel = c_point;
+            if (has_confidence) {
+              const Eigen::Vector3f pc = R_cw * center + t_cw;
+              if (pc.z() > 1e-3f) {
+                const int u = static_cast<int>(std::floor(cam.fx * pc.x() / pc.z() + cam.cx + 0.5));
+                const int v = static_cast<int>(std::floor(cam.fy * pc.y() / pc.z() + cam.cy + 0.5));
+                if (u >= 0 && v >= 0 && u < cam.width && v < cam.height) {
+                  const float c = frame.confidence.ptr<float>(v)[u];
+                  if (c >= 0.0f) c_voxel = c;
+                }
+              }
+            }
+            const WeightInputs in{sdf, tau, mu, depth, c_voxel, c_point};
+            const float w = ComputeWeight(o.weighting, in);
+            if (w > 0.0f) out.push_back({block, linear, sdf, w, ConfidenceWeight(in), intensity});
+          }
+        }
+        const int axis = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+        if (t_max[axis] > 1.0f) break;
+        cur[axis] += step[axis];
+        t_max[axis] += t_delta[axis];
+      }
+    }
+  });
+
+  // 4. Group by block (stable: bundle order kept inside a block) and apply block by block.
+  std::unordered_map<TsdfLayer::BlockType*, std::vector<const VoxelUpdate*>> per_block;
+  for (const auto& list : gathered)
+    for (const auto& update : list) per_block[update.block].push_back(&update);
+  std::vector<decltype(per_block)::value_type*> work;
+  work.reserve(per_block.size());
+  for (auto& entry : per_block) work.push_back(&entry);
+  ParallelFor(work.size(), o.threads, [&](std::size_t wi) {
+    auto& [block, updates] = *work[wi];
+    for (const VoxelUpdate* u : updates) {
+      TsdfVoxel& voxel = block->voxel(u->linear);
+      const float intensity = has_intensity ? u->intensity : voxel.intensity;
+      FuseVoxel(voxel, o.weight_update, o.max_weight, u->sdf, u->weight, u->confidence_weight, intensity);
+    }
+    block->updated = true;
+  });
+  stats.blocks_updated = per_block.size();
+  for (const auto& list : gathered) stats.voxels_updated += list.size();
+  return stats;
+}
+
+}  // namespace confmap

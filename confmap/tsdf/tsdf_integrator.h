@@ -1,0 +1,130 @@
+// Fuses one depth frame into a TsdfLayer. Owns: which voxels a frame touches (projective or
+// ray-cast), the signed distance ρ of each, allocation of blocks near measured surfaces, carving of
+// already-allocated free space, and applying a Weighting and a WeightUpdate to every voxel.
+// Does not own: where depth or confidence come from (stereo/), block storage (map/), meshing (mesh/).
+// Results are identical for any thread count: parallel work is split by block, and each block's
+// voxels are updated in a fixed order.
+#pragma once
+
+#include <algorithm>
+#include <memory>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "confmap/core/camera.h"
+#include "confmap/map/layer.h"
+#include "confmap/map/voxels.h"
+#include "confmap/tsdf/weighting.h"
+
+namespace confmap {
+
+using TsdfLayer = Layer<TsdfVoxel>;
+
+enum class IntegratorKind {
+  kProjective,  // every voxel of the touched blocks is projected into the image (KinectFusion, nvblox)
+  kRaycast,     // Voxblox "merged": points bundled per voxel, one ray per bundle
+};
+template <>
+struct EnumNames<IntegratorKind> {
+  static const std::vector<std::pair<IntegratorKind, std::string>>& Get();
+};
+
+// What a voxel stores as its distance to the measured point q seen along the viewing ray.
+enum class DistanceModel {
+  kRay,    // ρ along the ray (Voxblox, KinectFusion): overestimates the distance on oblique surfaces
+  kPlane,  // ρ·|cos θ| to the tangent plane at q, θ from the depth image's local normal
+};
+template <>
+struct EnumNames<DistanceModel> {
+  static const std::vector<std::pair<DistanceModel, std::string>>& Get();
+};
+
+struct TsdfOptions {
+  float voxel_size = 0.05f;      // μ, metres
+  int voxels_per_side = 16;      // block edge in voxels
+  float truncation = 0.20f;      // τ, metres; 4 voxels by default, as in the method
+  float min_depth = 0.1f;        // metres; nearer measurements are ignored
+  float max_depth = 6.0f;        // metres; farther measurements are ignored
+  float max_weight = 10000.0f;   // Ω_max
+  IntegratorKind integrator = IntegratorKind::kProjective;
+  DistanceModel distance = DistanceModel::kPlane;
+  Weighting weighting = Weighting::kConfidence;
+  WeightUpdate weight_update = WeightUpdate::kDecoupled;
+  bool carving = true;           // voxels held as inside (Φ < 0) that the frame sees through become free
+  int threads = 0;               // 0 = all cores
+
+  // Throws confmap::Error naming the option (prefixed by `context`) that is out of range.
+  void Validate(const std::string& context = "tsdf") const;
+};
+
+template <class V>
+void VisitFields(V& v, TsdfOptions& o) {
+  v("voxel_size", o.voxel_size);
+  v("voxels_per_side", o.voxels_per_side);
+  v("truncation", o.truncation);
+  v("min_depth", o.min_depth);
+  v("max_depth", o.max_depth);
+  v("max_weight", o.max_weight);
+  v("integrator", o.integrator);
+  v("distance", o.distance);
+  v("weighting", o.weighting);
+  v("weight_update", o.weight_update);
+  v("carving", o.carving);
+  v("threads", o.threads);
+}
+
+// One frame of input. Images are views: the caller keeps them alive for the call.
+struct DepthFrame {
+  cv::Mat depth;       // CV_32F metres along the optical axis; 0 or NaN = invalid
+  cv::Mat confidence;  // CV_32F in [0,1] (NaN = none), same size; empty = all 1
+  cv::Mat intensity;   // CV_8U, same size; empty = none
+  PinholeCamera camera;
+  Transform T_world_cam;
+
+  // Throws if sizes or types disagree with the camera.
+  void Validate() const;
+};
+
+struct IntegrationStats {
+  std::size_t blocks_allocated = 0;  // new this frame
+  std::size_t blocks_updated = 0;    // visited this frame
+  std::size_t voxels_updated = 0;
+};
+
+class TsdfIntegrator {
+ public:
+  explicit TsdfIntegrator(const TsdfOptions& options) : options_(options) {}
+  virtual ~TsdfIntegrator() = default;
+  const TsdfOptions& options() const { return options_; }
+
+  virtual IntegrationStats Integrate(const DepthFrame& frame, TsdfLayer& layer) const = 0;
+
+ protected:
+  TsdfOptions options_;
+};
+
+std::unique_ptr<TsdfIntegrator> MakeTsdfIntegrator(const TsdfOptions& options);
+
+// Per-pixel unit surface normals (camera frame, facing the camera, CV_32FC3) estimated from
+// neighbouring depths, for the kPlane distance model; zero where a pixel has no usable neighbours
+// (holes, occlusion edges). Empty under kRay.
+cv::Mat EstimateSurfaceNormals(const DepthFrame& frame, const TsdfOptions& options);
+
+// The stored signed distance of a voxel at p (camera or world frame, like q and normal) for the
+// measured point q that lies `along_ray` metres beyond it on the viewing ray: that ray distance
+// under kRay or where the normal is missing, the distance to the tangent plane at q under kPlane.
+// Either way the band is |along_ray| ≤ τ, so the plane is only trusted within τ of q, where a
+// curved surface's tangent plane still fits it.
+inline float StoredDistance(const Eigen::Vector3f& p, const Eigen::Vector3f& q, float along_ray, const float* normal,
+                            float truncation) {
+  if (!normal || (normal[0] == 0.0f && normal[1] == 0.0f && normal[2] == 0.0f)) return along_ray;
+  const float d = normal[0] * (p.x() - q.x()) + normal[1] * (p.y() - q.y()) + normal[2] * (p.z() - q.z());
+  return std::clamp(d, -truncation, truncation);
+}
+
+// Blocks within τ along the viewing ray of the frame's measured surface points (the set both
+// integrators allocate).
+std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options);
+
+}  // namespace confmap

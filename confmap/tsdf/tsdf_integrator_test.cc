@@ -1,0 +1,225 @@
+#include "confmap/tsdf/tsdf_integrator.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "confmap/core/error.h"
+#include "tests/support/scenes.h"
+
+namespace confmap {
+namespace {
+
+using testing::OrbitPoses;
+using testing::RenderFrame;
+using testing::SmallCamera;
+
+constexpr float kVoxel = 0.05f;
+
+TsdfOptions Options(IntegratorKind kind, DistanceModel distance = DistanceModel::kPlane) {
+  TsdfOptions o;
+  o.voxel_size = kVoxel;
+  o.voxels_per_side = 8;
+  o.truncation = 4 * kVoxel;
+  o.integrator = kind;
+  o.distance = distance;
+  o.weighting = Weighting::kConstant;
+  o.weight_update = WeightUpdate::kAccumulate;
+  return o;
+}
+
+TsdfLayer Fuse(const sim::Scene& scene, const std::vector<Transform>& poses, const TsdfOptions& o,
+               const PinholeCamera& cam = SmallCamera()) {
+  TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+  auto integrator = MakeTsdfIntegrator(o);
+  for (const auto& pose : poses) integrator->Integrate(RenderFrame(scene, cam, pose), layer);
+  return layer;
+}
+
+template <typename Fn>
+void ForEachObservedVoxel(const TsdfLayer& layer, Fn fn) {
+  const GridGeometry& g = layer.geometry();
+  for (const BlockIndex& b : layer.SortedIndices()) {
+    const auto& block = *layer.Find(b);
+    for (int i = 0; i < g.voxels_per_block(); ++i) {
+      if (block.voxel(i).weight <= 0) continue;
+      fn(g.GlobalOf(b, g.FromLinear(i)), g.VoxelCenter(g.GlobalOf(b, g.FromLinear(i))).cast<double>(), block.voxel(i));
+    }
+  }
+}
+
+std::vector<Transform> PlanePoses() {
+  std::vector<Transform> poses = OrbitPoses(Eigen::Vector3d(0.3, -0.2, 0), 1.2, 1.6, 5);
+  poses.push_back(testing::LookAt(Eigen::Vector3d(0.1, 0.1, 2.0), Eigen::Vector3d(0, 0, 0)));
+  return poses;
+}
+
+TEST(TsdfIntegrator, PlaneDistanceWithinTenthOfVoxelInsideTheBand) {
+  for (IntegratorKind kind : {IntegratorKind::kProjective, IntegratorKind::kRaycast}) {
+    const TsdfOptions o = Options(kind);
+    const TsdfLayer layer = Fuse(testing::GroundPlaneScene(), PlanePoses(), o);
+    int checked = 0;
+    double worst = 0;
+    ForEachObservedVoxel(layer, [&](const GlobalVoxelIndex&, const Eigen::Vector3d& c, const TsdfVoxel& v) {
+      const double truth = c.z();
+      if (std::abs(truth) >= o.truncation - kVoxel) return;  // the band's last voxel mixes truncated values
+      worst = std::max(worst, std::abs(v.distance - truth));
+      ++checked;
+    });
+    EXPECT_GT(checked, 5000) << EnumToString(kind);
+    EXPECT_LT(worst, 0.1 * kVoxel) << EnumToString(kind);
+  }
+}
+
+std::vector<Transform> SpherePoses() {
+  std::vector<Transform> poses = OrbitPoses(Eigen::Vector3d::Zero(), 2.6, 0.8, 8);
+  for (const auto& p : OrbitPoses(Eigen::Vector3d::Zero(), 2.0, -1.6, 4)) poses.push_back(p);
+  poses.push_back(testing::LookAt(Eigen::Vector3d(0.05, 0.02, 2.8), Eigen::Vector3d::Zero()));
+  poses.push_back(testing::LookAt(Eigen::Vector3d(-0.04, 0.03, -2.8), Eigen::Vector3d::Zero()));
+  return poses;
+}
+
+double Percentile(std::vector<double> values, double p) {
+  std::sort(values.begin(), values.end());
+  return values.empty() ? INFINITY : values[std::min(values.size() - 1, static_cast<std::size_t>(p * values.size()))];
+}
+
+TEST(TsdfIntegrator, SphereDistanceMatchesAnalyticNearTheSurface) {
+  const double radius = 0.8;
+  const sim::Scene scene = testing::SphereScene(Eigen::Vector3d::Zero(), radius);
+  for (IntegratorKind kind : {IntegratorKind::kProjective, IntegratorKind::kRaycast}) {
+    const TsdfOptions o = Options(kind);
+    const TsdfLayer layer = Fuse(scene, SpherePoses(), o);
+    std::vector<double> near, band;
+    ForEachObservedVoxel(layer, [&](const GlobalVoxelIndex&, const Eigen::Vector3d& c, const TsdfVoxel& v) {
+      const double truth = c.norm() - radius;
+      const double error = std::abs(v.distance - truth) / kVoxel;
+      if (std::abs(truth) < kVoxel) near.push_back(error);
+      if (std::abs(truth) < o.truncation - kVoxel) band.push_back(error);
+    });
+    EXPECT_GT(near.size(), 2000u);
+    // A tangent plane fitted within τ of the measured point errs on a sphere by up to
+    // s²·sin²θ / 2R (s ≤ τ the distance along the ray, θ the viewing angle): 0.5 voxel here at
+    // grazing views. Near the surface most voxels are far better than that.
+    EXPECT_LT(Percentile(near, 0.5), 0.1) << EnumToString(kind);
+    EXPECT_LT(Percentile(near, 0.9), 0.25) << EnumToString(kind);
+    EXPECT_LT(Percentile(band, 0.99), 0.5) << EnumToString(kind);
+  }
+}
+
+TEST(TsdfIntegrator, RayDistanceOverestimatesObliqueSurfaces) {
+  // The Voxblox distance model measures along the ray: on a plane seen at θ it stores d / cos θ.
+  const TsdfOptions o = Options(IntegratorKind::kProjective, DistanceModel::kRay);
+  const TsdfLayer layer = Fuse(testing::GroundPlaneScene(), {testing::LookAt({2.0, 0, 1.0}, {0, 0, 0})}, o);
+  int over = 0, total = 0;
+  ForEachObservedVoxel(layer, [&](const GlobalVoxelIndex&, const Eigen::Vector3d& c, const TsdfVoxel& v) {
+    if (c.z() < 2 * kVoxel || c.z() > 3 * kVoxel) return;
+    ++total;
+    if (v.distance > c.z() * 1.3) ++over;
+  });
+  EXPECT_GT(total, 100);
+  EXPECT_GT(over, total / 2);
+}
+
+TEST(TsdfIntegrator, ProjectiveAndRaycastAgree) {
+  const sim::Scene scene = testing::SphereScene(Eigen::Vector3d(0.1, -0.05, 0.02), 0.7);
+  const TsdfLayer a = Fuse(scene, SpherePoses(), Options(IntegratorKind::kProjective));
+  const TsdfLayer b = Fuse(scene, SpherePoses(), Options(IntegratorKind::kRaycast));
+  double sum = 0;
+  int n = 0;
+  ForEachObservedVoxel(a, [&](const GlobalVoxelIndex& gv, const Eigen::Vector3d&, const TsdfVoxel& va) {
+    const TsdfVoxel* vb = b.FindVoxel(gv);
+    if (!vb || vb->weight <= 0 || std::abs(va.distance) > 2 * kVoxel) return;
+    sum += std::abs(va.distance - vb->distance);
+    ++n;
+  });
+  EXPECT_GT(n, 3000);
+  EXPECT_LT(sum / n, 0.1 * kVoxel);
+}
+
+TEST(TsdfIntegrator, ResultsDoNotDependOnThreadCount) {
+  const sim::Scene scene = testing::SphereScene(Eigen::Vector3d::Zero(), 0.6);
+  for (IntegratorKind kind : {IntegratorKind::kProjective, IntegratorKind::kRaycast}) {
+    TsdfOptions o = Options(kind);
+    o.weighting = Weighting::kInverseSquare;
+    o.weight_update = WeightUpdate::kDecoupled;
+    o.threads = 1;
+    const TsdfLayer one = Fuse(scene, SpherePoses(), o);
+    o.threads = 3;
+    const TsdfLayer many = Fuse(scene, SpherePoses(), o);
+    ASSERT_EQ(one.size(), many.size());
+    for (const BlockIndex& b : one.SortedIndices()) {
+      const auto* other = many.Find(b);
+      ASSERT_NE(other, nullptr);
+      for (int i = 0; i < one.geometry().voxels_per_block(); ++i) {
+        const TsdfVoxel& x = one.Find(b)->voxel(i);
+        const TsdfVoxel& y = other->voxel(i);
+        ASSERT_TRUE(x.distance == y.distance && x.weight == y.weight && x.confidence == y.confidence &&
+                    x.intensity == y.intensity)
+            << EnumToString(kind);
+      }
+    }
+  }
+}
+
+TEST(TsdfIntegrator, CarvingRemovesAnObjectThatLeft) {
+  sim::Scene with_ball = testing::GroundPlaneScene();
+  with_ball.Add(std::make_shared<sim::Sphere>(Eigen::Vector3d(0, 0, 0.5), 0.3));
+  const sim::Scene without_ball = testing::GroundPlaneScene();
+  const auto poses = PlanePoses();
+  for (IntegratorKind kind : {IntegratorKind::kProjective, IntegratorKind::kRaycast}) {
+    for (bool carving : {true, false}) {
+      TsdfOptions o = Options(kind);
+      o.carving = carving;
+      TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+      auto integrator = MakeTsdfIntegrator(o);
+      for (const auto& p : poses) integrator->Integrate(RenderFrame(with_ball, SmallCamera(), p), layer);
+      for (int repeat = 0; repeat < 3; ++repeat)
+        for (const auto& p : poses) integrator->Integrate(RenderFrame(without_ball, SmallCamera(), p), layer);
+      // The top of the ball, 0.8 m above the floor: inside the old surface, far in front of the floor.
+      const TsdfVoxel* top = layer.FindVoxel(layer.geometry().VoxelOf(Eigen::Vector3f(0.01f, 0.01f, 0.78f)));
+      ASSERT_NE(top, nullptr);
+      if (carving) {
+        EXPECT_GT(top->distance, 0.0f) << EnumToString(kind);
+      } else {
+        EXPECT_LT(top->distance, 0.0f) << EnumToString(kind);
+      }
+    }
+  }
+}
+
+TEST(TsdfIntegrator, ConfidenceImageSetsTheWeight) {
+  TsdfOptions o = Options(IntegratorKind::kProjective);
+  o.weighting = Weighting::kConfidence;
+  o.weight_update = WeightUpdate::kAverage;
+  const PinholeCamera cam = SmallCamera();
+  DepthFrame frame = RenderFrame(testing::GroundPlaneScene(), cam, testing::LookAt({0, 0, 1.5}, {0.01, 0, 0}));
+  frame.confidence = cv::Mat(cam.height, cam.width, CV_32F, cv::Scalar(0.6f));
+  TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+  auto integrator = MakeTsdfIntegrator(o);
+  integrator->Integrate(frame, layer);
+  const TsdfVoxel* v = layer.FindVoxel(layer.geometry().VoxelOf(Eigen::Vector3f(0.02f, 0.02f, 0.02f)));
+  ASSERT_NE(v, nullptr);
+  EXPECT_FLOAT_EQ(v->weight, 0.3f);  // (0 + 0.6) / 2
+  EXPECT_FLOAT_EQ(v->confidence, 0.3f);
+}
+
+TEST(TsdfIntegrator, RejectsFramesThatDoNotMatchTheCamera) {
+  const PinholeCamera cam = SmallCamera();
+  DepthFrame frame = RenderFrame(testing::GroundPlaneScene(), cam, testing::LookAt({0, 0, 1.5}, {0.01, 0, 0}));
+  frame.confidence = cv::Mat(10, 10, CV_32F, cv::Scalar(1.0f));
+  TsdfLayer layer(GridGeometry(kVoxel, 8));
+  EXPECT_THROW(MakeTsdfIntegrator(Options(IntegratorKind::kProjective))->Integrate(frame, layer), Error);
+  TsdfOptions bad = Options(IntegratorKind::kProjective);
+  bad.truncation = 0.01f;
+  try {
+    MakeTsdfIntegrator(bad);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("tsdf.truncation"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace confmap

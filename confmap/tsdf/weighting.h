@@ -1,0 +1,78 @@
+// The two policies of TSDF fusion from DESIGN.md §4–5: how much one measurement counts (Weighting)
+// and how a voxel's weight and confidence change when it is fused (WeightUpdate). Both integrators
+// call these; adding a variant means one enum value, one case here and a test of its formula.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "confmap/core/options.h"
+#include "confmap/map/voxels.h"
+
+namespace confmap {
+
+enum class Weighting {
+  kConstant,                 // ω = 1
+  kInverseSquare,            // Voxblox: 1/z², linear drop-off behind the surface
+  kConfidence,               // the paper: C₁ in front, C₂ behind
+  kConfidenceInverseSquare,  // the product of the two
+};
+
+enum class WeightUpdate {
+  kAccumulate,  // Voxblox: Ω ← min(Ω + ω, Ω_max); confidence reported = Ω
+  kAverage,     // the paper: Ω ← min((Ω + ω)/2, Ω_max); confidence reported = Ω
+  kDecoupled,   // Ω accumulates for the distance; confidence ← (confidence + ω_C)/2 on its own
+};
+
+template <>
+struct EnumNames<Weighting> {
+  static const std::vector<std::pair<Weighting, std::string>>& Get();
+};
+template <>
+struct EnumNames<WeightUpdate> {
+  static const std::vector<std::pair<WeightUpdate, std::string>>& Get();
+};
+
+// What a weighting may look at for one voxel and one measurement.
+struct WeightInputs {
+  float sdf;               // ρ, untruncated projective signed distance (metres)
+  float truncation;        // τ
+  float drop_off;          // η, where the behind-surface drop-off starts (= voxel size)
+  float depth;             // z of the measured point in the camera frame
+  float confidence_voxel;  // C₁: confidence of the pixel the voxel projects to
+  float confidence_point;  // C₂: confidence of the pixel of the measured point q
+};
+
+// ω for one voxel; 0 behind the truncation band (ρ ≤ −τ).
+float ComputeWeight(Weighting weighting, const WeightInputs& in);
+
+// The paper's confidence weight alone (C₁ in front of −η, C₂ behind, 0 past −τ): what the
+// `decoupled` update averages into the voxel's confidence.
+float ConfidenceWeight(const WeightInputs& in);
+
+// Fuses one measurement: truncated distance `sdf` with weight ω, confidence weight ω_C, intensity.
+inline void FuseVoxel(TsdfVoxel& voxel, WeightUpdate update, float max_weight, float sdf, float weight,
+                      float confidence_weight, float intensity) {
+  const float total = voxel.weight + weight;
+  if (total <= 0.0f) return;
+  voxel.distance = (voxel.weight * voxel.distance + weight * sdf) / total;
+  const float fused_intensity = (voxel.weight * voxel.intensity + weight * intensity) / total;
+  voxel.intensity = static_cast<uint8_t>(fused_intensity + 0.5f);
+  switch (update) {
+    case WeightUpdate::kAccumulate:
+      voxel.weight = std::min(total, max_weight);
+      voxel.confidence = voxel.weight;
+      break;
+    case WeightUpdate::kAverage:
+      voxel.weight = std::min(0.5f * total, max_weight);
+      voxel.confidence = voxel.weight;
+      break;
+    case WeightUpdate::kDecoupled:
+      voxel.weight = std::min(total, max_weight);
+      voxel.confidence = 0.5f * (voxel.confidence + confidence_weight);
+      break;
+  }
+}
+
+}  // namespace confmap

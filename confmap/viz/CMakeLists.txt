@@ -1,0 +1,1 @@
+confmap_add_test(viz_test colormap_test.cc)

@@ -1,0 +1,140 @@
+// End-to-end: `confmap fuse-depth` on a TUM RGB-D sequence rendered from an analytic room.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "confmap/io/ply.h"
+#include "confmap/io/tum.h"
+#include "tests/support/cli.h"
+#include "tests/support/scenes.h"
+
+namespace confmap {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::RunCommand;
+
+const sim::Scene& Room() {
+  static const sim::Scene scene = [] {
+    sim::Scene s;
+    s.Add(std::make_shared<sim::Box>(Eigen::Vector3d(-2, -2, 0), Eigen::Vector3d(2, 2, 2), true));
+    s.Add(std::make_shared<sim::Sphere>(Eigen::Vector3d(0.5, 0.3, 0.6), 0.4));
+    return s;
+  }();
+  return scene;
+}
+
+// Writes a TUM RGB-D folder: 16-bit depth ×5000, grey images, ground truth.
+std::string WriteSequence(const std::string& name) {
+  const std::string dir = testing::FreshTempDir(name);
+  fs::create_directories(dir + "/depth");
+  fs::create_directories(dir + "/rgb");
+  const PinholeCamera cam = testing::SmallCamera(128, 96);
+  std::ofstream depth_txt(dir + "/depth.txt"), rgb_txt(dir + "/rgb.txt");
+  depth_txt << "# depth maps\n";
+  std::vector<StampedPose> poses;
+  const auto orbit = testing::OrbitPoses(Eigen::Vector3d(0, 0, 0.6), 1.3, 0.6, 12);
+  for (std::size_t i = 0; i < orbit.size(); ++i) {
+    const double t = 100.0 + 0.1 * i;
+    const cv::Mat depth = sim::RenderDepth(Room(), cam, orbit[i]);
+    cv::Mat raw;
+    depth.convertTo(raw, CV_16U, 5000.0);
+    char stamp[32];
+    std::snprintf(stamp, sizeof stamp, "%.6f", t);
+    cv::imwrite(dir + "/depth/" + stamp + ".png", raw);
+    cv::imwrite(dir + "/rgb/" + stamp + ".png", cv::Mat(cam.height, cam.width, CV_8U, cv::Scalar(90 + 10 * (i % 5))));
+    depth_txt << stamp << " depth/" << stamp << ".png\n";
+    rgb_txt << stamp << " rgb/" << stamp << ".png\n";
+    poses.push_back({t + 0.005, orbit[i]});
+  }
+  WriteTumTrajectory(dir + "/groundtruth.txt", poses);
+  return dir;
+}
+
+std::string Intrinsics() {
+  const PinholeCamera cam = testing::SmallCamera(128, 96);
+  std::ostringstream s;
+  s << std::setprecision(10) << "--fx " << cam.fx << " --fy " << cam.fy << " --cx " << cam.cx << " --cy " << cam.cy;
+  return s.str();
+}
+
+TEST(FuseDepthCli, WritesAccurateMeshVoxelsConfigAndTiming) {
+  const std::string seq = WriteSequence("cli_seq");
+  const std::string out = testing::FreshTempDir("cli_out") + "/result";
+  const auto r = RunCommand(CONFMAP_CLI_PATH, "fuse-depth --tum " + seq + " " + Intrinsics() +
+                                                  " --voxel-size 0.04 --truncation 0.16 --threads 2 --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("12/12 frames"), std::string::npos) << r.output;
+
+  const Mesh mesh = ReadPlyMesh(out + "/mesh.ply");
+  ASSERT_GT(mesh.triangles.size(), 1000u);
+  double sum = 0;
+  for (const auto& v : mesh.vertices) sum += std::abs(Room().SignedDistance(v.cast<double>()));
+  EXPECT_LT(sum / mesh.vertices.size(), 0.1 * 0.04);
+  EXPECT_GT(ReadPlyMesh(out + "/surface_voxels.ply").vertices.size(), 500u);
+
+  const auto timing = nlohmann::json::parse(testing::ReadFile(out + "/timing.json"));
+  EXPECT_EQ(timing.at("frames").get<int>(), 12);
+  for (const char* key : {"integration_s", "mesh_s", "blocks", "peak_rss_mb"}) EXPECT_TRUE(timing.contains(key)) << key;
+  EXPECT_GT(timing.at("blocks").get<int>(), 0);
+
+  // The echoed config reproduces the run.
+  const std::string config = testing::ReadFile(out + "/config.yaml");
+  EXPECT_NE(config.find("voxel_size: 0.04"), std::string::npos) << config;
+  const std::string out2 = testing::FreshTempDir("cli_out2");
+  const auto again = RunCommand(CONFMAP_CLI_PATH, "fuse-depth --config " + out + "/config.yaml --out " + out2);
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_EQ(testing::ReadFile(out2 + "/mesh.ply"), testing::ReadFile(out + "/mesh.ply"));
+}
+
+void ExpectOneLineError(const std::string& args, const std::string& expected_part, const std::string& out) {
+  const auto r = RunCommand(CONFMAP_CLI_PATH, args + " --out " + out);
+  EXPECT_NE(r.exit_code, 0);
+  // Progress lines may precede it; the error is the last line, and the only one.
+  const std::size_t at = r.output.find("confmap: error: ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find('\n', at), r.output.size() - 1) << r.output;
+  EXPECT_NE(r.output.find(expected_part, at), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out + "/mesh.ply"));
+  EXPECT_FALSE(fs::exists(out + "/timing.json"));
+}
+
+TEST(FuseDepthCli, BadInputStopsWithOneLineErrorAndNoOutputs) {
+  const std::string seq = WriteSequence("cli_bad");
+  const std::string out = testing::FreshTempDir("cli_bad_out") + "/r";
+  ExpectOneLineError("fuse-depth --tum /nonexistent " + Intrinsics(), "/nonexistent: not a folder", out);
+  ExpectOneLineError("fuse-depth --tum " + seq + " --fx 100 --fy 100 --cx 64", "--cy", out);
+  ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics() + " --voxel-size -1", "tsdf.voxel_size", out);
+  ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics() + " --weighting best", "--weighting", out);
+
+  // A pose line that does not parse names file and line.
+  std::ofstream(seq + "/groundtruth.txt", std::ios::app) << "101.5 1 2 3 0 0 0\n";
+  ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics(), "groundtruth.txt:14:", out);
+
+  // A depth image of the wrong size, half way through the sequence.
+  const std::string seq2 = WriteSequence("cli_bad2");
+  std::string line, sixth;
+  std::ifstream list(seq2 + "/depth.txt");
+  for (int i = 0; i < 7 && std::getline(list, line); ++i) sixth = line;
+  const std::string image = seq2 + "/" + sixth.substr(sixth.find(' ') + 1);
+  cv::imwrite(image, cv::Mat(10, 10, CV_16U, cv::Scalar(1000)));
+  ExpectOneLineError("fuse-depth --tum " + seq2 + " " + Intrinsics(), image + ": image is 10x10, expected 128x96", out);
+}
+
+TEST(FuseDepthCli, HelpDocumentsEveryOption) {
+  const auto r = RunCommand(CONFMAP_CLI_PATH, "fuse-depth --help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* flag : {"--tum", "--fx", "--fy", "--cx", "--cy", "--depth-scale", "--voxel-size", "--truncation",
+                           "--max-depth", "--integrator", "--weighting", "--weight-update", "--threads", "--out", "--config"})
+    EXPECT_NE(r.output.find(flag), std::string::npos) << flag;
+  EXPECT_NE(r.output.find("confidence_inverse_square"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace confmap

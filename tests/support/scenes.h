@@ -1,0 +1,29 @@
+// Shared fixtures for tests: cameras, look-at poses and depth frames rendered from the analytic
+// scenes of confmap/sim, so every test compares against exact geometry.
+#pragma once
+
+#include <vector>
+
+#include "confmap/sim/scene.h"
+#include "confmap/tsdf/tsdf_integrator.h"
+
+namespace confmap::testing {
+
+// A small pinhole camera (default 160×120, ~67° horizontal field of view).
+PinholeCamera SmallCamera(int width = 160, int height = 120);
+
+// T_world_cam of a camera at `eye` looking at `target`, image "up" along world +z.
+Transform LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target);
+
+// `count` poses on a circle of `radius` around `center`, at `height` above it, looking at it.
+std::vector<Transform> OrbitPoses(const Eigen::Vector3d& center, double radius, double height, int count);
+
+// Noise-free depth frame of the scene; confidence/intensity left empty.
+DepthFrame RenderFrame(const sim::Scene& scene, const PinholeCamera& camera, const Transform& T_world_cam,
+                       double max_depth = 1e9);
+
+sim::Scene SphereScene(const Eigen::Vector3d& center, double radius);
+// The plane z = 0 (free space above it).
+sim::Scene GroundPlaneScene();
+
+}  // namespace confmap::testing
