@@ -23,15 +23,16 @@ StereoRectifier::StereoRectifier(const StereoCalibration& calibration, cv::Size 
          c.T[2]);
   if (c.T[0] > 0)
     Fail("{}: T_x = {} > 0 puts cam1 left of cam0; cam0 must be the left camera (swap the cameras)", c.source, c.T[0]);
-  if (!(options.alpha >= 0 && options.alpha <= 1) && options.alpha != -1)
+  if (!(options.alpha >= 0 && options.alpha <= 1))
     Fail("rectify.alpha: expected a number in [0, 1], got {}", options.alpha);
 
   const cv::Mat K0(c.cam0.K), K1(c.cam1.K), R(c.R), T(c.T);
   const cv::Mat D0(c.cam0.distortion, true), D1(c.cam1.distortion, true);
   cv::Mat Q;
   if (c.cam0.model == DistortionModel::kEquidistant) {
+    // fisheye's `balance` plays alpha's part: 0 picks the longest focal length (crop), 1 the shortest.
     cv::fisheye::stereoRectify(K0, D0, K1, D1, size_, R, T, R1_, R2_, P1_, P2_, Q, cv::CALIB_ZERO_DISPARITY, size_,
-                               0.0, 1.0 - options.alpha);
+                               options.alpha, 1.0);
     cv::fisheye::initUndistortRectifyMap(K0, D0, R1_, P1_, size_, CV_32FC1, map0x_, map0y_);
     cv::fisheye::initUndistortRectifyMap(K1, D1, R2_, P2_, size_, CV_32FC1, map1x_, map1y_);
   } else {

@@ -138,6 +138,46 @@ TEST(StereoRectifier, EquidistantRigRectifies) {
   EXPECT_EQ(l.size(), cv::Size(640, 480));
 }
 
+// Points of one scene projected through each distorted camera must land on equal rows once
+// rectified, for both lens models and both alpha settings.
+TEST(StereoRectifier, ProjectedScenePointsShareRowsForBothLensModels) {
+  for (DistortionModel model : {DistortionModel::kRadtan, DistortionModel::kEquidistant}) {
+    StereoCalibration c = SyntheticRig();
+    c.cam0.model = c.cam1.model = model;
+    c.cam0.distortion = {-0.05, 0.01, 0, 0};
+    c.cam1.distortion = {-0.04, 0.008, 0, 0};
+    c.cam1.K = cv::Matx33d(505, 0, 325, 0, 505, 236, 0, 0, 1);
+    cv::Rodrigues(cv::Vec3d(0.01, -0.02, 0.005), c.R);
+    c.T = cv::Vec3d(-0.12, 0.003, 0.002);
+    std::vector<cv::Point3d> scene;
+    for (double x = -0.6; x <= 0.6; x += 0.1)
+      for (double y = -0.4; y <= 0.4; y += 0.1) scene.emplace_back(x, y, 1.5 + 0.3 * x);
+    std::vector<cv::Point2d> raw0, raw1;
+    const cv::Mat K0(c.cam0.K), K1(c.cam1.K), D0(c.cam0.distortion), D1(c.cam1.distortion);
+    cv::Vec3d rvec;
+    cv::Rodrigues(c.R, rvec);
+    if (model == DistortionModel::kRadtan) {
+      cv::projectPoints(scene, cv::Vec3d(), cv::Vec3d(), K0, D0, raw0);
+      cv::projectPoints(scene, rvec, c.T, K1, D1, raw1);
+    } else {
+      cv::fisheye::projectPoints(scene, raw0, cv::Vec3d(), cv::Vec3d(), K0, D0);
+      cv::fisheye::projectPoints(scene, raw1, rvec, c.T, K1, D1);
+    }
+    std::vector<cv::Point2f> p0(raw0.begin(), raw0.end()), p1(raw1.begin(), raw1.end());
+    for (double alpha : {0.0, 1.0}) {
+      const StereoRectifier rectifier(c, cv::Size(), RectifyOptions{alpha});
+      const auto r0 = rectifier.RectifyPoints(p0, 0), r1 = rectifier.RectifyPoints(p1, 1);
+      double worst = 0;
+      for (std::size_t i = 0; i < r0.size(); ++i) {
+        worst = std::max(worst, static_cast<double>(std::abs(r0[i].y - r1[i].y)));
+        EXPECT_GT(r0[i].x - r1[i].x, 0.0f);  // positive disparity
+      }
+      EXPECT_LT(worst, 0.01) << EnumToString(model) << " alpha " << alpha;
+      EXPECT_NEAR(rectifier.baseline(), cv::norm(c.T), 1e-6);
+    }
+  }
+}
+
 TEST(StereoRectifier, RejectsWrongSizesAndLayouts) {
   const StereoRectifier rectifier(SyntheticRig());
   EXPECT_THROW(rectifier.Rectify(cv::Mat(480, 640, CV_8U), cv::Mat(479, 640, CV_8U)), Error);
