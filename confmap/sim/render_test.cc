@@ -67,6 +67,10 @@ TEST(Render, SameSeedSameImagesAndTheNoiseSeedOnlyChangesTheNoise) {
   cv::absdiff(a.left, c.left, diff);
   EXPECT_LT(cv::mean(diff)[0], 4.0);  // a noise's worth, not a different picture
   EXPECT_EQ(cv::norm(a.depth, c.depth, cv::NORM_INF), 0);
+  // Nor does the thread count matter.
+  ImageOptions one_thread;
+  one_thread.threads = 1;
+  EXPECT_EQ(cv::norm(RenderStereo(tank.scene, rig, pose, one_thread, 11).right, a.right, cv::NORM_INF), 0);
   // A different world seed gives a different texture.
   const World other = MakeTank(TankOptions{}, 5);
   const StereoFrame d = RenderStereo(other.scene, rig, pose, ImageOptions{}, 11);
