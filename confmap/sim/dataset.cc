@@ -37,12 +37,21 @@ Eigen::Quaterniond Rotation(const Transform& T) {
   return q;
 }
 
+// Shortest round-trip text of a double, always with a decimal point (YAML and OpenCV then read a
+// float, not an integer).
+std::string Real(double x) {
+  std::string text = fmt::format("{}", x);
+  if (text.find_first_of(".eEn") == std::string::npos) text += ".0";
+  return text;
+}
+
 std::string EurocSensorYaml(const StereoRig& rig, double rate_hz, const Transform& T_BS, const std::string& comment,
                             const std::string& extra = "") {
   const Eigen::Matrix4d M = T_BS.matrix();
   std::string rows;
   for (int r = 0; r < 4; ++r)
-    rows += fmt::format("{}{}, {}, {}, {}{}", r == 0 ? "" : "         ", M(r, 0), M(r, 1), M(r, 2), M(r, 3), r == 3 ? "" : ",\n");
+    rows += fmt::format("{}{}, {}, {}, {}{}", r == 0 ? "" : "         ", Real(M(r, 0)), Real(M(r, 1)), Real(M(r, 2)),
+                        Real(M(r, 3)), r == 3 ? "" : ",\n");
   const PinholeCamera& c = rig.camera;
   return fmt::format(
       "%YAML:1.0\n---\n# General sensor definitions.\nsensor_type: camera\ncomment: {}\n\n"
@@ -50,7 +59,7 @@ std::string EurocSensorYaml(const StereoRig& rig, double rate_hz, const Transfor
       "# Camera specific definitions.\nrate_hz: {}\nresolution: [{}, {}]\ncamera_model: pinhole\n"
       "intrinsics: [{}, {}, {}, {}] #fu, fv, cu, cv\ndistortion_model: radial-tangential\n"
       "distortion_coefficients: [0.0, 0.0, 0.0, 0.0]\n{}",
-      comment, rows, rate_hz, c.width, c.height, c.fx, c.fy, c.cx, c.cy, extra);
+      comment, rows, Real(rate_hz), c.width, c.height, Real(c.fx), Real(c.fy), Real(c.cx), Real(c.cy), extra);
 }
 
 std::string Join(const std::string& a, const std::string& b) { return a + "/" + b; }
