@@ -69,7 +69,8 @@ std::function<void()> SetupSimulate(CLI::App& app) {
         last = now;
       }
     });
-    spdlog::info("simulate: wrote {} frames and {} in {:.1f} s", paths.frames, paths.mesh, timer.Seconds());
+    spdlog::info("simulate: wrote {} frames, {} and {} in {:.1f} s", paths.frames, paths.mesh, paths.visible_mesh,
+                 timer.Seconds());
   };
 }
 

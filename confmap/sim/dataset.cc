@@ -9,6 +9,7 @@
 #include "confmap/core/error.h"
 #include "confmap/io/atomic_file.h"
 #include "confmap/io/ply.h"
+#include "confmap/sim/visibility.h"
 
 namespace confmap::sim {
 namespace {
@@ -69,10 +70,33 @@ double RateHz(const Simulation& sim) {
   return 1e9 * (sim.poses.size() - 1) / static_cast<double>(sim.poses.back().stamp_ns - sim.poses.front().stamp_ns);
 }
 
-void WriteCommon(const Simulation& sim, const std::string& out_dir, double mesh_resolution) {
-  EnsureDirectory(out_dir);
-  WritePly(Join(out_dir, "ground_truth_mesh.ply"), WorldMesh(sim.world, mesh_resolution));
-}
+// The ground-truth mesh goes first (a bad scene fails before any frame is rendered); the part of
+// it that the frames see is collected while they are written.
+class GroundTruthWriter {
+ public:
+  GroundTruthWriter(const Simulation& sim, const SimulatorOptions& options, const std::string& out_dir)
+      : sim_(sim), range_(options.visible_range), out_dir_(out_dir), mesh_(WorldMesh(sim.world, options.mesh_resolution)),
+        seen_(mesh_) {
+    EnsureDirectory(out_dir);
+    WritePly(Join(out_dir, "ground_truth_mesh.ply"), mesh_);
+  }
+  void Add(std::size_t k, const cv::Mat& depth) { seen_.Add(depth, sim_.rig.camera, sim_.poses[k].T_world_cam, range_); }
+  DatasetPaths Finish(const SimulatorOptions& options) {
+    DatasetPaths paths{out_dir_, Join(out_dir_, "ground_truth_mesh.ply"), Join(out_dir_, "ground_truth_mesh_visible.ply"),
+                       sim_.poses.size()};
+    WritePly(paths.visible_mesh, seen_.Seen());
+    SimulatorOptions echoed = options;
+    WriteTextFileAtomically(Join(out_dir_, "simulation.yaml"), OptionsToYaml(echoed));
+    return paths;
+  }
+
+ private:
+  const Simulation& sim_;
+  double range_;
+  std::string out_dir_;
+  Mesh mesh_;
+  VisibilityMarker seen_;
+};
 
 }  // namespace
 
@@ -80,9 +104,9 @@ std::string TumStamp(int64_t stamp_ns) {
   return fmt::format("{}.{:06d}", stamp_ns / 1000000000, static_cast<int>((stamp_ns % 1000000000) / 1000));
 }
 
-void WriteEuroc(const Simulation& sim, const std::string& out_dir, double mesh_resolution,
-                const std::string& options_yaml, const Progress& progress) {
-  WriteCommon(sim, out_dir, mesh_resolution);
+DatasetPaths WriteEuroc(const Simulation& sim, const SimulatorOptions& options, const std::string& out_dir,
+                        const Progress& progress) {
+  GroundTruthWriter truth(sim, options, out_dir);
   const std::string mav = Join(out_dir, "mav0");
   for (const char* sensor : {"cam0", "cam1", "depth0", "region0"}) EnsureDirectory(Join(Join(mav, sensor), "data"));
   EnsureDirectory(Join(mav, "state_groundtruth_estimate0"));
@@ -95,6 +119,7 @@ void WriteEuroc(const Simulation& sim, const std::string& out_dir, double mesh_r
     WritePng(Join(mav, "cam1/data/" + name), frame.right);
     WritePng(Join(mav, "depth0/data/" + name), DepthPng(frame.depth, 1000.0));
     WritePng(Join(mav, "region0/data/" + name), frame.regions);
+    truth.Add(k, frame.depth);
     index += fmt::format("{},{}\n", sim.poses[k].stamp_ns, name);
     if (progress) progress(k + 1, sim.poses.size());
   }
@@ -132,14 +157,15 @@ void WriteEuroc(const Simulation& sim, const std::string& out_dir, double mesh_r
                       q.x(), q.y(), q.z(), velocity.x(), velocity.y(), velocity.z());
   }
   WriteTextFileAtomically(Join(mav, "state_groundtruth_estimate0/data.csv"), gt);
+  const DatasetPaths paths = truth.Finish(options);
   for (const char* sensor : {"cam0", "cam1", "depth0", "region0"})
     WriteTextFileAtomically(Join(Join(mav, sensor), "data.csv"), index);
-  WriteTextFileAtomically(Join(out_dir, "simulation.yaml"), options_yaml);
+  return paths;
 }
 
-void WriteTum(const Simulation& sim, const std::string& out_dir, double mesh_resolution, const std::string& options_yaml,
-              const Progress& progress) {
-  WriteCommon(sim, out_dir, mesh_resolution);
+DatasetPaths WriteTum(const Simulation& sim, const SimulatorOptions& options, const std::string& out_dir,
+                      const Progress& progress) {
+  GroundTruthWriter truth(sim, options, out_dir);
   EnsureDirectory(Join(out_dir, "rgb"));
   EnsureDirectory(Join(out_dir, "depth"));
   const std::string header = fmt::format("# file: 'confmap simulate, {} scene'\n", sim.world.name);
@@ -151,6 +177,7 @@ void WriteTum(const Simulation& sim, const std::string& out_dir, double mesh_res
     const std::string t = TumStamp(sim.poses[k].stamp_ns);
     WritePng(Join(out_dir, "rgb/" + t + ".png"), frame.left);
     WritePng(Join(out_dir, "depth/" + t + ".png"), DepthPng(frame.depth, 5000.0));
+    truth.Add(k, frame.depth);
     rgb += fmt::format("{} rgb/{}.png\n", t, t);
     depth += fmt::format("{} depth/{}.png\n", t, t);
     const Transform& T = sim.poses[k].T_world_cam;
@@ -164,20 +191,18 @@ void WriteTum(const Simulation& sim, const std::string& out_dir, double mesh_res
                           fmt::format("# pinhole intrinsics of rgb/ and depth/ in pixels; no distortion\n"
                                       "# fx fy cx cy width height\n{} {} {} {} {} {}\n",
                                       c.fx, c.fy, c.cx, c.cy, c.width, c.height));
+  const DatasetPaths paths = truth.Finish(options);
   WriteTextFileAtomically(Join(out_dir, "groundtruth.txt"), gt);
   WriteTextFileAtomically(Join(out_dir, "depth.txt"), depth);
   WriteTextFileAtomically(Join(out_dir, "rgb.txt"), rgb);
-  WriteTextFileAtomically(Join(out_dir, "simulation.yaml"), options_yaml);
+  return paths;
 }
 
 DatasetPaths WriteDataset(const SimulatorOptions& options, const std::string& out_dir, const Progress& progress) {
   if (out_dir.empty()) Fail("--out: an output folder is required");
   const Simulation sim = MakeSimulation(options);
-  SimulatorOptions echoed = options;
-  const std::string yaml = OptionsToYaml(echoed);
-  if (options.format == DatasetFormat::kEuroc) WriteEuroc(sim, out_dir, options.mesh_resolution, yaml, progress);
-  else WriteTum(sim, out_dir, options.mesh_resolution, yaml, progress);
-  return {out_dir, Join(out_dir, "ground_truth_mesh.ply"), sim.poses.size()};
+  return options.format == DatasetFormat::kEuroc ? WriteEuroc(sim, options, out_dir, progress)
+                                                 : WriteTum(sim, options, out_dir, progress);
 }
 
 }  // namespace confmap::sim

@@ -1,7 +1,7 @@
 // Writing a simulation to disk in the layouts other tools read. Owns: the EuRoC/ASL layout (stereo
 // images, sensor.yaml, ground-truth poses, plus ground-truth depth and region labels of the left
 // camera), the TUM RGB-D layout (left image, depth ×5000, groundtruth.txt, intrinsics), and the
-// ground-truth mesh and echoed options beside them. Every file is written atomically; the index
+// ground-truth mesh (all of it, and the part the trajectory saw) and echoed options beside them. Every file is written atomically; the index
 // files (data.csv, rgb.txt, …) come last, so an interrupted run never looks finished.
 // Does not own: rendering (simulator.h) or reading data sets back (that is the pipeline's).
 //
@@ -11,11 +11,13 @@
 //   mav0/depth0/data/<ns>.png, data.csv, sensor.yaml   z-depth of cam0, 16-bit millimetres, 0 = none
 //   mav0/region0/data/<ns>.png, data.csv               Region label of cam0's pixels (8-bit)
 //   mav0/state_groundtruth_estimate0/data.csv          body (= cam0) pose in the world, EuRoC columns
-//   ground_truth_mesh.ply, simulation.yaml
+//   ground_truth_mesh.ply, ground_truth_mesh_visible.ply, simulation.yaml
 // TUM layout under OUT:
 //   rgb.txt, rgb/<t>.png (left image), depth.txt, depth/<t>.png (16-bit, metres × 5000, 0 = none or
 //   beyond 13.1 m), groundtruth.txt (t tx ty tz qx qy qz qw, camera to world), intrinsics.txt
-//   (fx fy cx cy width height), ground_truth_mesh.ply, simulation.yaml
+//   (fx fy cx cy width height), ground_truth_mesh.ply, ground_truth_mesh_visible.ply, simulation.yaml
+// ground_truth_mesh_visible.ply holds the faces some left frame saw unoccluded within
+// visible_range: the surface a map of the sequence could at best be complete against.
 #pragma once
 
 #include <functional>
@@ -29,15 +31,18 @@ namespace confmap::sim {
 using Progress = std::function<void(std::size_t, std::size_t)>;
 
 struct DatasetPaths {
-  std::string root;       // OUT
-  std::string mesh;       // OUT/ground_truth_mesh.ply
+  std::string root;          // OUT
+  std::string mesh;          // OUT/ground_truth_mesh.ply
+  std::string visible_mesh;  // OUT/ground_truth_mesh_visible.ply
   std::size_t frames = 0;
 };
 
-void WriteEuroc(const Simulation& sim, const std::string& out_dir, double mesh_resolution,
-                const std::string& options_yaml, const Progress& progress = {});
-void WriteTum(const Simulation& sim, const std::string& out_dir, double mesh_resolution,
-              const std::string& options_yaml, const Progress& progress = {});
+// `options` are those `sim` was made from: they give the mesh resolution and visible range, and
+// are echoed into simulation.yaml.
+DatasetPaths WriteEuroc(const Simulation& sim, const SimulatorOptions& options, const std::string& out_dir,
+                        const Progress& progress = {});
+DatasetPaths WriteTum(const Simulation& sim, const SimulatorOptions& options, const std::string& out_dir,
+                      const Progress& progress = {});
 
 // Builds the simulation from `options` and writes it in options.format.
 DatasetPaths WriteDataset(const SimulatorOptions& options, const std::string& out_dir, const Progress& progress = {});

@@ -121,6 +121,9 @@ TEST(Dataset, EurocLayoutParsesBackToTheSimulation) {
   }
   const Mesh mesh = ReadPlyMesh(paths.mesh);
   EXPECT_GT(mesh.triangles.size(), 1000u);
+  const Mesh visible = ReadPlyMesh(paths.visible_mesh);  // four frames see a small part of the tank
+  EXPECT_GT(visible.triangles.size(), 100u);
+  EXPECT_LT(visible.triangles.size(), mesh.triangles.size() / 2);
   // The echoed options load back into the same options.
   SimulatorOptions echoed;
   LoadOptionsFile(dir + "/simulation.yaml", echoed);
@@ -170,6 +173,7 @@ TEST(Dataset, TumLayoutParsesBackToTheSimulation) {
     EXPECT_EQ(cv::norm(cv::imread(dir + "/" + rgb[k][1], cv::IMREAD_UNCHANGED), sim.Render(k).left, cv::NORM_INF), 0);
   }
   EXPECT_TRUE(fs::exists(dir + "/ground_truth_mesh.ply"));
+  EXPECT_TRUE(fs::exists(dir + "/ground_truth_mesh_visible.ply"));
   ExpectNoTemporaries(dir);
   fs::remove_all(dir);
 }

@@ -21,6 +21,8 @@ void Validate(const SimulatorOptions& o) {
   if (o.seed < 0) Fail("seed: expected a number >= 0, got {}", o.seed);
   if (!(o.mesh_resolution >= 0.005 && o.mesh_resolution <= 10))
     Fail("mesh_resolution: expected 0.005 to 10 metres, got {}", o.mesh_resolution);
+  if (!(o.visible_range > 0 && o.visible_range <= 1000))
+    Fail("visible_range: expected 0 to 1000 metres, got {}", o.visible_range);
   Validate(o.camera, "camera");
   Validate(o.image, "image");
   Validate(o.trajectory, "trajectory");

@@ -38,6 +38,7 @@ struct SimulatorOptions {
   int64_t seed = 1;                              // textures, rocks and sensor noise; same seed, same files
   DatasetFormat format = DatasetFormat::kEuroc;  // euroc | tum: the layout `confmap simulate` writes
   double mesh_resolution = 0.1;                  // metres: edge length of the ground-truth mesh's flat faces
+  double visible_range = 6.0;                    // metres: faces seen nearer than this make the visible mesh
   TankOptions tank;
   FjordOptions fjord;
   CameraOptions camera;
@@ -51,6 +52,7 @@ void VisitFields(V& v, SimulatorOptions& o) {
   v("seed", o.seed);
   v("format", o.format);
   v("mesh_resolution", o.mesh_resolution);
+  v("visible_range", o.visible_range);
   v("tank", o.tank);
   v("fjord", o.fjord);
   v("camera", o.camera);
