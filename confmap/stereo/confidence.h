@@ -26,6 +26,10 @@ struct EnumNames<ConfidenceMode> {
   static const std::vector<std::pair<ConfidenceMode, std::string>>& Get();
 };
 
+// Sparsification auc / auc_random on the Middlebury Aloe pair (full resolution, padded SGBM 3-way;
+// lower is better): patch_gradient 5×5 dilation 3 gives cosine 0.153, cosine_x_lr 0.119; lr alone
+// 0.213; zero_mean_patch 11×11 gives cosine 0.245, cosine_x_lr 0.142. cosine_x_lr costs a second
+// SGBM pass (the right view); cosine alone with these features also clears the 0.20 bar.
 struct ConfidenceOptions {
   ConfidenceMode mode = ConfidenceMode::kCosineTimesLr;  // chosen by sparsification AUC on Aloe
   float lr_scale = 1.0f;                                 // pixels of left-right disagreement per e-fold
@@ -41,8 +45,7 @@ void VisitFields(V& v, ConfidenceOptions& o) {
 bool NeedsRightDisparity(ConfidenceMode mode);
 
 // The paper's cosine similarity, CV_32F of the disparity's size, in [0, 1]; NaN where the
-// disparity is invalid (NaN or ≤ 0 is allowed: only NaN is invalid) or x − d leaves the right image
-// [0, W − 1]. Feature maps at stride s are sampled bilinearly at (x/s, y/s) and ((x − d)/s, y/s).
+// disparity is NaN or the match x − d leaves the right image [0, W − 1]. Feature maps at stride s are sampled bilinearly at (x/s, y/s) and ((x − d)/s, y/s).
 // A zero feature vector (a flat patch) gives 0. Throws confmap::Error if the maps disagree in
 // channels or stride or do not cover the image.
 cv::Mat CosineConfidence(const cv::Mat& disparity, const FeatureMap& left, const FeatureMap& right, int threads);
