@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <new>
 #include <unordered_map>
 #include <vector>
 
@@ -13,22 +14,58 @@
 
 namespace confmap {
 
+// Voxel memory for blocks, carved out of 2 MiB chunks that are offered to the kernel as huge
+// pages: a map grows by thousands of 64 KiB blocks, and faulting them in 4 KiB pages at a time
+// costs more than the integration that fills them. Released slots are reused.
+class BlockArena {
+ public:
+  explicit BlockArena(std::size_t slot_bytes);
+  ~BlockArena();
+  BlockArena(const BlockArena&) = delete;
+  BlockArena& operator=(const BlockArena&) = delete;
+
+  void* Acquire();
+  void Release(void* slot);
+
+ private:
+  std::size_t slot_bytes_;
+  std::size_t slots_per_chunk_;
+  std::vector<void*> chunks_;
+  std::vector<void*> free_;
+};
+
 template <typename VoxelT>
 class Block {
  public:
-  Block(BlockIndex index, int voxels_per_block) : index_(index), voxels_(voxels_per_block) {}
+  Block(BlockIndex index, int voxels_per_block, BlockArena& arena)
+      : index_(index), count_(voxels_per_block), arena_(arena), voxels_(static_cast<VoxelT*>(arena.Acquire())) {
+    std::uninitialized_value_construct_n(voxels_, count_);
+  }
+  ~Block() {
+    std::destroy_n(voxels_, count_);
+    arena_.Release(voxels_);
+  }
+  Block(const Block&) = delete;
+  Block& operator=(const Block&) = delete;
 
   const BlockIndex& index() const { return index_; }
   VoxelT& voxel(int linear) { return voxels_[linear]; }
   const VoxelT& voxel(int linear) const { return voxels_[linear]; }
-  std::vector<VoxelT>& voxels() { return voxels_; }
-  const std::vector<VoxelT>& voxels() const { return voxels_; }
+  VoxelT* begin() { return voxels_; }
+  VoxelT* end() { return voxels_ + count_; }
+  const VoxelT* begin() const { return voxels_; }
+  const VoxelT* end() const { return voxels_ + count_; }
 
   bool updated = false;  // set by integrators, cleared by whoever consumes the change
+  // TSDF layers: whether some observed voxel has Φ < 0. Only such blocks have anything for
+  // carving to revise, so integrators skip the others when they are not near a surface.
+  bool holds_inside = false;
 
  private:
   BlockIndex index_;
-  std::vector<VoxelT> voxels_;
+  int count_;
+  BlockArena& arena_;
+  VoxelT* voxels_;
 };
 
 template <typename VoxelT>
@@ -36,7 +73,17 @@ class Layer {
  public:
   using BlockType = Block<VoxelT>;
 
-  explicit Layer(GridGeometry geometry) : geometry_(geometry) {}
+  explicit Layer(GridGeometry geometry)
+      : geometry_(geometry), arena_(std::make_unique<BlockArena>(sizeof(VoxelT) * geometry.voxels_per_block())) {}
+  Layer(Layer&&) = default;
+  Layer& operator=(Layer&& other) {
+    blocks_.clear();  // blocks give their memory back to the arena they came from
+    geometry_ = other.geometry_;
+    arena_ = std::move(other.arena_);
+    blocks_ = std::move(other.blocks_);
+    return *this;
+  }
+  ~Layer() { blocks_.clear(); }
 
   const GridGeometry& geometry() const { return geometry_; }
   std::size_t size() const { return blocks_.size(); }
@@ -53,7 +100,7 @@ class Layer {
   // Not thread-safe: allocate on one thread, then update blocks in parallel.
   BlockType& Allocate(const BlockIndex& index) {
     auto& slot = blocks_[index];
-    if (!slot) slot = std::make_unique<BlockType>(index, geometry_.voxels_per_block());
+    if (!slot) slot = std::make_unique<BlockType>(index, geometry_.voxels_per_block(), *arena_);
     return *slot;
   }
   void Remove(const BlockIndex& index) { blocks_.erase(index); }
@@ -78,6 +125,7 @@ class Layer {
 
  private:
   GridGeometry geometry_;
+  std::unique_ptr<BlockArena> arena_;  // declared before blocks_: outlives them
   std::unordered_map<BlockIndex, std::unique_ptr<BlockType>, BlockIndexHash> blocks_;
 };
 

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "confmap/core/parallel.h"
+#include "confmap/tsdf/surface_normal.h"
 
 namespace confmap {
 namespace {
@@ -20,6 +21,11 @@ bool BlockMayBeVisible(const Eigen::Vector3f& center_cam, float radius, const Pi
   return u > -r_px && v > -r_px && u < cam.width + r_px && v < cam.height + r_px;
 }
 
+struct Candidate {
+  TsdfLayer::BlockType* block;
+  bool near_surface;  // else only its inside voxels can change (carving)
+};
+
 }  // namespace
 
 IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLayer& layer) const {
@@ -28,37 +34,45 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
   const TsdfOptions& o = options_;
   IntegrationStats stats;
 
-  const cv::Mat normals = EstimateSurfaceNormals(frame, o);
-  std::vector<TsdfLayer::BlockType*> blocks;
+  const bool plane_model = o.distance == DistanceModel::kPlane;
+  const DepthNormals normals(frame.depth, frame.camera, o.min_depth, o.max_depth);
+  std::vector<Candidate> blocks;
   for (const BlockIndex& index : BlocksNearSurface(frame, g, o)) {
     const bool existed = layer.Find(index) != nullptr;
     TsdfLayer::BlockType& block = layer.Allocate(index);
     if (!existed) ++stats.blocks_allocated;
-    if (!o.carving) blocks.push_back(&block);
+    blocks.push_back({&block, true});
   }
+  const std::size_t near_count = blocks.size();
   const Transform T_cam_world = frame.T_world_cam.inverse();
   const Eigen::Matrix3f R = T_cam_world.rotation().cast<float>();
   const Eigen::Vector3f t = T_cam_world.translation().cast<float>();
   if (o.carving) {
+    std::vector<BlockIndex> near_indices;
+    for (std::size_t i = 0; i < near_count; ++i) near_indices.push_back(blocks[i].block->index());
     const float half = 0.5f * g.block_size();
     const float radius = half * std::sqrt(3.0f);
     for (const BlockIndex& index : layer.SortedIndices()) {
+      TsdfLayer::BlockType* block = layer.Find(index);
+      if (!block->holds_inside || std::binary_search(near_indices.begin(), near_indices.end(), index)) continue;
       const Eigen::Vector3f center = g.BlockOrigin(index) + Eigen::Vector3f::Constant(half);
       if (BlockMayBeVisible(R * center + t, radius, frame.camera, o.max_depth + o.truncation))
-        blocks.push_back(layer.Find(index));
+        blocks.push_back({block, false});
     }
   }
 
   const PinholeCamera& cam = frame.camera;
   const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy);
   const float cx = static_cast<float>(cam.cx), cy = static_cast<float>(cam.cy);
+  const float u_max = cam.width - 0.5f, v_max = cam.height - 0.5f;
   const int n = g.voxels_per_side();
   const float mu = g.voxel_size(), tau = o.truncation;
   const bool has_confidence = !frame.confidence.empty(), has_intensity = !frame.intensity.empty();
   std::atomic<std::size_t> voxels_updated{0}, blocks_updated{0};
 
   ParallelFor(blocks.size(), o.threads, [&](std::size_t bi) {
-    TsdfLayer::BlockType& block = *blocks[bi];
+    TsdfLayer::BlockType& block = *blocks[bi].block;
+    const bool near_surface = blocks[bi].near_surface;
     const Eigen::Vector3f origin = g.BlockOrigin(block.index());
     const Eigen::Vector3f dx = R.col(0) * mu;
     std::size_t updated = 0;
@@ -67,12 +81,13 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
         const Eigen::Vector3f row_start = R * (origin + Eigen::Vector3f(0.5f * mu, (y + 0.5f) * mu, (z + 0.5f) * mu)) + t;
         TsdfVoxel* voxel = &block.voxel(n * (y + n * z));
         for (int x = 0; x < n; ++x, ++voxel) {
+          if (!near_surface && !(voxel->weight > 0.0f && voxel->distance < 0.0f)) continue;
           const Eigen::Vector3f p = row_start + dx * static_cast<float>(x);
           if (p.z() <= 1e-3f) continue;
           const float inv_z = 1.0f / p.z();
           const float uf = fx * p.x() * inv_z + cx, vf = fy * p.y() * inv_z + cy;
-          const int u = static_cast<int>(std::floor(uf + 0.5f)), v = static_cast<int>(std::floor(vf + 0.5f));
-          if (u < 0 || v < 0 || u >= cam.width || v >= cam.height) continue;
+          if (!(uf >= -0.5f && vf >= -0.5f && uf < u_max && vf < v_max)) continue;
+          const int u = static_cast<int>(uf + 0.5f), v = static_cast<int>(vf + 0.5f);  // nearest pixel
           const float depth = frame.depth.ptr<float>(v)[u];
           if (!(depth >= o.min_depth && depth <= o.max_depth)) continue;
           // ρ along the ray through the voxel: the depth difference scaled to ray length.
@@ -84,7 +99,9 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
             if (!o.carving || voxel->weight <= 0.0f || voxel->distance >= 0.0f) continue;
           } else {
             const Eigen::Vector3f q(depth * (u - cx) / fx, depth * (v - cy) / fy, depth);
-            sdf = StoredDistance(p, q, along, normals.empty() ? nullptr : normals.ptr<float>(v) + 3 * u, tau);
+            float normal[3];
+            const bool has_normal = plane_model && normals.At(u, v, normal);
+            sdf = StoredDistance(p, q, along, has_normal ? normal : nullptr, tau);
           }
           const float c = has_confidence ? frame.confidence.ptr<float>(v)[u] : 1.0f;
           if (!(c >= 0.0f)) continue;  // NaN: the pixel has no confidence
@@ -99,6 +116,12 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
     }
     if (updated > 0) {
       block.updated = true;
+      block.holds_inside = false;
+      for (const TsdfVoxel& v : block)
+        if (v.weight > 0.0f && v.distance < 0.0f) {
+          block.holds_inside = true;
+          break;
+        }
       voxels_updated += updated;
       ++blocks_updated;
     }

@@ -5,6 +5,7 @@
 #include <unordered_map>
 
 #include "confmap/core/parallel.h"
+#include "confmap/tsdf/surface_normal.h"
 
 namespace confmap {
 namespace {
@@ -42,8 +43,8 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
   std::unordered_map<GlobalVoxelIndex, std::size_t, GlobalVoxelHash> bundle_of;
   bundle_of.reserve(static_cast<std::size_t>(cam.width) * cam.height / 8);
   const bool has_confidence = !frame.confidence.empty(), has_intensity = !frame.intensity.empty();
-  const cv::Mat normals = EstimateSurfaceNormals(frame, o);
-  const bool has_normals = !normals.empty();
+  const bool has_normals = o.distance == DistanceModel::kPlane;
+  const DepthNormals normals(frame.depth, frame.camera, o.min_depth, o.max_depth);
   const Eigen::Matrix3d R_wc = frame.T_world_cam.rotation();
   for (int v = 0; v < cam.height; ++v) {
     const float* depth_row = frame.depth.ptr<float>(v);
@@ -59,10 +60,8 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
       b.point_sum += q;
       b.depth_sum += z;
       b.confidence_sum += c;
-      if (has_normals) {
-        const float* n = normals.ptr<float>(v) + 3 * u;
-        b.normal_sum += R_wc * Eigen::Vector3d(n[0], n[1], n[2]);
-      }
+      float n[3];
+      if (has_normals && normals.At(u, v, n)) b.normal_sum += R_wc * Eigen::Vector3d(n[0], n[1], n[2]);
       b.intensity_sum += has_intensity ? frame.intensity.ptr<uint8_t>(v)[u] : 0;
       ++b.count;
     }
@@ -176,6 +175,12 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
       FuseVoxel(voxel, o.weight_update, o.max_weight, u->sdf, u->weight, u->confidence_weight, intensity);
     }
     block->updated = true;
+    block->holds_inside = false;
+    for (const TsdfVoxel& v : *block)
+      if (v.weight > 0.0f && v.distance < 0.0f) {
+        block->holds_inside = true;
+        break;
+      }
   });
   stats.blocks_updated = per_block.size();
   for (const auto& list : gathered) stats.voxels_updated += list.size();

@@ -59,53 +59,10 @@ std::unique_ptr<TsdfIntegrator> MakeTsdfIntegrator(const TsdfOptions& options) {
   Fail("tsdf.integrator: unknown kind");
 }
 
-cv::Mat EstimateSurfaceNormals(const DepthFrame& frame, const TsdfOptions& options) {
-  const PinholeCamera& cam = frame.camera;
-  if (options.distance == DistanceModel::kRay) return {};
-  cv::Mat normal_image(cam.height, cam.width, CV_32FC3, cv::Scalar(0, 0, 0));
-  auto valid = [&](float z) { return z >= options.min_depth && z <= options.max_depth; };
-  // Depth at (u, v) or NaN; out-of-image and invalid pixels are NaN.
-  auto depth_at = [&](int u, int v) {
-    if (u < 0 || v < 0 || u >= cam.width || v >= cam.height) return NAN;
-    const float z = frame.depth.ptr<float>(v)[u];
-    return valid(z) ? z : NAN;
-  };
-  // The tangent along one image axis from central differences, one-sided at borders and beside
-  // holes; depth jumps larger than 5% are occlusion edges, not surfaces.
-  auto tangent = [&](int u, int v, int du, int dv, float z, Eigen::Vector3f& out) {
-    const float za = depth_at(u - du, v - dv), zb = depth_at(u + du, v + dv);
-    const bool a_ok = !std::isnan(za) && std::abs(za - z) < 0.05f * z;
-    const bool b_ok = !std::isnan(zb) && std::abs(zb - z) < 0.05f * z;
-    if (!a_ok && !b_ok) return false;
-    const Eigen::Vector3f pa = a_ok ? cam.Backproject(u - du, v - dv, za).cast<float>() : cam.Backproject(u, v, z).cast<float>();
-    const Eigen::Vector3f pb = b_ok ? cam.Backproject(u + du, v + dv, zb).cast<float>() : cam.Backproject(u, v, z).cast<float>();
-    out = pb - pa;
-    return true;
-  };
-  ParallelFor(cam.height, options.threads, [&](std::size_t row) {
-    const int v = static_cast<int>(row);
-    float* normals = normal_image.ptr<float>(v);
-    for (int u = 0; u < cam.width; ++u) {
-      const float z = depth_at(u, v);
-      if (std::isnan(z)) continue;
-      Eigen::Vector3f tu, tv;
-      if (!tangent(u, v, 1, 0, z, tu) || !tangent(u, v, 0, 1, z, tv)) continue;
-      const Eigen::Vector3f normal = tu.cross(tv);
-      const float norm = normal.norm();
-      if (norm <= 0) continue;
-      const Eigen::Vector3f ray = cam.Ray(u, v).cast<float>().normalized();
-      const float cos_theta = normal.dot(ray) / norm;
-      const Eigen::Vector3f facing = (cos_theta < 0 ? normal : Eigen::Vector3f(-normal)) / norm;
-      for (int k = 0; k < 3; ++k) normals[3 * u + k] = facing[k];
-    }
-  });
-  return normal_image;
-}
-
 std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options) {
   // Rays are sampled every `stride` pixels; each sample's band segment [q − τ, q + τ] is widened by
   // the gap to the next sampled ray plus one voxel, so no block the band crosses is missed.
-  constexpr int kStride = 4;
+  constexpr int kStride = 6;
   const PinholeCamera& cam = frame.camera;
   const Eigen::Matrix3f R = frame.T_world_cam.rotation().cast<float>();
   const Eigen::Vector3f t = frame.T_world_cam.translation().cast<float>();
@@ -124,7 +81,7 @@ std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeo
     for (int u = kStride / 2; u < cam.width; u += kStride) {
       const float z = row[u];
       if (!(z >= options.min_depth && z <= options.max_depth)) continue;
-      const Eigen::Vector3f ray = cam.Ray(u, v).cast<float>();
+      const Eigen::Vector3f ray(static_cast<float>((u - cam.cx) / cam.fx), static_cast<float>((v - cam.cy) / cam.fy), 1.0f);
       const Eigen::Vector3f dir = R * ray.normalized();
       const Eigen::Vector3f q = R * (ray * z) + t;
       const float margin = kStride * z / fmin + geometry.voxel_size();

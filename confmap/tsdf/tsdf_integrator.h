@@ -106,11 +106,6 @@ class TsdfIntegrator {
 
 std::unique_ptr<TsdfIntegrator> MakeTsdfIntegrator(const TsdfOptions& options);
 
-// Per-pixel unit surface normals (camera frame, facing the camera, CV_32FC3) estimated from
-// neighbouring depths, for the kPlane distance model; zero where a pixel has no usable neighbours
-// (holes, occlusion edges). Empty under kRay.
-cv::Mat EstimateSurfaceNormals(const DepthFrame& frame, const TsdfOptions& options);
-
 // The stored signed distance of a voxel at p (camera or world frame, like q and normal) for the
 // measured point q that lies `along_ray` metres beyond it on the viewing ray: that ray distance
 // under kRay or where the normal is missing, the distance to the tangent plane at q under kPlane.
