@@ -1,1 +1,2 @@
-confmap_add_test(viz_test colormap_test.cc)
+target_sources(confmap PRIVATE map_render.cc)
+confmap_add_test(viz_test colormap_test.cc map_render_test.cc)

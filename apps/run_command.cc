@@ -1,0 +1,60 @@
+// confmap run: map an EuRoC-layout stereo data set with confidence.
+#include <memory>
+
+#include <spdlog/spdlog.h>
+
+#include "apps/command.h"
+#include "confmap/pipeline/dataset_run.h"
+
+namespace confmap::cli {
+
+// Options shared by `run` and `demo`: the Mapper's most used knobs.
+void AddMapperOptions(CLI::App& app, MapperOptions& o) {
+  AddEnumOption(app, "--matcher", o.stereo.matcher, "Stereo matcher");
+  app.add_option("--num-disparities", o.stereo.sgbm.num_disparities, "SGBM disparity range, pixels")->capture_default_str();
+  app.add_option("--min-confidence", o.stereo.depth.min_confidence, "Drop depth below this confidence")->capture_default_str();
+  app.add_option("--z-max", o.stereo.depth.z_max, "Drop stereo depth beyond this, metres")->capture_default_str();
+  app.add_option("--voxel-size", o.tsdf.voxel_size, "Voxel edge, metres")->capture_default_str();
+  app.add_option("--truncation", o.tsdf.truncation, "Truncation distance tau, metres")->capture_default_str();
+  app.add_option("--max-depth", o.tsdf.max_depth, "Fuse depth up to this, metres")->capture_default_str();
+  AddEnumOption(app, "--integrator", o.tsdf.integrator, "TSDF integrator");
+  AddEnumOption(app, "--weighting", o.tsdf.weighting, "Measurement weight");
+  AddEnumOption(app, "--weight-update", o.tsdf.weight_update, "Voxel weight update rule");
+  app.add_option("--min-weight", o.mesh.min_weight, "Mesh only voxels with at least this weight")->capture_default_str();
+  app.add_option("--threads", o.threads, "Worker threads for every stage, 0 = all cores")->capture_default_str();
+}
+
+namespace {
+
+std::function<void()> SetupRun(CLI::App& app) {
+  auto o = std::make_shared<RunOptions>();
+  auto out = std::make_shared<std::string>();
+  AddConfigOption(app, *o);
+  app.add_option("--dataset", o->dataset, "EuRoC/ASL data set folder (holding mav0/)");
+  app.add_option("--poses", o->poses, "TUM trajectory of cam0 (t tx ty tz qx qy qz qw); default: the ground truth");
+  app.add_option("--max-frames", o->max_frames, "Use at most this many frames, 0 = all")->capture_default_str();
+  app.add_option("--frame-step", o->frame_step, "Use every n-th frame")->capture_default_str();
+  app.add_option("--tolerance", o->evaluation.tolerance, "Completeness tolerance against ground truth, metres")
+      ->capture_default_str();
+  AddMapperOptions(app, o->mapper);
+  app.add_option("--out", *out, "Output folder")->required();
+  return [o, out] {
+    const auto m = RunDataset(*o, *out);
+    spdlog::info("{} frames at {:.2f} frames/s; {} surface voxels, mean confidence {:.3f}", m["frames"].get<int>(),
+                 m["fps"].get<double>(), m["map"]["surface_voxels"].get<int>(), m["mean_voxel_confidence"].get<double>());
+    if (m.contains("accuracy_mean_m"))
+      spdlog::info("accuracy {:.1f} mm mean, {:.1f} mm RMSE; completeness {:.3f} at {:.0f} mm; map confidence AUC {:.4f} "
+                   "(optimal {:.4f}, random {:.4f})",
+                   1e3 * m["accuracy_mean_m"].get<double>(), 1e3 * m["accuracy_rmse_m"].get<double>(),
+                   m["completeness"].get<double>(), 1e3 * m["completeness_tolerance_m"].get<double>(),
+                   m["map_confidence_auc"].get<double>(), m["map_confidence_auc_optimal"].get<double>(),
+                   m["map_confidence_auc_random"].get<double>());
+    spdlog::info("wrote {0}/mesh.ply {0}/surface_voxels.ply {0}/top.png {0}/side.png {0}/config.yaml {0}/metrics.json", *out);
+  };
+}
+
+}  // namespace
+
+CONFMAP_REGISTER_COMMAND(run, "run", "Map an EuRoC-layout stereo data set with per-voxel confidence", SetupRun);
+
+}  // namespace confmap::cli

@@ -1,0 +1,53 @@
+// How close a reconstructed surface is to the truth. Owns: exact point-to-triangle-mesh distance
+// (triangles bucketed in a uniform grid), mesh accuracy (vertex → truth) and completeness (truth
+// samples → reconstruction), and the map's confidence quality (does voxel confidence rank voxel
+// error?). Does not own: where the meshes come from or the sparsification arithmetic.
+#pragma once
+
+#include <unordered_map>
+#include <vector>
+
+#include "confmap/eval/sparsification.h"
+#include "confmap/mesh/mesh.h"
+
+namespace confmap {
+
+// Distances from points to the triangles of a mesh, exact up to `max_distance` (larger distances
+// are reported as max_distance).
+class MeshDistance {
+ public:
+  MeshDistance(const Mesh& mesh, double max_distance, double cell = 0.0);  // cell 0: chosen from max_distance
+  double Distance(const Eigen::Vector3f& p) const;
+
+ private:
+  struct CellHash {
+    std::size_t operator()(const Eigen::Vector3i& c) const {
+      return static_cast<std::size_t>(c.x()) * 73856093u ^ static_cast<std::size_t>(c.y()) * 19349669u ^
+             static_cast<std::size_t>(c.z()) * 83492791u;
+    }
+  };
+  Eigen::Vector3i CellOf(const Eigen::Vector3f& p) const;
+  const Mesh& mesh_;
+  double max_distance_;
+  float cell_;
+  std::unordered_map<Eigen::Vector3i, std::vector<int>, CellHash> cells_;
+};
+
+// Points spread over a mesh's surface, about one per spacing² of area (deterministic).
+std::vector<Eigen::Vector3f> SampleSurface(const Mesh& mesh, double spacing);
+
+struct MeshAccuracy {
+  double mean = 0, rmse = 0, p90 = 0;  // vertex → truth distances, metres
+  double completeness = 0;             // share of truth samples within `tolerance` of the mesh
+  double tolerance = 0;
+  std::size_t vertices = 0, truth_samples = 0;
+};
+
+// Accuracy of `mesh` against `truth`; completeness from truth samples every `spacing` metres.
+MeshAccuracy EvaluateMesh(const Mesh& mesh, const Mesh& truth, double tolerance, double spacing = 0.02);
+
+// Sparsification of per-point errors (distance to truth) ranked by confidence.
+Sparsification MapConfidenceQuality(const std::vector<Eigen::Vector3f>& points, const std::vector<float>& confidence,
+                                    const MeshDistance& truth);
+
+}  // namespace confmap

@@ -1,0 +1,54 @@
+#include "confmap/eval/mesh_metrics.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace confmap {
+namespace {
+
+// A unit square in z = 0 made of two triangles.
+Mesh Square(float z = 0.0f, float size = 1.0f) {
+  Mesh m;
+  m.vertices = {{0, 0, z}, {size, 0, z}, {size, size, z}, {0, size, z}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}};
+  return m;
+}
+
+TEST(MeshDistance, ExactToFacesEdgesAndCorners) {
+  const Mesh square = Square();
+  const MeshDistance d(square, 2.0, 0.25);
+  EXPECT_NEAR(d.Distance({0.5f, 0.5f, 0.3f}), 0.3, 1e-6);             // above the face
+  EXPECT_NEAR(d.Distance({1.4f, 0.5f, 0.3f}), std::hypot(0.4, 0.3), 1e-6);  // beside an edge
+  EXPECT_NEAR(d.Distance({-0.3f, -0.4f, 0.0f}), 0.5, 1e-6);           // beyond a corner
+  EXPECT_NEAR(d.Distance({0.5f, 0.5f, 5.0f}), 2.0, 1e-6);             // clamped at max_distance
+}
+
+TEST(MeshEvaluation, OffsetCopyHasThatErrorAndPartialCopyThatCompleteness) {
+  const Mesh truth = Square(0.0f, 2.0f);
+  const MeshAccuracy shifted = EvaluateMesh(Square(0.01f, 2.0f), truth, 0.02, 0.02);
+  EXPECT_NEAR(shifted.mean, 0.01, 1e-5);
+  EXPECT_NEAR(shifted.rmse, 0.01, 1e-5);
+  EXPECT_NEAR(shifted.completeness, 1.0, 1e-9);
+  // A copy covering one quarter of the truth's area.
+  const MeshAccuracy quarter = EvaluateMesh(Square(0.0f, 1.0f), truth, 0.02, 0.02);
+  EXPECT_NEAR(quarter.mean, 0.0, 1e-6);
+  EXPECT_NEAR(quarter.completeness, 0.25, 0.03);
+}
+
+TEST(MeshEvaluation, ConfidenceThatTracksErrorBeatsRandom) {
+  const Mesh truth = Square(0.0f, 1.0f);
+  const MeshDistance d(truth, 1.0, 0.25);
+  std::vector<Eigen::Vector3f> points;
+  std::vector<float> confidence;
+  for (int i = 0; i < 100; ++i) {
+    points.emplace_back(0.5f, 0.5f, 0.001f * i);
+    confidence.push_back(1.0f - 0.01f * i);  // the farther, the less confident
+  }
+  const Sparsification s = MapConfidenceQuality(points, confidence, d);
+  EXPECT_NEAR(s.auc, s.auc_optimal, 1e-6);
+  EXPECT_LT(s.auc, 0.6 * s.auc_random);
+}
+
+}  // namespace
+}  // namespace confmap

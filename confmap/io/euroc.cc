@@ -1,0 +1,207 @@
+#include "confmap/io/euroc.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include "confmap/core/error.h"
+
+namespace confmap {
+namespace {
+
+namespace fs = std::filesystem;
+
+// EuRoC's sensor.yaml starts with OpenCV's "%YAML:1.0" directive, which yaml-cpp rejects.
+YAML::Node LoadSensorYaml(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) Fail("{}: cannot open (every camera needs a sensor.yaml)", path);
+  std::stringstream text;
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("%YAML", 0) != 0) text << line << "\n";
+  try {
+    return YAML::Load(text.str());
+  } catch (const YAML::Exception& e) {
+    Fail("{}: line {}: {}", path, e.mark.line + 1, e.msg);
+  }
+}
+
+std::vector<double> Numbers(const YAML::Node& node, const std::string& path, const char* field, std::size_t count) {
+  if (!node || !node.IsSequence() || (count && node.size() != count))
+    Fail("{}: {}: expected a list of {} numbers", path, field, count);
+  std::vector<double> out;
+  for (const auto& v : node) {
+    double x;
+    if (!YAML::convert<double>::decode(v, x)) Fail("{}: {}: '{}' is not a number", path, field, v.Scalar());
+    out.push_back(x);
+  }
+  return out;
+}
+
+struct Sensor {
+  CameraCalibration calibration;
+  Transform T_BS = Transform::Identity();
+};
+
+Sensor ReadSensor(const std::string& path) {
+  const YAML::Node root = LoadSensorYaml(path);
+  Sensor s;
+  const auto k = Numbers(root["intrinsics"], path, "intrinsics", 4);
+  s.calibration.K = cv::Matx33d(k[0], 0, k[2], 0, k[1], k[3], 0, 0, 1);
+  const auto res = Numbers(root["resolution"], path, "resolution", 2);
+  s.calibration.size = cv::Size(static_cast<int>(res[0]), static_cast<int>(res[1]));
+  if (root["distortion_coefficients"]) s.calibration.distortion = Numbers(root["distortion_coefficients"], path, "distortion_coefficients", 0);
+  const std::string model = root["distortion_model"] ? root["distortion_model"].as<std::string>() : "radial-tangential";
+  if (model == "radial-tangential" || model == "radtan" || model == "plumb_bob") {
+    s.calibration.model = DistortionModel::kRadtan;
+  } else if (model == "equidistant" || model == "fisheye") {
+    s.calibration.model = DistortionModel::kEquidistant;
+  } else {
+    Fail("{}: distortion_model: '{}' is not radial-tangential or equidistant", path, model);
+  }
+  const YAML::Node tbs = root["T_BS"];
+  if (!tbs) Fail("{}: T_BS: missing", path);
+  const auto data = Numbers(tbs.IsMap() ? tbs["data"] : tbs, path, "T_BS.data", 16);
+  Eigen::Matrix4d m;
+  for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = data[i];
+  s.T_BS.matrix() = m;
+  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4 || std::abs(R.determinant() - 1) > 1e-4)
+    Fail("{}: T_BS: rotation part is not a rotation", path);
+  return s;
+}
+
+// `#timestamp [ns],filename` lines.
+std::vector<std::pair<int64_t, std::string>> ReadCameraCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) Fail("{}: cannot open (the camera folder needs a data.csv)", path);
+  std::vector<std::pair<int64_t, std::string>> rows;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    const auto comma = line.find(',');
+    if (comma == std::string::npos) Fail("{}:{}: expected 'timestamp,filename', got '{}'", path, number, line);
+    try {
+      std::size_t used = 0;
+      const int64_t stamp = std::stoll(line.substr(0, comma), &used);
+      std::string name = line.substr(comma + 1);
+      name.erase(0, name.find_first_not_of(" \t"));
+      rows.emplace_back(stamp, name);
+    } catch (const std::exception&) {
+      Fail("{}:{}: timestamp is not an integer in nanoseconds: '{}'", path, number, line);
+    }
+  }
+  if (rows.empty()) Fail("{}: lists no frames", path);
+  std::sort(rows.begin(), rows.end());
+  return rows;
+}
+
+std::vector<StampedPose> ReadGroundTruthCsv(const std::string& path, const Transform& T_body_cam0) {
+  std::ifstream in(path);
+  if (!in) Fail("{}: cannot open", path);
+  std::vector<StampedPose> poses;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<double> v;
+    while (std::getline(ss, cell, ',')) {
+      char* end = nullptr;
+      v.push_back(std::strtod(cell.c_str(), &end));
+      if (end == cell.c_str()) Fail("{}:{}: '{}' is not a number", path, number, cell);
+    }
+    if (v.size() < 8) Fail("{}:{}: expected timestamp, position (3) and quaternion w x y z", path, number);
+    const Eigen::Quaterniond q(v[4], v[5], v[6], v[7]);
+    if (!(std::abs(q.norm() - 1.0) < 1e-3)) Fail("{}:{}: quaternion is not of unit length (norm {:.6f})", path, number, q.norm());
+    Transform T_world_body = Transform::Identity();
+    T_world_body.linear() = q.normalized().toRotationMatrix();
+    T_world_body.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
+    poses.push_back({v[0] * 1e-9, T_world_body * T_body_cam0});
+  }
+  std::sort(poses.begin(), poses.end(), [](const auto& a, const auto& b) { return a.time < b.time; });
+  return poses;
+}
+
+}  // namespace
+
+EurocDataset ReadEuroc(const std::string& dir) {
+  EurocDataset data;
+  fs::path root(dir);
+  if (!fs::is_directory(root)) Fail("{}: not a folder", dir);
+  fs::path mav = root / "mav0";
+  if (!fs::is_directory(mav)) {
+    if (root.filename() == "mav0" || fs::is_directory(root / "cam0")) {
+      mav = root;
+      root = root.parent_path();
+    } else {
+      Fail("{}: no mav0/ folder (expected the EuRoC/ASL layout)", dir);
+    }
+  }
+  data.root = root.string();
+  for (const char* cam : {"cam0", "cam1"})
+    if (!fs::is_directory(mav / cam)) Fail("{}: missing camera folder {}", mav.string(), cam);
+  const Sensor s0 = ReadSensor((mav / "cam0" / "sensor.yaml").string());
+  const Sensor s1 = ReadSensor((mav / "cam1" / "sensor.yaml").string());
+  data.T_body_cam0 = s0.T_BS;
+  data.calibration.cam0 = s0.calibration;
+  data.calibration.cam1 = s1.calibration;
+  const Transform T_cam1_cam0 = s1.T_BS.inverse() * s0.T_BS;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) data.calibration.R(r, c) = T_cam1_cam0.linear()(r, c);
+    data.calibration.T[r] = T_cam1_cam0.translation()[r];
+  }
+  data.calibration.source = (mav / "cam0" / "sensor.yaml").string();
+
+  const std::string csv0 = (mav / "cam0" / "data.csv").string(), csv1 = (mav / "cam1" / "data.csv").string();
+  const auto left = ReadCameraCsv(csv0);
+  const auto right = ReadCameraCsv(csv1);
+  std::size_t j = 0, unpaired = 0;
+  int64_t first_unpaired = 0;
+  for (const auto& [stamp, name] : left) {
+    while (j < right.size() && right[j].first < stamp - 1000000) ++j;
+    if (j < right.size() && std::llabs(right[j].first - stamp) <= 1000000) {
+      data.frames.push_back({stamp, (mav / "cam0" / "data" / name).string(), (mav / "cam1" / "data" / right[j].second).string()});
+    } else if (unpaired++ == 0) {
+      first_unpaired = stamp;
+    }
+  }
+  if (unpaired > 0)
+    Fail("{}: {} of {} left frames have no right frame within 1 ms in {} (first at {} ns)", csv0, unpaired, left.size(),
+         csv1, first_unpaired);
+
+  const fs::path gt = mav / "state_groundtruth_estimate0" / "data.csv";
+  if (fs::exists(gt)) data.ground_truth = ReadGroundTruthCsv(gt.string(), data.T_body_cam0);
+  for (const char* name : {"ground_truth_mesh_visible.ply", "ground_truth_mesh.ply"})
+    if (data.ground_truth_mesh.empty() && fs::exists(root / name)) data.ground_truth_mesh = (root / name).string();
+  return data;
+}
+
+Transform InterpolatePose(const std::vector<StampedPose>& poses, double time, const std::string& source, double slack) {
+  if (poses.empty()) Fail("{}: no poses", source);
+  if (time < poses.front().time - slack || time > poses.back().time + slack)
+    Fail("{}: trajectory covers {:.6f}–{:.6f} s, not the frame at {:.6f} s", source, poses.front().time, poses.back().time,
+         time);
+  auto it = std::lower_bound(poses.begin(), poses.end(), time, [](const StampedPose& p, double t) { return p.time < t; });
+  if (it == poses.begin()) return poses.front().T_world_cam;
+  if (it == poses.end()) return poses.back().T_world_cam;
+  const StampedPose& b = *it;
+  const StampedPose& a = *std::prev(it);
+  const double s = b.time > a.time ? (time - a.time) / (b.time - a.time) : 0.0;
+  Transform out = Transform::Identity();
+  const Eigen::Quaterniond qa(a.T_world_cam.rotation()), qb(b.T_world_cam.rotation());
+  out.linear() = qa.slerp(s, qb).toRotationMatrix();
+  out.translation() = (1 - s) * a.T_world_cam.translation() + s * b.T_world_cam.translation();
+  return out;
+}
+
+}  // namespace confmap

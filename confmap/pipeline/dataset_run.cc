@@ -1,0 +1,177 @@
+#include "confmap/pipeline/dataset_run.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include <opencv2/imgcodecs.hpp>
+#include <spdlog/spdlog.h>
+
+#include "confmap/core/error.h"
+#include "confmap/core/options.h"
+#include "confmap/core/progress.h"
+#include "confmap/core/timer.h"
+#include "confmap/eval/mesh_metrics.h"
+#include "confmap/io/atomic_file.h"
+#include "confmap/io/euroc.h"
+#include "confmap/io/ply.h"
+#include "confmap/viz/map_render.h"
+
+namespace confmap {
+namespace {
+
+// True when the rig is already a rectified pinhole pair (the simulator's, or pre-rectified data):
+// no distortion, parallel cameras, the same intrinsics, offset along x only.
+bool AlreadyRectified(const StereoCalibration& c) {
+  auto zero = [](const std::vector<double>& d) {
+    for (double x : d)
+      if (std::abs(x) > 1e-12) return false;
+    return true;
+  };
+  const cv::Matx33d dR = c.R - cv::Matx33d::eye();
+  double r = 0, k = 0;
+  for (int i = 0; i < 9; ++i) r = std::max(r, std::abs(dR.val[i])), k = std::max(k, std::abs(c.cam0.K.val[i] - c.cam1.K.val[i]));
+  return zero(c.cam0.distortion) && zero(c.cam1.distortion) && r < 1e-9 && k < 1e-9 && std::abs(c.T[1]) < 1e-9 &&
+         std::abs(c.T[2]) < 1e-9 && c.T[0] < 0;
+}
+
+cv::Mat ReadGrey(const std::string& path, const cv::Size& size) {
+  cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (image.empty()) Fail("{}: cannot read image", path);
+  if (image.size() != size) Fail("{}: image is {}x{}, sensor.yaml says {}x{}", path, image.cols, image.rows, size.width, size.height);
+  return image;
+}
+
+}  // namespace
+
+void RunOptions::Validate() const {
+  if (dataset.empty()) Fail("--dataset: an EuRoC/ASL folder is required");
+  if (max_frames < 0) Fail("max_frames: must be 0 (all) or positive, got {}", max_frames);
+  if (frame_step < 1) Fail("frame_step: must be at least 1, got {}", frame_step);
+  if (render_width < 64 || render_width > 16384) Fail("render_width: must be in [64, 16384], got {}", render_width);
+  mapper.tsdf.Validate("mapper.tsdf");
+  if (!(evaluation.tolerance > 0)) Fail("evaluation.tolerance: must be positive, got {}", evaluation.tolerance);
+  if (!(evaluation.sample_spacing > 0)) Fail("evaluation.sample_spacing: must be positive, got {}", evaluation.sample_spacing);
+}
+
+nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir) {
+  options.Validate();
+  const EurocDataset data = ReadEuroc(options.dataset);
+
+  // Every frame's pose is checked before anything is written.
+  std::vector<StampedPose> trajectory = data.ground_truth;
+  std::string pose_source = data.root + "/mav0/state_groundtruth_estimate0/data.csv";
+  if (!options.poses.empty()) {
+    trajectory = ReadTumTrajectory(options.poses);
+    pose_source = options.poses;
+  } else if (trajectory.empty()) {
+    Fail("{}: no ground truth (mav0/state_groundtruth_estimate0/data.csv); give a trajectory with --poses", data.root);
+  }
+  std::vector<const EurocFrame*> frames;
+  for (std::size_t i = 0; i < data.frames.size(); i += options.frame_step) {
+    if (options.max_frames > 0 && static_cast<int>(frames.size()) >= options.max_frames) break;
+    frames.push_back(&data.frames[i]);
+  }
+  std::vector<Transform> poses;
+  for (const EurocFrame* f : frames) poses.push_back(InterpolatePose(trajectory, f->stamp_ns * 1e-9, pose_source, 1e-3));
+
+  // Rectification: built once; poses move to the rectified left camera.
+  const cv::Size size = data.calibration.cam0.size;
+  std::unique_ptr<StereoRectifier> rectifier;
+  PinholeCamera camera;
+  double baseline = 0;
+  Transform T_cam0_rect = Transform::Identity();
+  if (AlreadyRectified(data.calibration)) {
+    const cv::Matx33d& K = data.calibration.cam0.K;
+    camera = PinholeCamera{K(0, 0), K(1, 1), K(0, 2), K(1, 2), size.width, size.height};
+    baseline = -data.calibration.T[0];
+  } else {
+    rectifier = std::make_unique<StereoRectifier>(data.calibration, size, options.rectify);
+    camera = rectifier->camera();
+    baseline = rectifier->baseline();
+    cv::Matx33d R1;
+    rectifier->R1().convertTo(cv::Mat(R1), CV_64F);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) T_cam0_rect.linear()(r, c) = R1(c, r);  // x_rect = R1 x_raw
+  }
+
+  Mapper mapper(options.mapper, camera, baseline);
+  ProgressLine progress("run", frames.size());
+  double rectify_ms = 0, stereo_ms = 0, confidence_ms = 0, depth_ms = 0, integration_ms = 0;
+  std::size_t pixels = 0, matched = 0, kept = 0;
+  Timer wall;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    cv::Mat left = ReadGrey(frames[i]->left_path, size), right = ReadGrey(frames[i]->right_path, size);
+    Timer rect_timer;
+    if (rectifier) std::tie(left, right) = rectifier->Rectify(left, right);
+    rectify_ms += 1e3 * rect_timer.Seconds();
+    const MapperFrameStats s = mapper.Integrate(left, right, poses[i] * T_cam0_rect, frames[i]->stamp_ns * 1e-9);
+    stereo_ms += s.stereo_ms;
+    confidence_ms += s.confidence_ms;
+    depth_ms += s.depth_ms;
+    integration_ms += s.integration_ms;
+    pixels += s.pixels;
+    matched += s.matched;
+    kept += s.kept;
+    progress.Update(i + 1, fmt::format("stereo {:.0f} ms, confidence {:.0f} ms, integration {:.0f} ms", s.stereo_ms,
+                                       s.confidence_ms, s.integration_ms));
+  }
+  progress.Finish();
+  const double loop_s = wall.Seconds();
+
+  Timer mesh_timer;
+  MeshOptions grey = options.mapper.mesh;
+  grey.color = MeshColor::kGrey;
+  const Mesh mesh = mapper.ExtractMesh(grey);
+  const double mesh_ms = 1e3 * mesh_timer.Seconds();
+  MeshOptions coloured = options.mapper.mesh;
+  coloured.color = MeshColor::kConfidence;
+  const PointCloud voxels = ExtractSurfaceVoxels(mapper.tsdf(), coloured);
+
+  const std::size_t n = std::max<std::size_t>(1, frames.size());
+  nlohmann::json metrics = {
+      {"frames", frames.size()},
+      {"fps", frames.size() / std::max(loop_s, 1e-9)},
+      {"stage_ms",
+       {{"rectify", rectify_ms / n}, {"stereo", stereo_ms / n}, {"confidence", confidence_ms / n}, {"depth", depth_ms / n},
+        {"integration", integration_ms / n}, {"mesh", mesh_ms}, {"esdf", 0.0}}},
+      {"filtering",
+       {{"pixels", pixels}, {"matched", matched}, {"kept_after_confidence_and_range", kept},
+        {"matched_share", pixels ? double(matched) / pixels : 0.0}, {"kept_share", pixels ? double(kept) / pixels : 0.0}}},
+      {"map", {{"blocks", mapper.tsdf().size()}, {"mesh_vertices", mesh.vertices.size()},
+               {"mesh_triangles", mesh.triangles.size()}, {"surface_voxels", voxels.points.size()}}},
+      {"peak_rss_mb", PeakRssMb()}};
+  double mean_confidence = 0;
+  for (float c : voxels.properties[0].values) mean_confidence += c;
+  metrics["mean_voxel_confidence"] = voxels.points.empty() ? 0.0 : mean_confidence / voxels.points.size();
+
+  if (!data.ground_truth_mesh.empty()) {
+    const Mesh truth = ReadPlyMesh(data.ground_truth_mesh);
+    const MeshAccuracy acc = EvaluateMesh(mesh, truth, options.evaluation.tolerance, options.evaluation.sample_spacing);
+    const MeshDistance to_truth(truth, 1.0, 0.1);
+    const Sparsification s = MapConfidenceQuality(voxels.points, voxels.properties[0].values, to_truth);
+    metrics["ground_truth_mesh"] = data.ground_truth_mesh;
+    metrics["accuracy_mean_m"] = acc.mean;
+    metrics["accuracy_rmse_m"] = acc.rmse;
+    metrics["accuracy_p90_m"] = acc.p90;
+    metrics["completeness"] = acc.completeness;
+    metrics["completeness_tolerance_m"] = acc.tolerance;
+    metrics["map_confidence_auc"] = s.auc;
+    metrics["map_confidence_auc_optimal"] = s.auc_optimal;
+    metrics["map_confidence_auc_random"] = s.auc_random;
+  }
+
+  EnsureDirectory(out_dir);
+  WritePly(out_dir + "/mesh.ply", mesh);
+  WritePly(out_dir + "/surface_voxels.ply", voxels);
+  MapRenderOptions render;
+  render.width = options.render_width;
+  render.voxel_size = options.mapper.tsdf.voxel_size;
+  WritePng(out_dir + "/top.png", RenderMapView(mesh, voxels, MapView::kTop, render));
+  WritePng(out_dir + "/side.png", RenderMapView(mesh, voxels, MapView::kSide, render));
+  RunOptions effective = options;
+  WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(effective));
+  WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+  return metrics;
+}
+
+}  // namespace confmap

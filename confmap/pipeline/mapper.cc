@@ -1,0 +1,70 @@
+#include "confmap/pipeline/mapper.h"
+
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "confmap/core/error.h"
+#include "confmap/core/timer.h"
+
+namespace confmap {
+namespace {
+
+MapperOptions WithThreads(MapperOptions o) {
+  if (o.threads != 0) o.stereo.threads = o.tsdf.threads = o.mesh.threads = o.threads;
+  return o;
+}
+
+}  // namespace
+
+Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera, double baseline)
+    : options_(WithThreads(options)),
+      camera_(camera),
+      baseline_(baseline),
+      stereo_(options_.stereo),
+      integrator_(MakeTsdfIntegrator(options_.tsdf)),
+      layer_(GridGeometry(options_.tsdf.voxel_size, options_.tsdf.voxels_per_side)) {
+  camera_.Validate("rectified camera");
+  if (!(baseline > 0)) Fail("stereo baseline must be positive, got {} m", baseline);
+}
+
+Mapper::~Mapper() = default;
+
+MapperFrameStats Mapper::Integrate(const cv::Mat& left, const cv::Mat& right, const Transform& T_world_cam, double) {
+  if (left.size() != right.size()) Fail("stereo pair: left is {}x{}, right {}x{}", left.cols, left.rows, right.cols, right.rows);
+  if (left.cols != camera_.width || left.rows != camera_.height)
+    Fail("stereo pair: image is {}x{}, the rectified camera {}x{}", left.cols, left.rows, camera_.width, camera_.height);
+  MapperFrameStats stats;
+  cv::Mat left_grey = left, right_grey = right;
+  if (left.channels() == 3) cv::cvtColor(left, left_grey, cv::COLOR_BGR2GRAY);
+  if (right.channels() == 3) cv::cvtColor(right, right_grey, cv::COLOR_BGR2GRAY);
+  last_ = stereo_.Compute(left_grey, right_grey, camera_.fx, baseline_);
+  stats.stereo_ms = last_.matcher_ms + last_.features_ms;
+  stats.confidence_ms = last_.confidence_ms;
+  stats.depth_ms = last_.depth_ms;
+  stats.pixels = left.total();
+  for (int v = 0; v < last_.disparity.rows; ++v) {
+    const float* d = last_.disparity.ptr<float>(v);
+    const float* z = last_.depth.ptr<float>(v);
+    for (int u = 0; u < last_.disparity.cols; ++u) {
+      stats.matched += !std::isnan(d[u]);
+      stats.kept += !std::isnan(z[u]);
+    }
+  }
+  DepthFrame frame;
+  frame.depth = last_.depth;
+  frame.confidence = last_.confidence;
+  frame.intensity = left_grey;
+  frame.camera = camera_;
+  frame.T_world_cam = T_world_cam;
+  Timer timer;
+  stats.voxels_updated = integrator_->Integrate(frame, layer_).voxels_updated;
+  stats.integration_ms = 1e3 * timer.Seconds();
+  return stats;
+}
+
+Mesh Mapper::ExtractMesh() const { return ExtractMesh(options_.mesh); }
+Mesh Mapper::ExtractMesh(const MeshOptions& options) const { return confmap::ExtractMesh(layer_, options); }
+PointCloud Mapper::SurfaceVoxels() const { return ExtractSurfaceVoxels(layer_, options_.mesh); }
+
+}  // namespace confmap

@@ -1,0 +1,72 @@
+// The one facade the CLI, the ROS node and the bindings use: a rectified stereo pair with
+// T_world_cam in, a confidence-aware TSDF map out. Owns: running matcher → confidence → depth →
+// TSDF per frame, per-stage timings and filtering counts, and meshes / surface voxels on request.
+// Does not own: reading data sets, rectifying raw images (callers do both), or writing files.
+#pragma once
+
+#include <memory>
+
+#include <opencv2/core.hpp>
+
+#include "confmap/mesh/marching_cubes.h"
+#include "confmap/stereo/stereo.h"
+#include "confmap/tsdf/tsdf_integrator.h"
+
+namespace confmap {
+
+struct MapperOptions {
+  StereoOptions stereo;
+  TsdfOptions tsdf;
+  MeshOptions mesh;
+  int threads = 0;  // all stages; 0 = all cores (overrides the stages' own thread counts)
+};
+
+template <class V>
+void VisitFields(V& v, MapperOptions& o) {
+  v("stereo", o.stereo);
+  v("tsdf", o.tsdf);
+  v("mesh", o.mesh);
+  v("threads", o.threads);
+}
+
+// What happened to one frame, for progress lines and metrics.
+struct MapperFrameStats {
+  double stereo_ms = 0;       // matcher incl. features
+  double confidence_ms = 0;
+  double depth_ms = 0;
+  double integration_ms = 0;
+  std::size_t pixels = 0;           // left image pixels
+  std::size_t matched = 0;          // with a disparity
+  std::size_t kept = 0;             // with a depth after the confidence and range cuts
+  std::size_t voxels_updated = 0;
+};
+
+class Mapper {
+ public:
+  // `camera` and `baseline` describe the rectified pair (left camera, metres).
+  Mapper(const MapperOptions& options, const PinholeCamera& camera, double baseline);
+  ~Mapper();
+
+  // Fuses one rectified pair (8-bit grey or colour) seen from T_world_cam (left camera).
+  MapperFrameStats Integrate(const cv::Mat& left, const cv::Mat& right, const Transform& T_world_cam, double time);
+
+  Mesh ExtractMesh() const;
+  Mesh ExtractMesh(const MeshOptions& options) const;
+  PointCloud SurfaceVoxels() const;
+
+  const TsdfLayer& tsdf() const { return layer_; }
+  const PinholeCamera& camera() const { return camera_; }
+  const MapperOptions& options() const { return options_; }
+  const StereoFrame& last_stereo() const { return last_; }  // disparity, confidence, depth of the last frame
+
+ private:
+  MapperOptions options_;
+  PinholeCamera camera_;
+  double baseline_;
+  StereoDepth stereo_;
+  std::unique_ptr<TsdfIntegrator> integrator_;
+  TsdfLayer layer_;
+  StereoFrame last_;
+};
+
+}  // namespace confmap
