@@ -62,13 +62,15 @@ double MeshDistance::Distance(const Eigen::Vector3f& p) const {
   const int reach = static_cast<int>(std::ceil(max_distance_ / cell_));
   const Eigen::Vector3i c = CellOf(p);
   float best2 = static_cast<float>(max_distance_ * max_distance_);
+  bool found = false;
   auto visit = [&](const Eigen::Vector3i& cell) {
     auto it = cells_.find(cell);
     if (it == cells_.end()) return;
     for (int t : it->second) {
       const auto& tri = mesh_.triangles[t];
       const Eigen::Vector3f q = ClosestOnTriangle(p, mesh_.vertices[tri[0]], mesh_.vertices[tri[1]], mesh_.vertices[tri[2]]);
-      best2 = std::min(best2, (q - p).squaredNorm());
+      const float d2 = (q - p).squaredNorm();
+      if (d2 < best2) best2 = d2, found = true;
     }
   };
   for (int r = 0; r <= reach; ++r) {
@@ -78,7 +80,7 @@ double MeshDistance::Distance(const Eigen::Vector3f& p) const {
           if (std::max({std::abs(x), std::abs(y), std::abs(z)}) == r) visit(c + Eigen::Vector3i(x, y, z));
     if (best2 <= (r * cell_) * (r * cell_)) break;
   }
-  return std::sqrt(best2);
+  return found ? std::min<double>(std::sqrt(best2), max_distance_) : max_distance_;
 }
 
 std::vector<Eigen::Vector3f> SampleSurface(const Mesh& mesh, double spacing) {
