@@ -23,7 +23,8 @@ bool BlockMayBeVisible(const Eigen::Vector3f& center_cam, float radius, const Pi
 
 struct Candidate {
   TsdfLayer::BlockType* block;
-  bool near_surface;  // else only its inside voxels can change (carving)
+  bool near_surface;  // else only its inside voxels (carving) and never-observed voxels (free space) can change
+  bool free_space;    // crossed by viewing rays in front of the band (allocate_free_space)
 };
 
 }  // namespace
@@ -41,23 +42,36 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
     const bool existed = layer.Find(index) != nullptr;
     TsdfLayer::BlockType& block = layer.Allocate(index);
     if (!existed) ++stats.blocks_allocated;
-    blocks.push_back({&block, true});
+    blocks.push_back({&block, true, false});
   }
   const std::size_t near_count = blocks.size();
+  std::vector<BlockIndex> near_indices;
+  for (std::size_t i = 0; i < near_count; ++i) near_indices.push_back(blocks[i].block->index());
+  std::vector<BlockIndex> free_indices;
+  if (o.allocate_free_space) {
+    free_indices = BlocksInFreeSpace(frame, g, o);
+    for (const BlockIndex& index : free_indices) {
+      if (std::binary_search(near_indices.begin(), near_indices.end(), index)) continue;
+      const bool existed = layer.Find(index) != nullptr;
+      TsdfLayer::BlockType& block = layer.Allocate(index);
+      if (!existed) ++stats.blocks_allocated;
+      blocks.push_back({&block, false, true});
+    }
+  }
   const Transform T_cam_world = frame.T_world_cam.inverse();
   const Eigen::Matrix3f R = T_cam_world.rotation().cast<float>();
   const Eigen::Vector3f t = T_cam_world.translation().cast<float>();
   if (o.carving) {
-    std::vector<BlockIndex> near_indices;
-    for (std::size_t i = 0; i < near_count; ++i) near_indices.push_back(blocks[i].block->index());
     const float half = 0.5f * g.block_size();
     const float radius = half * std::sqrt(3.0f);
     for (const BlockIndex& index : layer.SortedIndices()) {
       TsdfLayer::BlockType* block = layer.Find(index);
-      if (!block->holds_inside || std::binary_search(near_indices.begin(), near_indices.end(), index)) continue;
+      if (!block->holds_inside || std::binary_search(near_indices.begin(), near_indices.end(), index) ||
+          std::binary_search(free_indices.begin(), free_indices.end(), index))
+        continue;
       const Eigen::Vector3f center = g.BlockOrigin(index) + Eigen::Vector3f::Constant(half);
       if (BlockMayBeVisible(R * center + t, radius, frame.camera, o.max_depth + o.truncation))
-        blocks.push_back({block, false});
+        blocks.push_back({block, false, false});
     }
   }
 
@@ -72,7 +86,7 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
 
   ParallelFor(blocks.size(), o.threads, [&](std::size_t bi) {
     TsdfLayer::BlockType& block = *blocks[bi].block;
-    const bool near_surface = blocks[bi].near_surface;
+    const bool near_surface = blocks[bi].near_surface, free_space = blocks[bi].free_space;
     const Eigen::Vector3f origin = g.BlockOrigin(block.index());
     const Eigen::Vector3f dx = R.col(0) * mu;
     std::size_t updated = 0;
@@ -81,7 +95,8 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
         const Eigen::Vector3f row_start = R * (origin + Eigen::Vector3f(0.5f * mu, (y + 0.5f) * mu, (z + 0.5f) * mu)) + t;
         TsdfVoxel* voxel = &block.voxel(n * (y + n * z));
         for (int x = 0; x < n; ++x, ++voxel) {
-          if (!near_surface && !(voxel->weight > 0.0f && voxel->distance < 0.0f)) continue;
+          if (!near_surface && !(voxel->weight > 0.0f && voxel->distance < 0.0f) && !(free_space && voxel->weight <= 0.0f))
+            continue;
           const Eigen::Vector3f p = row_start + dx * static_cast<float>(x);
           if (p.z() <= 1e-3f) continue;
           const float inv_z = 1.0f / p.z();
@@ -94,9 +109,15 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
           const float along = (depth - p.z()) * p.norm() * inv_z;
           if (along <= -tau) continue;
           float sdf = tau;
+          bool free_mark = false;
           if (along > tau) {
-            // Free space in front of the band: only a voxel held as inside learns anything.
-            if (!o.carving || voxel->weight <= 0.0f || voxel->distance >= 0.0f) continue;
+            // Free space in front of the band: only a voxel held as inside learns anything, and with
+            // allocate_free_space one never observed.
+            const bool carve = o.carving && voxel->weight > 0.0f && voxel->distance < 0.0f;
+            const bool mark_free = o.allocate_free_space && voxel->weight <= 0.0f &&
+                                   (o.free_space_distance <= 0.0f || along <= o.free_space_distance);
+            if (!carve && !mark_free) continue;
+            free_mark = !carve;
           } else {
             const Eigen::Vector3f q(depth * (u - cx) / fx, depth * (v - cy) / fy, depth);
             float normal[3];
@@ -106,7 +127,7 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
           const float c = has_confidence ? frame.confidence.ptr<float>(v)[u] : 1.0f;
           if (!(c >= 0.0f)) continue;  // NaN: the pixel has no confidence
           const WeightInputs in{sdf, tau, mu, depth, c, c};
-          const float w = ComputeWeight(o.weighting, in);
+          const float w = free_mark ? o.free_space_weight : ComputeWeight(o.weighting, in);
           if (w <= 0.0f) continue;
           const float intensity = has_intensity ? frame.intensity.ptr<uint8_t>(v)[u] : voxel->intensity;
           FuseVoxel(*voxel, o.weight_update, o.max_weight, sdf, w, ConfidenceWeight(in), intensity);

@@ -67,10 +67,19 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
     }
   }
 
-  // 2. Allocate the same near-surface blocks as the projective integrator.
-  for (const BlockIndex& index : BlocksNearSurface(frame, g, o)) {
+  // 2. Allocate the same near-surface (and free-space) blocks as the projective integrator.
+  std::vector<TsdfLayer::BlockType*> seen;
+  const std::vector<BlockIndex> near = BlocksNearSurface(frame, g, o);
+  for (const BlockIndex& index : near) {
     if (!layer.Find(index)) ++stats.blocks_allocated;
-    layer.Allocate(index);
+    seen.push_back(&layer.Allocate(index));
+  }
+  if (o.allocate_free_space) {
+    for (const BlockIndex& index : BlocksInFreeSpace(frame, g, o)) {
+      if (std::binary_search(near.begin(), near.end(), index)) continue;
+      if (!layer.Find(index)) ++stats.blocks_allocated;
+      seen.push_back(&layer.Allocate(index));
+    }
   }
 
   // 3. Cast one ray per bundle (parallel, layer read-only), gathering updates in bundle order.
@@ -184,6 +193,9 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
   });
   stats.blocks_updated = per_block.size();
   for (const auto& list : gathered) stats.voxels_updated += list.size();
+  // 5. Free space: a ray per surface bundle leaves voxels between rays untouched and crosses those
+  // near the camera hundreds of times, so never-observed voxels are marked by projection instead.
+  if (o.allocate_free_space) stats.voxels_updated += MarkFreeSpace(frame, seen, g, o);
   return stats;
 }
 

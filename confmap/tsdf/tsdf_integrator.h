@@ -1,6 +1,7 @@
 // Fuses one depth frame into a TsdfLayer. Owns: which voxels a frame touches (projective or
-// ray-cast), the signed distance ρ of each, allocation of blocks near measured surfaces, carving of
-// already-allocated free space, and applying a Weighting and a WeightUpdate to every voxel.
+// ray-cast), the signed distance ρ of each, allocation of blocks near measured surfaces (and, for an
+// ESDF, of the free space in front of them), carving of already-allocated free space, and applying a
+// Weighting and a WeightUpdate to every voxel.
 // Does not own: where depth or confidence come from (stereo/), block storage (map/), meshing (mesh/).
 // Results are identical for any thread count: parallel work is split by block, and each block's
 // voxels are updated in a fixed order.
@@ -52,6 +53,15 @@ struct TsdfOptions {
   Weighting weighting = Weighting::kConfidence;
   WeightUpdate weight_update = WeightUpdate::kDecoupled;
   bool carving = true;           // voxels held as inside (Φ < 0) that the frame sees through become free
+  // Also allocate the blocks the viewing rays cross in front of the band and mark their never-observed
+  // voxels as observed free space (Φ = +τ), as Voxblox and nvblox do for an ESDF. Pixels without a
+  // valid depth clear nothing: no return is no evidence of free water.
+  bool allocate_free_space = false;
+  float free_space_distance = 0.0f;  // metres in front of the surface that allocate_free_space covers; 0 = the whole ray
+  // Fusion weight of a free-space mark: enough to count as observed, too little to bias the surface
+  // measurement that a voxel next to a silhouette gets from the next view (+τ fused at full weight
+  // would pull it up by up to a voxel).
+  float free_space_weight = 1e-3f;
   int threads = 0;               // 0 = all cores
 
   // Throws confmap::Error naming the option (prefixed by `context`) that is out of range.
@@ -71,6 +81,9 @@ void VisitFields(V& v, TsdfOptions& o) {
   v("weighting", o.weighting);
   v("weight_update", o.weight_update);
   v("carving", o.carving);
+  v("allocate_free_space", o.allocate_free_space);
+  v("free_space_distance", o.free_space_distance);
+  v("free_space_weight", o.free_space_weight);
   v("threads", o.threads);
 }
 
@@ -121,5 +134,16 @@ inline float StoredDistance(const Eigen::Vector3f& p, const Eigen::Vector3f& q, 
 // Blocks within τ along the viewing ray of the frame's measured surface points (the set both
 // integrators allocate).
 std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options);
+
+// Blocks that the viewing rays cross between the camera (or free_space_distance in front of the
+// measured point) and the start of the band at q − τ: what allocate_free_space adds. Sorted.
+std::vector<BlockIndex> BlocksInFreeSpace(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options);
+
+// Marks the never-observed voxels of `blocks` that the frame sees more than τ in front of the
+// measured surface (within free_space_distance of it, when set) as observed free space: Φ = +τ
+// with free_space_weight. Flags the blocks it changes as updated.
+// Returns the number of voxels marked.
+std::size_t MarkFreeSpace(const DepthFrame& frame, const std::vector<TsdfLayer::BlockType*>& blocks, const GridGeometry& geometry,
+                          const TsdfOptions& options);
 
 }  // namespace confmap

@@ -189,6 +189,41 @@ TEST(TsdfIntegrator, CarvingRemovesAnObjectThatLeft) {
   }
 }
 
+TEST(TsdfIntegrator, FreeSpaceAllocationMarksWhatTheRaysCrossAsObservedFree) {
+  const Transform pose = testing::LookAt({0.1, 0.05, 2.0}, {0, 0, 0});
+  const DepthFrame frame = RenderFrame(testing::GroundPlaneScene(), SmallCamera(), pose);
+  const Eigen::Vector3f high(0.06f, 0.03f, 1.2f), low(0.02f, 0.01f, 0.4f), band(0.01f, 0.02f, 0.1f);
+  for (IntegratorKind kind : {IntegratorKind::kProjective, IntegratorKind::kRaycast}) {
+    for (float range : {0.0f, 0.6f}) {
+      TsdfOptions o = Options(kind);
+      o.allocate_free_space = true;
+      o.free_space_distance = range;
+      TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+      MakeTsdfIntegrator(o)->Integrate(frame, layer);
+      const TsdfVoxel* h = layer.FindVoxel(layer.geometry().VoxelOf(high));
+      const TsdfVoxel* l = layer.FindVoxel(layer.geometry().VoxelOf(low));
+      ASSERT_NE(l, nullptr) << EnumToString(kind);
+      EXPECT_GT(l->weight, 0.0f) << EnumToString(kind);
+      EXPECT_FLOAT_EQ(l->weight, o.free_space_weight) << EnumToString(kind);
+      EXPECT_FLOAT_EQ(l->distance, o.truncation) << EnumToString(kind);
+      if (range == 0.0f) {
+        ASSERT_NE(h, nullptr) << EnumToString(kind);
+        EXPECT_FLOAT_EQ(h->distance, o.truncation) << EnumToString(kind);
+      } else {
+        EXPECT_TRUE(h == nullptr || h->weight == 0.0f) << EnumToString(kind);  // 1.2 m in front: beyond the range
+      }
+      // The band keeps its measured distance: a free-space mark never outweighs it.
+      const TsdfVoxel* b = layer.FindVoxel(layer.geometry().VoxelOf(band));
+      ASSERT_NE(b, nullptr);
+      EXPECT_NEAR(b->distance, 0.125f, 0.1f * kVoxel) << EnumToString(kind);
+    }
+    // Off (the default): only the band is allocated.
+    TsdfLayer layer(GridGeometry(kVoxel, 8));
+    MakeTsdfIntegrator(Options(kind))->Integrate(frame, layer);
+    EXPECT_EQ(layer.FindVoxel(layer.geometry().VoxelOf(low)), nullptr) << EnumToString(kind);
+  }
+}
+
 TEST(TsdfIntegrator, ConfidenceImageSetsTheWeight) {
   TsdfOptions o = Options(IntegratorKind::kProjective);
   o.weighting = Weighting::kConfidence;
