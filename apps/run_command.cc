@@ -21,6 +21,8 @@ void AddMapperOptions(CLI::App& app, MapperOptions& o) {
   AddEnumOption(app, "--weighting", o.tsdf.weighting, "Measurement weight");
   AddEnumOption(app, "--weight-update", o.tsdf.weight_update, "Voxel weight update rule");
   app.add_option("--min-weight", o.mesh.min_weight, "Mesh only voxels with at least this weight")->capture_default_str();
+  app.add_option("--mesh-min-confidence", o.mesh.min_confidence, "Mesh only voxels with at least this confidence")
+      ->capture_default_str();
   app.add_option("--threads", o.threads, "Worker threads for every stage, 0 = all cores")->capture_default_str();
 }
 

@@ -106,7 +106,8 @@ struct BlockMesh {
   std::vector<Eigen::Vector3i> triangles;  // into this block's vertices
 };
 
-void MeshBlock(const TsdfLayer& layer, const TsdfLayer::BlockType& block, float min_weight, BlockMesh& out) {
+void MeshBlock(const TsdfLayer& layer, const TsdfLayer::BlockType& block, float min_weight, float min_confidence,
+               BlockMesh& out) {
   const GridGeometry& g = layer.geometry();
   const int n = g.voxels_per_side();
   const CubeTables& tables = Tables();
@@ -123,7 +124,7 @@ void MeshBlock(const TsdfLayer& layer, const TsdfLayer::BlockType& block, float 
           const int dx = c & 1, dy = c >> 1 & 1, dz = c >> 2 & 1;
           corners[c] = interior ? &block.voxel(g.LinearIndex({x + dx, y + dy, z + dz}))
                                 : layer.FindVoxel(GlobalVoxelIndex{base.x + dx, base.y + dy, base.z + dz});
-          if (!corners[c] || corners[c]->weight < min_weight) complete = false;
+          if (!corners[c] || corners[c]->weight < min_weight || corners[c]->confidence < min_confidence) complete = false;
           else if (corners[c]->distance < 0.0f) cube |= 1 << c;
         }
         if (!complete || cube == 0 || cube == 255) continue;
@@ -159,7 +160,7 @@ Mesh ExtractMesh(const TsdfLayer& layer, const MeshOptions& options) {
   const std::vector<BlockIndex> indices = layer.SortedIndices();
   std::vector<BlockMesh> parts(indices.size());
   ParallelFor(indices.size(), options.threads,
-              [&](std::size_t i) { MeshBlock(layer, *layer.Find(indices[i]), options.min_weight, parts[i]); });
+              [&](std::size_t i) { MeshBlock(layer, *layer.Find(indices[i]), options.min_weight, options.min_confidence, parts[i]); });
 
   // Merge in block order; a vertex on a block border was made by both blocks and is kept once.
   Mesh mesh;
@@ -211,7 +212,9 @@ PointCloud ExtractSurfaceVoxels(const TsdfLayer& layer, const MeshOptions& optio
     const auto& block = *layer.Find(index);
     for (int i = 0; i < g.voxels_per_block(); ++i) {
       const TsdfVoxel& v = block.voxel(i);
-      if (v.weight < options.min_weight || std::abs(v.distance) >= 0.5f * g.voxel_size()) continue;
+      if (v.weight < options.min_weight || v.confidence < options.min_confidence ||
+          std::abs(v.distance) >= 0.5f * g.voxel_size())
+        continue;
       cloud.points.push_back(g.VoxelCenter(g.GlobalOf(index, g.FromLinear(i))));
       cloud.colors.push_back(Vibgyor(v.confidence, options.confidence_min, options.confidence_max));
       cloud.properties[0].values.push_back(v.confidence);

@@ -18,6 +18,7 @@ struct EnumNames<MeshColor> {
 
 struct MeshOptions {
   float min_weight = 1e-4f;     // voxels below this weight are treated as unobserved
+  float min_confidence = 0.0f;  // voxels below this confidence are left out of meshes and voxel clouds
   MeshColor color = MeshColor::kIntensity;
   float confidence_min = 0.0f;  // VIBGYOR scale: violet at this confidence
   float confidence_max = 1.0f;  // VIBGYOR scale: red at this confidence
@@ -27,6 +28,7 @@ struct MeshOptions {
 template <class V>
 void VisitFields(V& v, MeshOptions& o) {
   v("min_weight", o.min_weight);
+  v("min_confidence", o.min_confidence);
   v("color", o.color);
   v("confidence_min", o.confidence_min);
   v("confidence_max", o.confidence_max);

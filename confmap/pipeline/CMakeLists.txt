@@ -1,1 +1,1 @@
-target_sources(confmap PRIVATE dataset_run.cc depth_fusion.cc mapper.cc)
+target_sources(confmap PRIVATE dataset_run.cc demo.cc depth_fusion.cc mapper.cc)

@@ -53,7 +53,7 @@ void RunOptions::Validate() const {
   if (!(evaluation.sample_spacing > 0)) Fail("evaluation.sample_spacing: must be positive, got {}", evaluation.sample_spacing);
 }
 
-nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir) {
+nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir, PointCloud* surface_voxels) {
   options.Validate();
   const EurocDataset data = ReadEuroc(options.dataset);
 
@@ -171,6 +171,7 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir)
   RunOptions effective = options;
   WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(effective));
   WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+  if (surface_voxels) *surface_voxels = voxels;
   return metrics;
 }
 

@@ -50,7 +50,8 @@ void VisitFields(V& v, RunOptions& o) {
 }
 
 // Runs the job, writing OUT/mesh.ply, surface_voxels.ply, top.png, side.png, config.yaml and, last,
-// metrics.json (so a folder with metrics.json is complete). Returns the metrics.
-nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir);
+// metrics.json (so a folder with metrics.json is complete). Returns the metrics; the surface voxels
+// (with their `confidence` property) go to `surface_voxels` if given.
+nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir, PointCloud* surface_voxels = nullptr);
 
 }  // namespace confmap

@@ -12,7 +12,10 @@
 #include "confmap/core/timer.h"
 #include "confmap/io/atomic_file.h"
 #include "confmap/io/ply.h"
+#include "confmap/esdf/esdf_query.h"
 #include "confmap/io/tum.h"
+#include "confmap/viz/esdf_slice.h"
+#include "confmap/viz/map_render.h"
 
 namespace confmap {
 
@@ -27,6 +30,7 @@ void DepthFusionOptions::Validate() const {
   if (!(depth_scale > 0)) Fail("--depth-scale: must be positive, got {}", depth_scale);
   if (!(max_time_difference > 0)) Fail("max_time_difference: must be positive, got {}", max_time_difference);
   tsdf.Validate("tsdf");
+  esdf.Validate("esdf");
   if (!(mesh.confidence_max > mesh.confidence_min))
     Fail("mesh.confidence_max: must exceed mesh.confidence_min ({}), got {}", mesh.confidence_min, mesh.confidence_max);
 }
@@ -45,8 +49,11 @@ DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::s
   camera.Validate("camera");
   EnsureDirectory(out_dir);
 
+  DepthFusionOptions effective = options;
+  // The ESDF needs the free space the camera saw through, not only the band near surfaces.
+  if (options.esdf.enabled) effective.tsdf.allocate_free_space = true;
   TsdfLayer layer(GridGeometry(options.tsdf.voxel_size, options.tsdf.voxels_per_side));
-  const auto integrator = MakeTsdfIntegrator(options.tsdf);
+  const auto integrator = MakeTsdfIntegrator(effective.tsdf);
   DepthFusionReport report;
   ProgressLine progress("fuse-depth", frames.size());
   for (const TumFrame& f : frames) {
@@ -77,13 +84,26 @@ DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::s
   report.mesh_vertices = mesh.vertices.size();
   report.mesh_triangles = mesh.triangles.size();
   report.surface_voxels = voxels.points.size();
+  // An offline job needs the field once, for the final map: one batch update beats one per frame.
+  EsdfLayer esdf(layer.geometry());
+  if (options.esdf.enabled) {
+    Timer esdf_timer;
+    EsdfIntegrator(options.esdf).UpdateAll(layer, esdf);
+    report.esdf_s = esdf_timer.Seconds();
+  }
+  const PointCloud esdf_cloud = options.esdf.enabled ? ExtractEsdfCloud(esdf) : PointCloud{};
+  report.esdf_voxels = esdf_cloud.points.size();
   report.peak_rss_mb = PeakRssMb();
 
-  DepthFusionOptions effective = options;
   WritePly(out_dir + "/mesh.ply", mesh);
   WritePly(out_dir + "/surface_voxels.ply", voxels);
+  if (options.esdf.enabled) {
+    WritePly(out_dir + "/esdf.ply", esdf_cloud);
+    WritePng(out_dir + "/esdf_slice.png",
+             RenderEsdfSlice(esdf, {options.esdf.slice_height, options.esdf.max_distance, 4}));
+  }
   WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(effective));
-  const nlohmann::json timing = {{"frames", report.frames},
+  nlohmann::json timing = {{"frames", report.frames},
                                  {"integration_s", report.integration_s},
                                  {"integration_ms_per_frame", 1e3 * report.integration_s / std::max<std::size_t>(1, report.frames)},
                                  {"mesh_s", report.mesh_s},
@@ -93,6 +113,11 @@ DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::s
                                  {"mesh_triangles", report.mesh_triangles},
                                  {"surface_voxels", report.surface_voxels},
                                  {"peak_rss_mb", report.peak_rss_mb}};
+  if (options.esdf.enabled) {
+    timing["esdf_s"] = report.esdf_s;
+    timing["esdf_voxels"] = report.esdf_voxels;
+    timing["esdf_bytes_per_block"] = layer.geometry().voxels_per_block() * EsdfLayer::BytesPerVoxel();
+  }
   WriteTextFileAtomically(out_dir + "/timing.json", timing.dump(2) + "\n");
   return report;
 }

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "confmap/core/camera.h"
+#include "confmap/esdf/esdf_integrator.h"
 #include "confmap/mesh/marching_cubes.h"
 #include "confmap/tsdf/tsdf_integrator.h"
 
@@ -22,6 +23,7 @@ struct DepthFusionOptions {
   double max_time_difference = 0.02;  // seconds between a depth image and its pose
   TsdfOptions tsdf;
   MeshOptions mesh;
+  EsdfOptions esdf;  // enabled: free space is allocated and the ESDF of the final map written out
 
   void Validate() const;
 };
@@ -37,19 +39,23 @@ void VisitFields(V& v, DepthFusionOptions& o) {
   v("max_time_difference", o.max_time_difference);
   v("tsdf", o.tsdf);
   v("mesh", o.mesh);
+  v("esdf", o.esdf);
 }
 
 struct DepthFusionReport {
   std::size_t frames = 0;
   double integration_s = 0;  // integration only, no file I/O
   double mesh_s = 0;
+  double esdf_s = 0;  // batch ESDF of the final map; 0 unless esdf.enabled
   std::size_t blocks = 0;
+  std::size_t esdf_voxels = 0;  // observed ESDF voxels
   std::size_t mesh_vertices = 0, mesh_triangles = 0, surface_voxels = 0;
   double peak_rss_mb = 0;
 };
 
 // Runs the whole job and writes OUT/mesh.ply, OUT/surface_voxels.ply, OUT/config.yaml and
-// OUT/timing.json (every file written atomically, and only after every frame was fused).
+// OUT/timing.json, with esdf.enabled also OUT/esdf.ply and OUT/esdf_slice.png (every file written
+// atomically, and only after every frame was fused).
 DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::string& out_dir);
 
 }  // namespace confmap

@@ -14,10 +14,28 @@
 
 namespace confmap {
 
+// Stereo depth is noisy in a way clean depth is not, so the Mapper's TSDF and mesh defaults differ
+// from the plain structs'. Measured on the simulated 150-frame tank lap (docs/configuration.md):
+// distances along the ray beat tangent planes fitted to noisy neighbours, 1/z² weighting follows
+// stereo's depth error growth, and leaving out voxels under weight 0.3 or confidence 0.5 trades
+// 12 mm mean error at 0.96 completeness for 7 mm at 0.91.
+inline TsdfOptions StereoTsdfDefaults() {
+  TsdfOptions o;
+  o.distance = DistanceModel::kRay;
+  o.weighting = Weighting::kConfidenceInverseSquare;
+  return o;
+}
+inline MeshOptions StereoMeshDefaults() {
+  MeshOptions o;
+  o.min_weight = 0.3f;
+  o.min_confidence = 0.5f;
+  return o;
+}
+
 struct MapperOptions {
   StereoOptions stereo;
-  TsdfOptions tsdf;
-  MeshOptions mesh;
+  TsdfOptions tsdf = StereoTsdfDefaults();
+  MeshOptions mesh = StereoMeshDefaults();
   int threads = 0;  // all stages; 0 = all cores (overrides the stages' own thread counts)
 };
 
