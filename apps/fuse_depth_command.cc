@@ -32,14 +32,24 @@ std::function<void()> SetupFuseDepth(CLI::App& app) {
   app.add_option("--carving", o->tsdf.carving, "Revise observed voxels seen as free space")->capture_default_str();
   app.add_option("--min-weight", o->mesh.min_weight, "Mesh only voxels with at least this weight")->capture_default_str();
   AddEnumOption(app, "--mesh-color", o->mesh.color, "Mesh vertex colour");
+  app.add_flag("--esdf", o->esdf.enabled, "Also build the ESDF (allocates free space) and write esdf.ply, esdf_slice.png");
+  app.add_option("--esdf-max-distance", o->esdf.max_distance, "ESDF: farthest distance propagated, metres")
+      ->capture_default_str();
+  AddEnumOption(app, "--esdf-variant", o->esdf.variant, "ESDF distance propagation");
+  app.add_option("--esdf-slice-height", o->esdf.slice_height, "ESDF: world height of the slice picture, metres")
+      ->capture_default_str();
   app.add_option("--threads", o->tsdf.threads, "Worker threads, 0 = all cores")->capture_default_str();
   app.add_option("--out", *out, "Output folder")->required();
   return [o, out] {
     o->mesh.threads = o->tsdf.threads;
+    o->esdf.threads = o->tsdf.threads;
     const DepthFusionReport r = RunDepthFusion(*o, *out);
     spdlog::info("fused {} frames: {:.2f} ms/frame integration, {} blocks, mesh {} triangles in {:.2f} s, peak {:.0f} MiB",
                  r.frames, 1e3 * r.integration_s / std::max<std::size_t>(1, r.frames), r.blocks, r.mesh_triangles,
                  r.mesh_s, r.peak_rss_mb);
+    if (o->esdf.enabled)
+      spdlog::info("ESDF: {0} observed voxels in {1:.2f} s; wrote {2}/esdf.ply {2}/esdf_slice.png", r.esdf_voxels,
+                   r.esdf_s, *out);
     spdlog::info("wrote {0}/mesh.ply {0}/surface_voxels.ply {0}/config.yaml {0}/timing.json", *out);
   };
 }

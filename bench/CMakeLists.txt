@@ -9,3 +9,7 @@ target_link_libraries(tsdf_bench PRIVATE confmap_bench_support benchmark::benchm
 add_executable(stereo_bench stereo_bench.cc)
 target_link_libraries(stereo_bench PRIVATE confmap benchmark::benchmark)
 target_compile_definitions(stereo_bench PRIVATE CONFMAP_OPENCV_SAMPLES_DIR="${CONFMAP_OPENCV_SAMPLES_DIR}")
+
+# ESDF at 5 cm, 2 m: free-space allocation per frame, batch and incremental ESDF (both variants).
+add_executable(esdf_bench esdf_bench.cc)
+target_link_libraries(esdf_bench PRIVATE confmap_bench_support benchmark::benchmark)

@@ -1,7 +1,10 @@
 // End-to-end: `confmap fuse-depth` on a TUM RGB-D sequence rendered from an analytic room.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -93,6 +96,43 @@ TEST(FuseDepthCli, WritesAccurateMeshVoxelsConfigAndTiming) {
   EXPECT_EQ(testing::ReadFile(out2 + "/mesh.ply"), testing::ReadFile(out + "/mesh.ply"));
 }
 
+// Points and their `distance` of a binary PLY with float properties x y z distance, in that order.
+std::vector<std::array<float, 4>> ReadEsdfPly(const std::string& path) {
+  const std::string bytes = testing::ReadFile(path);
+  const std::size_t body = bytes.find("end_header\n");
+  EXPECT_NE(bytes.find("property float distance"), std::string::npos);
+  EXPECT_NE(body, std::string::npos);
+  std::vector<std::array<float, 4>> out((bytes.size() - body - 11) / 16);
+  std::memcpy(out.data(), bytes.data() + body + 11, out.size() * 16);
+  return out;
+}
+
+TEST(FuseDepthCli, EsdfWritesDistancesSliceAndTiming) {
+  const std::string seq = WriteSequence("cli_esdf_seq");
+  const std::string out = testing::FreshTempDir("cli_esdf_out");
+  const auto r = RunCommand(CONFMAP_CLI_PATH, "fuse-depth --tum " + seq + " " + Intrinsics() +
+                                                  " --voxel-size 0.04 --truncation 0.16 --threads 2 --esdf"
+                                                  " --esdf-max-distance 1.0 --esdf-variant exact --esdf-slice-height 0.6"
+                                                  " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto points = ReadEsdfPly(out + "/esdf.ply");
+  ASSERT_GT(points.size(), 20000u);
+  double sum = 0;
+  for (const auto& p : points) {
+    const double truth = Room().SignedDistance(Eigen::Vector3d(p[0], p[1], p[2]));
+    sum += std::abs(p[3] - std::clamp(truth, -1.0, 1.0));
+  }
+  EXPECT_LT(sum / points.size(), 0.5 * 0.04);
+  const cv::Mat slice = cv::imread(out + "/esdf_slice.png");
+  EXPECT_GT(slice.cols, 100);
+  const auto timing = nlohmann::json::parse(testing::ReadFile(out + "/timing.json"));
+  EXPECT_GT(timing.at("esdf_s").get<double>(), 0.0);
+  EXPECT_EQ(timing.at("esdf_voxels").get<std::size_t>(), points.size());
+  const std::string config = testing::ReadFile(out + "/config.yaml");
+  EXPECT_NE(config.find("allocate_free_space: true"), std::string::npos) << config;
+  EXPECT_NE(config.find("slice_height: 0.6"), std::string::npos) << config;
+}
+
 void ExpectOneLineError(const std::string& args, const std::string& expected_part, const std::string& out) {
   const auto r = RunCommand(CONFMAP_CLI_PATH, args + " --out " + out);
   EXPECT_NE(r.exit_code, 0);
@@ -131,7 +171,8 @@ TEST(FuseDepthCli, HelpDocumentsEveryOption) {
   const auto r = RunCommand(CONFMAP_CLI_PATH, "fuse-depth --help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* flag : {"--tum", "--fx", "--fy", "--cx", "--cy", "--depth-scale", "--voxel-size", "--truncation",
-                           "--max-depth", "--integrator", "--weighting", "--weight-update", "--threads", "--out", "--config"})
+                           "--max-depth", "--integrator", "--weighting", "--weight-update", "--threads", "--out", "--config",
+                           "--esdf", "--esdf-max-distance", "--esdf-variant", "--esdf-slice-height"})
     EXPECT_NE(r.output.find(flag), std::string::npos) << flag;
   EXPECT_NE(r.output.find("confidence_inverse_square"), std::string::npos);
 }
