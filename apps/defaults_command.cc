@@ -1,0 +1,42 @@
+// confmap defaults: print the default options of a command as the YAML its --config takes.
+#include <cstdio>
+#include <memory>
+
+#include "apps/command.h"
+#include "confmap/pipeline/dataset_run.h"
+#include "confmap/pipeline/depth_fusion.h"
+#include "confmap/sim/simulator.h"
+#include "confmap/stereo/stereo.h"
+
+namespace confmap::cli {
+namespace {
+
+std::function<void()> SetupDefaults(CLI::App& app) {
+  auto which = std::make_shared<std::string>("run");
+  app.add_option("command", *which, "Command whose options to print")
+      ->check(CLI::IsMember({"run", "fuse-depth", "simulate", "stereo"}))
+      ->capture_default_str();
+  return [which] {
+    std::string yaml;
+    if (*which == "run") {
+      RunOptions o;
+      yaml = OptionsToYaml(o);
+    } else if (*which == "fuse-depth") {
+      DepthFusionOptions o;
+      yaml = OptionsToYaml(o);
+    } else if (*which == "simulate") {
+      sim::SimulatorOptions o;
+      yaml = OptionsToYaml(o);
+    } else {
+      StereoOptions o;
+      yaml = OptionsToYaml(o);
+    }
+    std::fputs(yaml.c_str(), stdout);
+  };
+}
+
+}  // namespace
+
+CONFMAP_REGISTER_COMMAND(defaults, "defaults", "Print a command's default options as YAML for --config", SetupDefaults);
+
+}  // namespace confmap::cli
