@@ -147,17 +147,21 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
   if (!data.ground_truth_mesh.empty()) {
     const Mesh truth = ReadPlyMesh(data.ground_truth_mesh);
     const MeshAccuracy acc = EvaluateMesh(mesh, truth, options.evaluation.tolerance, options.evaluation.sample_spacing);
-    const MeshDistance to_truth(truth, 1.0, 0.1);
-    const Sparsification s = MapConfidenceQuality(voxels.points, voxels.properties[0].values, to_truth);
     metrics["ground_truth_mesh"] = data.ground_truth_mesh;
     metrics["accuracy_mean_m"] = acc.mean;
     metrics["accuracy_rmse_m"] = acc.rmse;
     metrics["accuracy_p90_m"] = acc.p90;
     metrics["completeness"] = acc.completeness;
     metrics["completeness_tolerance_m"] = acc.tolerance;
-    metrics["map_confidence_auc"] = s.auc;
-    metrics["map_confidence_auc_optimal"] = s.auc_optimal;
-    metrics["map_confidence_auc_random"] = s.auc_random;
+    if (!voxels.points.empty()) {
+      const MeshDistance to_truth(truth, 1.0, 0.1);
+      const Sparsification s = MapConfidenceQuality(voxels.points, voxels.properties[0].values, to_truth);
+      metrics["map_confidence_auc"] = s.auc;
+      metrics["map_confidence_auc_optimal"] = s.auc_optimal;
+      metrics["map_confidence_auc_random"] = s.auc_random;
+    } else {
+      spdlog::warn("the map has no surface voxels above the mesh thresholds: no confidence quality to report");
+    }
   }
 
   EnsureDirectory(out_dir);

@@ -1,0 +1,100 @@
+// End-to-end: `confmap simulate` → `confmap run` → `confmap eval-mesh`, and bad input to `run`.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "confmap/io/ply.h"
+#include "tests/support/cli.h"
+
+namespace confmap {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::RunCommand;
+
+// A short, small tank sequence shared by the tests of this file.
+const std::string& Dataset() {
+  static const std::string dir = [] {
+    const std::string d = testing::FreshTempDir("run_cli_dataset");
+    const auto r = RunCommand(CONFMAP_CLI_PATH, "simulate --scene tank --frames 150 --width 240 --height 180 --out " + d);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return d;
+  }();
+  return dir;
+}
+
+TEST(RunCli, MapsASimulatedLapAndReportsAccuracy) {
+  const std::string out = testing::FreshTempDir("run_cli_out");
+  const auto r = RunCommand(CONFMAP_CLI_PATH, "run --dataset " + Dataset() + " --max-frames 16 --threads 2 --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"mesh.ply", "surface_voxels.ply", "top.png", "side.png", "config.yaml", "metrics.json"})
+    EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+  const auto m = nlohmann::json::parse(testing::ReadFile(out + "/metrics.json"));
+  EXPECT_EQ(m.at("frames").get<int>(), 16);
+  for (const char* stage : {"rectify", "stereo", "confidence", "integration", "mesh", "esdf"})
+    EXPECT_TRUE(m.at("stage_ms").contains(stage)) << stage;
+  EXPECT_GT(m.at("fps").get<double>(), 0.0);
+  // A tenth of a lap at a third of the resolution: little of the tank, but close to the truth.
+  EXPECT_LT(m.at("accuracy_mean_m").get<double>(), 0.03);
+  EXPECT_GT(m.at("completeness").get<double>(), 0.05);
+  for (const char* key : {"map_confidence_auc", "map_confidence_auc_optimal", "map_confidence_auc_random"})
+    EXPECT_TRUE(m.contains(key)) << key;
+  EXPECT_LE(m.at("map_confidence_auc_optimal").get<double>(), m.at("map_confidence_auc").get<double>());
+
+  // eval-mesh agrees with the run's own figures.
+  const auto e = RunCommand(CONFMAP_CLI_PATH, "eval-mesh --mesh " + out + "/mesh.ply --gt " + Dataset() +
+                                                  "/ground_truth_mesh_visible.ply");
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  const auto em = nlohmann::json::parse(e.output);
+  EXPECT_NEAR(em.at("accuracy_mean_m").get<double>(), m.at("accuracy_mean_m").get<double>(), 1e-6);
+  EXPECT_NEAR(em.at("completeness").get<double>(), m.at("completeness").get<double>(), 1e-4);  // float vs double tolerance
+}
+
+void ExpectRunError(const std::string& args, const std::string& expected) {
+  const std::string out = testing::FreshTempDir("run_cli_bad") + "/out";
+  const auto r = RunCommand(CONFMAP_CLI_PATH, "run " + args + " --out " + out);
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  const auto at = r.output.find("confmap: error: ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(expected, at), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find('\n', at), r.output.size() - 1) << r.output;
+  EXPECT_FALSE(fs::exists(out + "/metrics.json"));
+  EXPECT_FALSE(fs::exists(out + "/mesh.ply"));
+}
+
+TEST(RunCli, BadInputNamesTheFileAndLeavesNoFinishedFolder) {
+  const std::string copy = testing::FreshTempDir("run_cli_copy");
+  fs::copy(Dataset(), copy, fs::copy_options::recursive);
+  ExpectRunError("--dataset /nonexistent", "/nonexistent: not a folder");
+
+  // A config key that does not exist, and one of the wrong type.
+  std::ofstream(copy + "/bad.yaml") << "mapper:\n  tsdf:\n    voxel_sise: 0.1\n";
+  ExpectRunError("--dataset " + copy + " --config " + copy + "/bad.yaml", "bad.yaml.mapper.tsdf: unknown option 'voxel_sise'");
+  std::ofstream(copy + "/bad2.yaml") << "max_frames: many\n";
+  ExpectRunError("--dataset " + copy + " --config " + copy + "/bad2.yaml", "bad2.yaml.max_frames: expected an integer");
+
+  // A trajectory that does not cover the frames.
+  std::ofstream(copy + "/short.txt") << "1.0 0 0 0 0 0 0 1\n1.1 0 0 0 0 0 0 1\n";
+  ExpectRunError("--dataset " + copy + " --poses " + copy + "/short.txt", "short.txt: trajectory covers");
+
+  // Right frames that do not pair with the left ones.
+  {
+    std::ifstream in(copy + "/mav0/cam1/data.csv");
+    std::string header, line, rest;
+    std::getline(in, header);
+    std::getline(in, line);
+    for (std::string l; std::getline(in, l);) rest += l + "\n";
+    std::ofstream(copy + "/mav0/cam1/data.csv") << header << "\n" << "5" << line << "\n" << rest;
+  }
+  ExpectRunError("--dataset " + copy, "have no right frame within 1 ms");
+
+  // A missing camera.
+  fs::remove_all(copy + "/mav0/cam1");
+  ExpectRunError("--dataset " + copy, "missing camera folder cam1");
+}
+
+}  // namespace
+}  // namespace confmap
