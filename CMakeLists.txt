@@ -31,6 +31,18 @@ find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+# libtorch (Debian libtorch-dev) for the RAFT-Stereo matcher; optional: without it the rest builds
+# and `--matcher raft` says the build lacks it. Only confmap/stereo/raft/ sees its headers.
+if(NOT DEFINED CONFMAP_WITH_TORCH OR CONFMAP_WITH_TORCH)
+  find_package(Torch QUIET)
+endif()
+option(CONFMAP_WITH_TORCH "Build the RAFT-Stereo matcher on libtorch" ${Torch_FOUND})
+if(CONFMAP_WITH_TORCH AND NOT Torch_FOUND)
+  message(FATAL_ERROR "CONFMAP_WITH_TORCH is ON but libtorch was not found (install libtorch-dev)")
+endif()
+set(CONFMAP_RAFT_REFERENCE_DIR ${PROJECT_SOURCE_DIR}/../shared/raft_stereo CACHE PATH
+    "RAFT-Stereo reference outputs (checkpoint, pair, official outputs) for the RAFT tests")
+
 if(CONFMAP_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -16,6 +16,7 @@
 #include "confmap/core/options.h"
 #include "confmap/core/timer.h"
 #include "confmap/io/atomic_file.h"
+#include "confmap/io/npy.h"
 #include "confmap/io/ply.h"
 #include "confmap/stereo/calibration.h"
 #include "confmap/stereo/pfm.h"
@@ -149,6 +150,11 @@ void Run(StereoArgs& a) {
   WriteImage(dir + "confidence_color.png", FalseColour(frame.confidence, 0.0f, 1.0f));
   WritePfm(dir + "depth.pfm", frame.depth);
   if (!a.calib.empty()) WriteImage(dir + "left_rectified.png", left);
+  if (const auto* raft = dynamic_cast<const RaftMatcher*>(&stereo.matcher()); raft && options.raft.save_network_outputs) {
+    WriteNpy(dir + "flow.npy", raft->last_outputs().flow);
+    WriteNpy(dir + "fmap_left.npy", raft->last_outputs().fmap_left);
+    WriteNpy(dir + "fmap_right.npy", raft->last_outputs().fmap_right);
+  }
 
   const std::vector<StereoPoint> points = BackProject(frame.depth, frame.confidence, camera);
   PointCloud cloud = ToPointCloud(points);
@@ -213,6 +219,11 @@ std::function<void()> Setup(CLI::App& app) {
   app.add_option("--min-confidence", o.depth.min_confidence, "C_min: depth is dropped below it")->capture_default_str();
   app.add_option("--num-disparities", o.sgbm.num_disparities, "Disparity search range (multiple of 16)")
       ->capture_default_str();
+  app.add_option("--weights", o.raft.weights, "RAFT-Stereo checkpoint in the official format (--matcher raft)");
+  AddEnumOption(app, "--raft-config", o.raft.config, "RAFT-Stereo preset; auto reads it from the checkpoint");
+  app.add_option("--iters", o.raft.iters, "RAFT-Stereo GRU iterations (0 = the preset's)")->capture_default_str();
+  app.add_flag("--save-network-outputs", o.raft.save_network_outputs,
+               "Also write the raw RAFT-Stereo outputs as NumPy files: flow.npy, fmap_left.npy, fmap_right.npy");
   app.add_option("--z-min", o.depth.z_min, "Nearest depth kept, metres")->capture_default_str();
   app.add_option("--z-max", o.depth.z_max, "Farthest depth kept, metres")->capture_default_str();
   app.add_option("--alpha", a->rectify.alpha, "Rectification: 0 crops to valid pixels, 1 keeps all")->capture_default_str();

@@ -10,6 +10,13 @@ add_executable(stereo_bench stereo_bench.cc)
 target_link_libraries(stereo_bench PRIVATE confmap benchmark::benchmark)
 target_compile_definitions(stereo_bench PRIVATE CONFMAP_OPENCV_SAMPLES_DIR="${CONFMAP_OPENCV_SAMPLES_DIR}")
 
+# RAFT-Stereo inference, realtime/7 and default/32 iterations at 640×480 and 720×544 (plain main, JSON).
+if(CONFMAP_WITH_TORCH)
+  add_executable(raft_bench raft_bench.cc)
+  target_link_libraries(raft_bench PRIVATE confmap)
+  target_compile_definitions(raft_bench PRIVATE CONFMAP_OPENCV_SAMPLES_DIR="${CONFMAP_OPENCV_SAMPLES_DIR}")
+endif()
+
 # ESDF at 5 cm, 2 m: free-space allocation per frame, batch and incremental ESDF (both variants).
 add_executable(esdf_bench esdf_bench.cc)
 target_link_libraries(esdf_bench PRIVATE confmap_bench_support benchmark::benchmark)

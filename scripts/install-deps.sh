@@ -13,6 +13,7 @@ packages=(
   nlohmann-json3-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev
+  libtorch-dev  # RAFT-Stereo matcher (optional for the build: -DCONFMAP_WITH_TORCH=OFF)
 )
 
 missing=()

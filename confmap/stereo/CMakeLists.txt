@@ -7,3 +7,4 @@ if(CMAKE_VERSION VERSION_GREATER_EQUAL 3.18)
 endif()
 confmap_add_test(stereo_test features_test.cc confidence_test.cc depth_test.cc calibration_test.cc rectifier_test.cc
                  sgbm_matcher_test.cc pfm_test.cc stereo_options_test.cc)
+add_subdirectory(raft)

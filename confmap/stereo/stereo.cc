@@ -6,7 +6,8 @@
 namespace confmap {
 
 const std::vector<std::pair<MatcherKind, std::string>>& EnumNames<MatcherKind>::Get() {
-  static const std::vector<std::pair<MatcherKind, std::string>> names = {{MatcherKind::kSgbm, "sgbm"}};
+  static const std::vector<std::pair<MatcherKind, std::string>> names = {{MatcherKind::kSgbm, "sgbm"},
+                                                                         {MatcherKind::kRaft, "raft"}};
   return names;
 }
 
@@ -15,6 +16,8 @@ std::unique_ptr<StereoMatcher> MakeStereoMatcher(const StereoOptions& options) {
     case MatcherKind::kSgbm:
       return std::make_unique<SgbmMatcher>(options.sgbm, options.features,
                                            NeedsRightDisparity(options.confidence.mode), options.threads);
+    case MatcherKind::kRaft:
+      return MakeRaftMatcher(options.raft, NeedsRightDisparity(options.confidence.mode), options.threads);
   }
   throw Error("internal: unknown matcher");
 }

@@ -13,11 +13,12 @@
 #include "confmap/core/options.h"
 #include "confmap/stereo/confidence.h"
 #include "confmap/stereo/depth.h"
+#include "confmap/stereo/raft/raft_matcher.h"
 #include "confmap/stereo/stereo_matcher.h"
 
 namespace confmap {
 
-enum class MatcherKind { kSgbm };
+enum class MatcherKind { kSgbm, kRaft };
 
 template <>
 struct EnumNames<MatcherKind> {
@@ -27,6 +28,7 @@ struct EnumNames<MatcherKind> {
 struct StereoOptions {
   MatcherKind matcher = MatcherKind::kSgbm;
   SgbmOptions sgbm;
+  RaftOptions raft;  // matcher raft: checkpoint and architecture; features come from the network
   FeatureOptions features;
   ConfidenceOptions confidence;
   DepthOptions depth;
@@ -37,6 +39,7 @@ template <class V>
 void VisitFields(V& v, StereoOptions& o) {
   v("matcher", o.matcher);
   v("sgbm", o.sgbm);
+  v("raft", o.raft);
   v("features", o.features);
   v("confidence", o.confidence);
   v("depth", o.depth);
