@@ -236,8 +236,8 @@ TEST(TsdfIntegrator, ConfidenceImageSetsTheWeight) {
   integrator->Integrate(frame, layer);
   const TsdfVoxel* v = layer.FindVoxel(layer.geometry().VoxelOf(Eigen::Vector3f(0.02f, 0.02f, 0.02f)));
   ASSERT_NE(v, nullptr);
-  EXPECT_FLOAT_EQ(v->weight, 0.3f);  // (0 + 0.6) / 2
-  EXPECT_FLOAT_EQ(v->confidence, 0.3f);
+  EXPECT_FLOAT_EQ(v->weight, 0.6f);  // the first observation's weight
+  EXPECT_FLOAT_EQ(v->confidence, 0.6f);
 }
 
 TEST(TsdfIntegrator, RejectsFramesThatDoNotMatchTheCamera) {

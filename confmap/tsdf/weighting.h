@@ -21,7 +21,7 @@ enum class Weighting {
 
 enum class WeightUpdate {
   kAccumulate,  // Voxblox: Ω ← min(Ω + ω, Ω_max); confidence reported = Ω
-  kAverage,     // the paper: Ω ← min((Ω + ω)/2, Ω_max); confidence reported = Ω
+  kAverage,     // the paper: Ω ← min((Ω + ω)/2, Ω_max), Ω₁ = ω; confidence reported = Ω
   kDecoupled,   // Ω accumulates for the distance; confidence ← (confidence + ω_C)/2 on its own
 };
 
@@ -52,10 +52,14 @@ float ComputeWeight(Weighting weighting, const WeightInputs& in);
 float ConfidenceWeight(const WeightInputs& in);
 
 // Fuses one measurement: truncated distance `sdf` with weight ω, confidence weight ω_C, intensity.
+// The averaging rules start from the first measurement (Ω₁ = ω, confidence₁ = ω_C): averaging
+// with an unobserved voxel's 0 would count "never seen" as a confidence-0 observation, halving
+// every new surface and making confidence grow with revisits, which the rule exists to avoid.
 inline void FuseVoxel(TsdfVoxel& voxel, WeightUpdate update, float max_weight, float sdf, float weight,
                       float confidence_weight, float intensity) {
   const float total = voxel.weight + weight;
   if (total <= 0.0f) return;
+  const bool first = voxel.weight <= 0.0f;
   voxel.distance = (voxel.weight * voxel.distance + weight * sdf) / total;
   const float fused_intensity = (voxel.weight * voxel.intensity + weight * intensity) / total;
   voxel.intensity = static_cast<uint8_t>(fused_intensity + 0.5f);
@@ -65,12 +69,12 @@ inline void FuseVoxel(TsdfVoxel& voxel, WeightUpdate update, float max_weight, f
       voxel.confidence = voxel.weight;
       break;
     case WeightUpdate::kAverage:
-      voxel.weight = std::min(0.5f * total, max_weight);
+      voxel.weight = std::min(first ? weight : 0.5f * total, max_weight);
       voxel.confidence = voxel.weight;
       break;
     case WeightUpdate::kDecoupled:
       voxel.weight = std::min(total, max_weight);
-      voxel.confidence = 0.5f * (voxel.confidence + confidence_weight);
+      voxel.confidence = first ? confidence_weight : 0.5f * (voxel.confidence + confidence_weight);
       break;
   }
 }

@@ -45,17 +45,22 @@ TEST(Weighting, ConfidenceInverseSquareIsTheProduct) {
 }
 
 TEST(WeightUpdate, AverageRuleTracksTheRecentWeight) {
-  // Ω₀ = 0, Ωₖ₊₁ = (Ωₖ + ω)/2 gives Ωₖ = ω (1 − 2⁻ᵏ) for a constant ω.
+  // Ω₁ = ω₁, Ωₖ₊₁ = (Ωₖ + ωₖ₊₁)/2: a constant ω keeps Ω = ω however often the voxel is seen.
   TsdfVoxel voxel;
   const float w = 0.8f;
   for (int k = 1; k <= 8; ++k) {
     FuseVoxel(voxel, WeightUpdate::kAverage, 1e4f, 0.05f, w, w, 0);
-    EXPECT_NEAR(voxel.weight, w * (1.0f - std::pow(2.0f, -k)), 1e-6f) << "after " << k;
+    EXPECT_FLOAT_EQ(voxel.weight, w) << "after " << k;
     EXPECT_FLOAT_EQ(voxel.confidence, voxel.weight);
   }
-  // A drop in confidence pulls the weight down at once instead of being outvoted by history.
+  // The sequence for changing confidences: 0.8, then (0.8 + 0.2)/2 = 0.5, then (0.5 + 0.6)/2 = 0.55.
   FuseVoxel(voxel, WeightUpdate::kAverage, 1e4f, 0.05f, 0.2f, 0.2f, 0);
-  EXPECT_NEAR(voxel.weight, 0.5f * (w * (1.0f - std::pow(2.0f, -8)) + 0.2f), 1e-6f);
+  EXPECT_FLOAT_EQ(voxel.weight, 0.5f);
+  FuseVoxel(voxel, WeightUpdate::kAverage, 1e4f, 0.05f, 0.6f, 0.6f, 0);
+  EXPECT_FLOAT_EQ(voxel.weight, 0.55f);
+  // Ω_max caps it.
+  FuseVoxel(voxel, WeightUpdate::kAverage, 0.3f, 0.05f, 0.6f, 0.6f, 0);
+  EXPECT_FLOAT_EQ(voxel.weight, 0.3f);
 }
 
 TEST(WeightUpdate, AccumulateRuleSumsAndClamps) {
@@ -75,7 +80,7 @@ TEST(WeightUpdate, DecoupledAccumulatesWeightButAveragesConfidence) {
   for (int k = 0; k < 3; ++k) {
     FuseVoxel(voxel, WeightUpdate::kDecoupled, 1e4f, 0.0f, w[k], c[k], 0);
     expected_weight += w[k];
-    expected_confidence = 0.5f * (expected_confidence + c[k]);
+    expected_confidence = k == 0 ? c[0] : 0.5f * (expected_confidence + c[k]);
     EXPECT_FLOAT_EQ(voxel.weight, expected_weight);
     EXPECT_FLOAT_EQ(voxel.confidence, expected_confidence);
   }
