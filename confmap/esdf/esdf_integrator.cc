@@ -92,11 +92,13 @@ class Wavefront {
 
   // Seeds `blocks` (ESDF blocks exist for all of them) against the TSDF, invalidates what depended
   // on surface voxels that vanished or moved away, and runs the waves.
-  void Run(const std::vector<BlockIndex>& blocks, bool fill) {
+  // `shell_only[i]`: the block did not change itself, only its outer voxel layer can have gained or
+  // lost a zero crossing with a changed neighbour.
+  void Run(const std::vector<BlockIndex>& blocks, const std::vector<bool>& shell_only, bool fill) {
     std::vector<int> ids;
     for (const BlockIndex& b : blocks) ids.push_back(SlotOf(b));
     std::vector<SeedResult> results(ids.size());
-    ParallelFor(ids.size(), o_.threads, [&](std::size_t i) { Seed(ids[i], results[i]); });
+    ParallelFor(ids.size(), o_.threads, [&](std::size_t i) { Seed(ids[i], shell_only[i], results[i]); });
     stats_.blocks_seeded = ids.size();
 
     for (const SeedResult& r : results)
@@ -200,68 +202,137 @@ class Wavefront {
     return crossing && distance < o_.fixed_band * mu_ ? distance : -1.0f;
   }
 
-  void Seed(int id, SeedResult& out) const {
+  void Seed(int id, bool shell_only, SeedResult& out) const {
     const Slot& slot = slots_[id];
-    EsdfBlock& eb = *slot.esdf;
-    const TsdfBlock* tb = slot.tsdf;
-    const BlockIndex b = eb.index();
+    const BlockIndex b = slot.esdf->index();
+    SeedContext c;
+    c.id = id, c.b = b, c.tsdf = slot.tsdf, c.esdf = slot.esdf;
+    c.nbr[kCentre] = slot.tsdf;
+    c.looked_up[kCentre] = true;
+    // Zero crossings need an inside voxel: without one in this block or next to it, skip the search.
+    for (int dz = -1; dz <= 1 && !c.near_inside; ++dz)
+      for (int dy = -1; dy <= 1 && !c.near_inside; ++dy)
+        for (int dx = -1; dx <= 1 && !c.near_inside; ++dx) {
+          const TsdfBlock* nb = tsdf_.Find({b.x + dx, b.y + dy, b.z + dz});
+          c.near_inside = nb && nb->holds_inside;
+        }
+    if (c.near_inside && !shell_only) BuildCrossings(c);
+    for (int z = 0; z < n_; ++z)
+      for (int y = 0; y < n_; ++y) {
+        if (shell_only && !(z == 0 || y == 0 || z == n_ - 1 || y == n_ - 1)) {
+          SeedVoxel(c, 0, y, z, out);
+          SeedVoxel(c, n_ - 1, y, z, out);
+          continue;
+        }
+        for (int x = 0; x < n_; ++x) SeedVoxel(c, x, y, z, out);
+      }
+  }
+
+  struct SeedContext {
+    int id = 0;
+    BlockIndex b;
+    const TsdfBlock* tsdf = nullptr;
+    EsdfBlock* esdf = nullptr;
     std::array<const TsdfBlock*, 27> nbr{};
     std::array<bool, 27> looked_up{};
-    nbr[kCentre] = tb;
-    looked_up[kCentre] = true;
-    // Zero crossings need an inside voxel: without one in this block or next to it, skip the search.
     bool near_inside = false;
-    for (int dz = -1; dz <= 1 && !near_inside; ++dz)
-      for (int dy = -1; dy <= 1 && !near_inside; ++dy)
-        for (int dx = -1; dx <= 1 && !near_inside; ++dx) {
-          const TsdfBlock* nb = tsdf_.Find({b.x + dx, b.y + dy, b.z + dz});
-          near_inside = nb && nb->holds_inside;
+    // For a whole block: the TSDF over the block and a one-voxel border, as sign codes (0 unobserved,
+    // 1 outside, 2 inside) and Φ, and per voxel the codes present in its 3×3×3 neighbourhood (OR).
+    std::vector<uint8_t> code, around;
+    std::vector<float> phi;
+  };
+
+  void BuildCrossings(SeedContext& c) const {
+    const int p = n_ + 2;
+    auto at = [p](int x, int y, int z) { return (x + 1) + p * ((y + 1) + p * (z + 1)); };
+    c.code.assign(static_cast<std::size_t>(p) * p * p, 0);
+    c.phi.assign(c.code.size(), 0.0f);
+    for (int z = -1; z <= n_; ++z)
+      for (int y = -1; y <= n_; ++y)
+        for (int x = -1; x <= n_; ++x) {
+          const int bx = x < 0 ? -1 : (x >= n_ ? 1 : 0), by = y < 0 ? -1 : (y >= n_ ? 1 : 0), bz = z < 0 ? -1 : (z >= n_ ? 1 : 0);
+          const int bk = DirectionIndex(bx, by, bz);
+          if (!c.looked_up[bk]) {
+            c.nbr[bk] = tsdf_.Find({c.b.x + bx, c.b.y + by, c.b.z + bz});
+            c.looked_up[bk] = true;
+          }
+          if (!c.nbr[bk]) continue;
+          const TsdfVoxel& t = c.nbr[bk]->voxel((x - bx * n_) + n_ * ((y - by * n_) + n_ * (z - bz * n_)));
+          if (!Observed(t)) continue;
+          c.code[at(x, y, z)] = t.distance < 0.0f ? 2 : 1;
+          c.phi[at(x, y, z)] = t.distance;
         }
-    const TsdfVoxel unobserved;
-    auto site_of = [&](int x, int y, int z, const EsdfVoxel& e) {
-      const GlobalVoxelIndex v = g_.GlobalOf(b, {x, y, z});
-      return GlobalVoxelIndex{v.x + e.site[0], v.y + e.site[1], v.z + e.site[2]};
-    };
+    // Separable 3×3×3 OR: along x, then y, then z, each over the range the next pass reads.
+    std::vector<uint8_t> a(c.code.size(), 0), b(c.code.size(), 0);
+    for (int z = -1; z <= n_; ++z)
+      for (int y = -1; y <= n_; ++y)
+        for (int x = 0; x < n_; ++x) a[at(x, y, z)] = c.code[at(x - 1, y, z)] | c.code[at(x, y, z)] | c.code[at(x + 1, y, z)];
+    for (int z = -1; z <= n_; ++z)
+      for (int y = 0; y < n_; ++y)
+        for (int x = 0; x < n_; ++x) b[at(x, y, z)] = a[at(x, y - 1, z)] | a[at(x, y, z)] | a[at(x, y + 1, z)];
+    c.around.assign(c.code.size(), 0);
     for (int z = 0; z < n_; ++z)
       for (int y = 0; y < n_; ++y)
-        for (int x = 0; x < n_; ++x) {
-          const int linear = x + n_ * (y + n_ * z);
-          const TsdfVoxel& t = tb ? tb->voxel(linear) : unobserved;
-          EsdfVoxel& e = eb.voxel(linear);
-          const Address addr = MakeAddress(id, x, y, z);
-          if (!Observed(t)) {
-            if (e.observed() && e.has_site()) out.dead.push_back(site_of(x, y, z, e));
-            e = EsdfVoxel{};
-            continue;
-          }
-          const bool inside = t.distance < 0.0f;
-          const float surface_distance =
-              near_inside ? SurfaceDistance(b, *tb, x, y, z, t, nbr, looked_up) : -1.0f;
-          if (surface_distance >= 0.0f) {
-            const float d = inside ? -surface_distance : surface_distance;
-            if (e.surface() && e.inside() == inside) {
-              if (std::abs(d - e.distance) <= o_.min_change) continue;
-              if (std::abs(d) > std::abs(e.distance)) out.dead.push_back(site_of(x, y, z, e));
-              e.distance = d;
-              out.lower.push_back(addr);
-              continue;
-            }
-            // A path through this voxel (quasi-Euclidean) may have been shorter than its new value.
-            if (e.observed() && e.has_site() && (e.inside() != inside || std::abs(d) > std::abs(e.distance)))
-              out.dead.push_back(site_of(x, y, z, e));
-            e.distance = d;
-            e.site[0] = e.site[1] = e.site[2] = 0;
-            e.flags = EsdfVoxel::kObserved | EsdfVoxel::kSurface | EsdfVoxel::kHasSite | (inside ? EsdfVoxel::kInside : 0);
-            out.lower.push_back(addr);
-            continue;
-          }
-          if (e.observed() && !e.surface() && e.inside() == inside) continue;  // unchanged
-          if (e.observed() && e.has_site()) out.dead.push_back(site_of(x, y, z, e));
-          e.distance = FarDistance(inside);
-          e.site[0] = e.site[1] = e.site[2] = 0;
-          e.flags = EsdfVoxel::kObserved | (inside ? EsdfVoxel::kInside : 0);
-          out.fill.push_back(addr);
-        }
+        for (int x = 0; x < n_; ++x) c.around[at(x, y, z)] = b[at(x, y, z - 1)] | b[at(x, y, z)] | b[at(x, y, z + 1)];
+  }
+
+  // SurfaceDistance from the arrays BuildCrossings made.
+  float SurfaceDistanceFromCrossings(const SeedContext& c, int x, int y, int z) const {
+    const int p = n_ + 2;
+    const int i = (x + 1) + p * ((y + 1) + p * (z + 1));
+    const uint8_t own = c.code[i], other = own == 1 ? 2 : 1;
+    if (!(c.around[i] & other)) return -1.0f;
+    const float phi = std::abs(c.phi[i]);
+    float distance = phi;
+    for (int step : {1, -1, p, -p, p * p, -p * p})
+      if (c.code[i + step] == other) distance = std::min(distance, mu_ * phi / (phi + std::abs(c.phi[i + step])));
+    return distance < o_.fixed_band * mu_ ? distance : -1.0f;
+  }
+
+  // Compares one voxel with its TSDF voxel and records what the change sets off.
+  void SeedVoxel(SeedContext& c, int x, int y, int z, SeedResult& out) const {
+    static const TsdfVoxel kUnobserved;
+    const int linear = x + n_ * (y + n_ * z);
+    const TsdfVoxel& t = c.tsdf ? c.tsdf->voxel(linear) : kUnobserved;
+    EsdfVoxel& e = c.esdf->voxel(linear);
+    const Address addr = MakeAddress(c.id, x, y, z);
+    auto site_of = [&] {
+      const GlobalVoxelIndex v = g_.GlobalOf(c.b, {x, y, z});
+      return GlobalVoxelIndex{v.x + e.site[0], v.y + e.site[1], v.z + e.site[2]};
+    };
+    if (!Observed(t)) {
+      if (e.observed() && e.has_site()) out.dead.push_back(site_of());
+      e = EsdfVoxel{};
+      return;
+    }
+    const bool inside = t.distance < 0.0f;
+    const float surface_distance = !c.near_inside    ? -1.0f
+                                   : !c.code.empty() ? SurfaceDistanceFromCrossings(c, x, y, z)
+                                                     : SurfaceDistance(c.b, *c.tsdf, x, y, z, t, c.nbr, c.looked_up);
+    if (surface_distance >= 0.0f) {
+      const float d = inside ? -surface_distance : surface_distance;
+      if (e.surface() && e.inside() == inside) {
+        if (std::abs(d - e.distance) <= o_.min_change) return;
+        if (std::abs(d) > std::abs(e.distance)) out.dead.push_back(site_of());
+        e.distance = d;
+        out.lower.push_back(addr);
+        return;
+      }
+      // A path through this voxel (quasi-Euclidean) may have been shorter than its new value.
+      if (e.observed() && e.has_site() && (e.inside() != inside || std::abs(d) > std::abs(e.distance)))
+        out.dead.push_back(site_of());
+      e.distance = d;
+      e.site[0] = e.site[1] = e.site[2] = 0;
+      e.flags = EsdfVoxel::kObserved | EsdfVoxel::kSurface | EsdfVoxel::kHasSite | (inside ? EsdfVoxel::kInside : 0);
+      out.lower.push_back(addr);
+      return;
+    }
+    if (e.observed() && !e.surface() && e.inside() == inside) return;  // unchanged
+    if (e.observed() && e.has_site()) out.dead.push_back(site_of());
+    e.distance = FarDistance(inside);
+    e.site[0] = e.site[1] = e.site[2] = 0;
+    e.flags = EsdfVoxel::kObserved | (inside ? EsdfVoxel::kInside : 0);
+    out.fill.push_back(addr);
   }
 
   // Resets every voxel within reach of the dead sites whose distance came from one of them.
@@ -466,10 +537,16 @@ EsdfStats EsdfIntegrator::Update(TsdfLayer& tsdf, EsdfLayer& esdf) const {
         }
   std::sort(seeds.begin(), seeds.end());
   seeds.erase(std::unique(seeds.begin(), seeds.end()), seeds.end());
-  for (const BlockIndex& b : seeds) esdf.Allocate(b);
+  std::vector<bool> shell_only;
+  for (const BlockIndex& b : seeds) {
+    // Blocks new to the ESDF are seeded whole, whatever their TSDF flag said.
+    const bool is_new = esdf.Find(b) == nullptr;
+    esdf.Allocate(b);
+    shell_only.push_back(!is_new && !std::binary_search(changed.begin(), changed.end(), b));
+  }
   if (!seeds.empty()) {
     Wavefront wave(tsdf, esdf, options_, stats);
-    wave.Run(seeds, /*fill=*/true);
+    wave.Run(seeds, shell_only, /*fill=*/true);
   }
   stats.esdf_blocks = esdf.size();
   return stats;
@@ -483,7 +560,7 @@ EsdfStats EsdfIntegrator::UpdateAll(const TsdfLayer& tsdf, EsdfLayer& esdf) cons
   for (const BlockIndex& b : all) esdf.Allocate(b);
   stats.tsdf_blocks = all.size();
   Wavefront wave(tsdf, esdf, options_, stats);
-  wave.Run(all, /*fill=*/false);
+  wave.Run(all, std::vector<bool>(all.size(), false), /*fill=*/false);
   stats.esdf_blocks = esdf.size();
   return stats;
 }

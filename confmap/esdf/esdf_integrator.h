@@ -82,7 +82,8 @@ class EsdfIntegrator {
 
   // Brings `esdf` up to date with the TSDF blocks flagged `updated` and clears those flags (other
   // consumers of the flags, e.g. an incremental mesher, must read them first). The ESDF must have
-  // been built from this TSDF by earlier calls (or be empty while the TSDF is, too).
+  // been built from this TSDF by earlier calls (or be empty while the TSDF is, too); TSDF blocks
+  // removed since are not noticed (rebuild with UpdateAll then).
   EsdfStats Update(TsdfLayer& tsdf, EsdfLayer& esdf) const;
 
   // Rebuilds `esdf` from the whole TSDF; leaves the `updated` flags alone.
