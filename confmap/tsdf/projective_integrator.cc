@@ -127,10 +127,15 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
           const float c = has_confidence ? frame.confidence.ptr<float>(v)[u] : 1.0f;
           if (!(c >= 0.0f)) continue;  // NaN: the pixel has no confidence
           const WeightInputs in{sdf, tau, mu, depth, c, c};
-          const float w = free_mark ? o.free_space_weight : ComputeWeight(o.weighting, in);
+          const float w = free_mark ? o.free_space_weight : ComputeWeight(o.weighting, in);  // > 0 either way
           if (w <= 0.0f) continue;
           const float intensity = has_intensity ? frame.intensity.ptr<uint8_t>(v)[u] : voxel->intensity;
-          FuseVoxel(*voxel, o.weight_update, o.max_weight, sdf, w, ConfidenceWeight(in), intensity);
+          if (free_mark) {
+            MarkFree(*voxel, o);
+          } else {
+            if (IsFreeSpaceMark(*voxel, o)) *voxel = TsdfVoxel{};
+            FuseVoxel(*voxel, o.weight_update, o.max_weight, sdf, w, ConfidenceWeight(in), intensity);
+          }
           ++updated;
         }
       }

@@ -173,10 +173,8 @@ std::size_t MarkFreeSpace(const DepthFrame& frame, const std::vector<TsdfLayer::
           if (!(depth >= o.min_depth && depth <= o.max_depth)) continue;
           const float along = (depth - p.z()) * p.norm() * inv_z;
           if (along <= tau || (o.free_space_distance > 0 && along > o.free_space_distance)) continue;
-          const float c = has_confidence ? frame.confidence.ptr<float>(v)[u] : 1.0f;
-          if (!(c >= 0.0f)) continue;
-          const WeightInputs in{tau, tau, mu, depth, c, c};
-          FuseVoxel(*voxel, o.weight_update, o.max_weight, tau, o.free_space_weight, ConfidenceWeight(in), voxel->intensity);
+          if (has_confidence && !(frame.confidence.ptr<float>(v)[u] >= 0.0f)) continue;  // NaN: no confidence
+          MarkFree(*voxel, o);
           ++count;
         }
       }

@@ -58,9 +58,9 @@ struct TsdfOptions {
   // valid depth clear nothing: no return is no evidence of free water.
   bool allocate_free_space = false;
   float free_space_distance = 0.0f;  // metres in front of the surface that allocate_free_space covers; 0 = the whole ray
-  // Fusion weight of a free-space mark: enough to count as observed, too little to bias the surface
-  // measurement that a voxel next to a silhouette gets from the next view (+τ fused at full weight
-  // would pull it up by up to a voxel).
+  // Fusion weight of a free-space mark (enough to count as observed). The first real measurement of
+  // the voxel replaces the mark: +τ fused into a voxel next to a silhouette would pull its distance
+  // up by up to a voxel, and the averaging rules would take the mark for its first confidence.
   float free_space_weight = 1e-3f;
   int threads = 0;               // 0 = all cores
 
@@ -135,13 +135,25 @@ inline float StoredDistance(const Eigen::Vector3f& p, const Eigen::Vector3f& q, 
 // integrators allocate).
 std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options);
 
+// A never-observed voxel seen through becomes observed free space (see free_space_weight).
+inline void MarkFree(TsdfVoxel& v, const TsdfOptions& o) {
+  v.distance = o.truncation;
+  v.weight = o.free_space_weight;
+  v.confidence = 0.0f;
+}
+
+// Whether a voxel holds nothing but a free-space mark.
+inline bool IsFreeSpaceMark(const TsdfVoxel& v, const TsdfOptions& o) {
+  return o.allocate_free_space && v.weight == o.free_space_weight && v.distance == o.truncation && v.confidence == 0.0f;
+}
+
 // Blocks that the viewing rays cross between the camera (or free_space_distance in front of the
 // measured point) and the start of the band at q − τ: what allocate_free_space adds. Sorted.
 std::vector<BlockIndex> BlocksInFreeSpace(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options);
 
 // Marks the never-observed voxels of `blocks` that the frame sees more than τ in front of the
 // measured surface (within free_space_distance of it, when set) as observed free space: Φ = +τ
-// with free_space_weight. Flags the blocks it changes as updated.
+// with free_space_weight and confidence 0. Flags the blocks it changes as updated.
 // Returns the number of voxels marked.
 std::size_t MarkFreeSpace(const DepthFrame& frame, const std::vector<TsdfLayer::BlockType*>& blocks, const GridGeometry& geometry,
                           const TsdfOptions& options);
