@@ -225,7 +225,7 @@ TEST(TsdfIntegrator, FreeSpaceAllocationMarksWhatTheRaysCrossAsObservedFree) {
 }
 
 TEST(TsdfIntegrator, FirstSurfaceMeasurementReplacesAFreeSpaceMark) {
-  // Seen through first (the floor at z = 0), then on a surface that appeared 5 cm below it.
+  // Seen through first (the floor at z = 0), then just above a surface that appeared at z = 0.45.
   sim::Scene raised;
   raised.Add(std::make_shared<sim::Plane>(Eigen::Vector3d(0, 0, 0.45), Eigen::Vector3d(0, 0, 1)));
   const Transform pose = testing::LookAt({0.1, 0.05, 2.0}, {0, 0, 0});
