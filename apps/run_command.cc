@@ -11,6 +11,13 @@ namespace confmap::cli {
 // Options shared by `run` and `demo`: the Mapper's most used knobs.
 void AddMapperOptions(CLI::App& app, MapperOptions& o) {
   AddEnumOption(app, "--matcher", o.stereo.matcher, "Stereo matcher");
+  app.add_option_function<std::string>(
+      "--weights",
+      [&o](const std::string& path) {
+        o.stereo.raft.weights = path;
+        o.stereo.matcher = MatcherKind::kRaft;
+      },
+      "RAFT-Stereo checkpoint (.pth as the official code saves it); selects --matcher raft");
   app.add_option("--num-disparities", o.stereo.sgbm.num_disparities, "SGBM disparity range, pixels")->capture_default_str();
   app.add_option("--min-confidence", o.stereo.depth.min_confidence, "Drop depth below this confidence")->capture_default_str();
   app.add_option("--z-max", o.stereo.depth.z_max, "Drop stereo depth beyond this, metres")->capture_default_str();

@@ -20,3 +20,7 @@ endif()
 # ESDF at 5 cm, 2 m: free-space allocation per frame, batch and incremental ESDF (both variants).
 add_executable(esdf_bench esdf_bench.cc)
 target_link_libraries(esdf_bench PRIVATE confmap_bench_support benchmark::benchmark)
+
+# The whole pipeline on a simulated 720×540 tank lap: ms per frame per stage, frames/s (plain main, JSON).
+add_executable(pipeline_bench pipeline_bench.cc)
+target_link_libraries(pipeline_bench PRIVATE confmap)

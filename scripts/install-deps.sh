@@ -13,6 +13,7 @@ packages=(
   nlohmann-json3-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev
+  libopenblas0-pthread  # an optimised libblas.so.3 for libtorch (Debian links it to the reference BLAS otherwise)
   libtorch-dev  # RAFT-Stereo matcher (optional for the build: -DCONFMAP_WITH_TORCH=OFF)
 )
 

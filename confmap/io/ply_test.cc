@@ -5,13 +5,15 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include "confmap/core/error.h"
 
 namespace confmap {
 namespace {
 
 std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("confmap_ply_test_" + name)).string();
+  return (std::filesystem::temp_directory_path() / ("confmap_ply_test_" + std::to_string(::getpid()) + "_" + name)).string();
 }
 
 TEST(Ply, MeshRoundTripsThroughBinaryFile) {

@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include <opencv2/imgcodecs.hpp>
 
 #include "confmap/core/error.h"
@@ -15,7 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("confmap_tum_test_" + name);
+  const fs::path dir = fs::temp_directory_path() / ("confmap_tum_test_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir / "depth");
   return dir;

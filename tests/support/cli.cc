@@ -1,6 +1,7 @@
 #include "tests/support/cli.h"
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -30,7 +31,8 @@ std::string ReadFile(const std::string& path) {
 }
 
 std::string FreshTempDir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("confmap_" + name);
+  // The process id keeps tests that CTest runs in parallel (and concurrent runs) apart.
+  const auto dir = std::filesystem::temp_directory_path() / ("confmap_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir.string();

@@ -15,7 +15,7 @@ CommandResult RunCommand(const std::string& binary, const std::string& args);
 
 std::string ReadFile(const std::string& path);
 
-// A fresh, empty folder under the system temp directory.
+// A fresh, empty folder under the system temp directory, private to this process.
 std::string FreshTempDir(const std::string& name);
 
 }  // namespace confmap::testing
