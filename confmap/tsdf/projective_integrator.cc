@@ -83,6 +83,9 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
   const float mu = g.voxel_size(), tau = o.truncation;
   const bool has_confidence = !frame.confidence.empty(), has_intensity = !frame.intensity.empty();
   std::atomic<std::size_t> voxels_updated{0}, blocks_updated{0};
+  const uchar* depth_data = frame.depth.data;
+  const std::size_t depth_step = frame.depth.step;
+  auto depth_row = [&](int v) { return reinterpret_cast<const float*>(depth_data + v * depth_step); };
 
   ParallelFor(blocks.size(), o.threads, [&](std::size_t bi) {
     TsdfLayer::BlockType& block = *blocks[bi].block;
@@ -103,19 +106,25 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
           const float uf = fx * p.x() * inv_z + cx, vf = fy * p.y() * inv_z + cy;
           if (!(uf >= -0.5f && vf >= -0.5f && uf < u_max && vf < v_max)) continue;
           const int u = static_cast<int>(uf + 0.5f), v = static_cast<int>(vf + 0.5f);  // nearest pixel
-          const float depth = frame.depth.ptr<float>(v)[u];
+          const float depth = depth_row(v)[u];
           if (!(depth >= o.min_depth && depth <= o.max_depth)) continue;
-          // ρ along the ray through the voxel: the depth difference scaled to ray length.
-          const float along = (depth - p.z()) * p.norm() * inv_z;
-          if (along <= -tau) continue;
+          // ρ along the ray through the voxel is the depth difference times ‖p‖/z ≥ 1, so the depth
+          // difference alone settles the voxels behind the band and in front of it without a root.
+          const float dz = depth - p.z();
+          if (dz <= -tau) continue;
+          float along = dz;  // a lower bound of ρ in front of the surface
+          if (dz <= tau) {
+            along = dz * p.norm() * inv_z;
+            if (along <= -tau) continue;
+          }
           float sdf = tau;
           bool free_mark = false;
           if (along > tau) {
             // Free space in front of the band: only a voxel held as inside learns anything, and with
             // allocate_free_space one never observed.
             const bool carve = o.carving && voxel->weight > 0.0f && voxel->distance < 0.0f;
-            const bool mark_free = o.allocate_free_space && voxel->weight <= 0.0f &&
-                                   (o.free_space_distance <= 0.0f || along <= o.free_space_distance);
+            bool mark_free = o.allocate_free_space && voxel->weight <= 0.0f;
+            if (mark_free && o.free_space_distance > 0.0f) mark_free = dz * p.norm() * inv_z <= o.free_space_distance;
             if (!carve && !mark_free) continue;
             free_mark = !carve;
           } else {

@@ -67,7 +67,7 @@ std::unique_ptr<TsdfIntegrator> MakeTsdfIntegrator(const TsdfOptions& options) {
 std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options) {
   // Rays are sampled every `stride` pixels; each sample's band segment [q − τ, q + τ] is widened by
   // the gap to the next sampled ray plus one voxel, so no block the band crosses is missed.
-  constexpr int kStride = 6;
+  constexpr int kStride = 8;
   const PinholeCamera& cam = frame.camera;
   const Eigen::Matrix3f R = frame.T_world_cam.rotation().cast<float>();
   const Eigen::Vector3f t = frame.T_world_cam.translation().cast<float>();
@@ -89,7 +89,9 @@ std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeo
       const Eigen::Vector3f ray(static_cast<float>((u - cam.cx) / cam.fx), static_cast<float>((v - cam.cy) / cam.fy), 1.0f);
       const Eigen::Vector3f dir = R * ray.normalized();
       const Eigen::Vector3f q = R * (ray * z) + t;
-      const float margin = kStride * z / fmin + geometry.voxel_size();
+      // Any band point is within half a sample spacing of a sampled ray on each image axis, and
+      // a voxel reaches half its diagonal beyond its centre.
+      const float margin = 0.71f * kStride * z / fmin + 0.87f * geometry.voxel_size();
       const Eigen::Vector3f a = q - options.truncation * dir, b = q + options.truncation * dir;
       add_blocks(a.cwiseMin(b).array() - margin, a.cwiseMax(b).array() + margin);
     }
