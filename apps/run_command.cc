@@ -30,6 +30,10 @@ void AddMapperOptions(CLI::App& app, MapperOptions& o) {
   app.add_option("--min-weight", o.mesh.min_weight, "Mesh only voxels with at least this weight")->capture_default_str();
   app.add_option("--mesh-min-confidence", o.mesh.min_confidence, "Mesh only voxels with at least this confidence")
       ->capture_default_str();
+  app.add_flag("--esdf", o.esdf.enabled, "Also build the ESDF (esdf.ply, esdf_slice.png)");
+  app.add_option("--esdf-max-distance", o.esdf.max_distance, "ESDF maximum distance, metres")->capture_default_str();
+  AddEnumOption(app, "--esdf-variant", o.esdf.variant, "ESDF propagation");
+  app.add_option("--esdf-slice-height", o.esdf.slice_height, "World z of esdf_slice.png, metres")->capture_default_str();
   app.add_option("--threads", o.threads, "Worker threads for every stage, 0 = all cores")->capture_default_str();
 }
 

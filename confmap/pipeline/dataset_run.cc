@@ -10,10 +10,12 @@
 #include "confmap/core/options.h"
 #include "confmap/core/progress.h"
 #include "confmap/core/timer.h"
+#include "confmap/esdf/esdf_query.h"
 #include "confmap/eval/mesh_metrics.h"
 #include "confmap/io/atomic_file.h"
 #include "confmap/io/euroc.h"
 #include "confmap/io/ply.h"
+#include "confmap/viz/esdf_slice.h"
 #include "confmap/viz/map_render.h"
 
 namespace confmap {
@@ -118,6 +120,9 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
   progress.Finish();
   const double loop_s = wall.Seconds();
 
+  double esdf_ms = 0;
+  if (options.mapper.esdf.enabled) esdf_ms = mapper.UpdateEsdf();
+
   Timer mesh_timer;
   MeshOptions grey = options.mapper.mesh;
   grey.color = MeshColor::kGrey;
@@ -133,7 +138,7 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
       {"fps", frames.size() / std::max(loop_s, 1e-9)},
       {"stage_ms",
        {{"rectify", rectify_ms / n}, {"stereo", stereo_ms / n}, {"confidence", confidence_ms / n}, {"depth", depth_ms / n},
-        {"integration", integration_ms / n}, {"mesh", mesh_ms}, {"esdf", 0.0}}},
+        {"integration", integration_ms / n}, {"mesh", mesh_ms}, {"esdf", esdf_ms}}},
       {"filtering",
        {{"pixels", pixels}, {"matched", matched}, {"kept_after_confidence_and_range", kept},
         {"matched_share", pixels ? double(matched) / pixels : 0.0}, {"kept_share", pixels ? double(kept) / pixels : 0.0}}},
@@ -172,7 +177,16 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
   render.voxel_size = options.mapper.tsdf.voxel_size;
   WritePng(out_dir + "/top.png", RenderMapView(mesh, voxels, MapView::kTop, render));
   WritePng(out_dir + "/side.png", RenderMapView(mesh, voxels, MapView::kSide, render));
+  if (options.mapper.esdf.enabled) {
+    const PointCloud esdf_cloud = ExtractEsdfCloud(mapper.esdf());
+    metrics["esdf_s"] = 1e-3 * esdf_ms;
+    metrics["esdf_voxels"] = esdf_cloud.points.size();
+    WritePly(out_dir + "/esdf.ply", esdf_cloud);
+    WritePng(out_dir + "/esdf_slice.png", RenderEsdfSlice(mapper.esdf(), {options.mapper.esdf.slice_height,
+                                                                          options.mapper.esdf.max_distance, 4}));
+  }
   RunOptions effective = options;
+  effective.mapper.tsdf.allocate_free_space = mapper.options().tsdf.allocate_free_space;
   WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(effective));
   WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
   if (surface_voxels) *surface_voxels = voxels;

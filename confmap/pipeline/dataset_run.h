@@ -49,7 +49,8 @@ void VisitFields(V& v, RunOptions& o) {
   v("evaluation", o.evaluation);
 }
 
-// Runs the job, writing OUT/mesh.ply, surface_voxels.ply, top.png, side.png, config.yaml and, last,
+// Runs the job, writing OUT/mesh.ply, surface_voxels.ply, top.png, side.png, config.yaml (with the
+// ESDF enabled also esdf.ply and esdf_slice.png) and, last,
 // metrics.json (so a folder with metrics.json is complete). Returns the metrics; the surface voxels
 // (with their `confidence` property) go to `surface_voxels` if given.
 nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir, PointCloud* surface_voxels = nullptr);

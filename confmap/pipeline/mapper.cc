@@ -10,20 +10,24 @@
 namespace confmap {
 namespace {
 
-MapperOptions WithThreads(MapperOptions o) {
-  if (o.threads != 0) o.stereo.threads = o.tsdf.threads = o.mesh.threads = o.threads;
+// The effective options: one thread count for every stage, free space for the ESDF.
+MapperOptions Effective(MapperOptions o) {
+  if (o.threads != 0) o.stereo.threads = o.tsdf.threads = o.mesh.threads = o.esdf.threads = o.threads;
+  if (o.esdf.enabled) o.tsdf.allocate_free_space = true;
   return o;
 }
 
 }  // namespace
 
 Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera, double baseline)
-    : options_(WithThreads(options)),
+    : options_(Effective(options)),
       camera_(camera),
       baseline_(baseline),
       stereo_(options_.stereo),
       integrator_(MakeTsdfIntegrator(options_.tsdf)),
-      layer_(GridGeometry(options_.tsdf.voxel_size, options_.tsdf.voxels_per_side)) {
+      layer_(GridGeometry(options_.tsdf.voxel_size, options_.tsdf.voxels_per_side)),
+      esdf_(layer_.geometry()) {
+  if (options_.esdf.enabled) options_.esdf.Validate("mapper.esdf");
   camera_.Validate("rectified camera");
   if (!(baseline > 0)) Fail("stereo baseline must be positive, got {} m", baseline);
 }
@@ -61,6 +65,13 @@ MapperFrameStats Mapper::Integrate(const cv::Mat& left, const cv::Mat& right, co
   stats.voxels_updated = integrator_->Integrate(frame, layer_).voxels_updated;
   stats.integration_ms = 1e3 * timer.Seconds();
   return stats;
+}
+
+double Mapper::UpdateEsdf() {
+  if (!options_.esdf.enabled) Fail("mapper.esdf.enabled: the ESDF is off; enable it to build one");
+  Timer timer;
+  EsdfIntegrator(options_.esdf).Update(layer_, esdf_);
+  return 1e3 * timer.Seconds();
 }
 
 Mesh Mapper::ExtractMesh() const { return ExtractMesh(options_.mesh); }

@@ -8,6 +8,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "confmap/esdf/esdf_integrator.h"
 #include "confmap/mesh/marching_cubes.h"
 #include "confmap/stereo/stereo.h"
 #include "confmap/tsdf/tsdf_integrator.h"
@@ -17,8 +18,8 @@ namespace confmap {
 // Stereo depth is noisy in a way clean depth is not, so the Mapper's TSDF and mesh defaults differ
 // from the plain structs'. Measured on the simulated 150-frame tank lap (docs/configuration.md):
 // distances along the ray beat tangent planes fitted to noisy neighbours, 1/z² weighting follows
-// stereo's depth error growth, and leaving out voxels under weight 0.3 or confidence 0.5 trades
-// 12 mm mean error at 0.96 completeness for 7 mm at 0.91.
+// stereo's depth error growth, and leaving out voxels under weight 0.5 or confidence 0.5 trades
+// 12.4 mm mean error at 0.96 completeness (5 cm) for 6.6 mm at 0.93.
 inline TsdfOptions StereoTsdfDefaults() {
   TsdfOptions o;
   o.distance = DistanceModel::kRay;
@@ -27,7 +28,7 @@ inline TsdfOptions StereoTsdfDefaults() {
 }
 inline MeshOptions StereoMeshDefaults() {
   MeshOptions o;
-  o.min_weight = 0.3f;
+  o.min_weight = 0.5f;
   o.min_confidence = 0.5f;
   return o;
 }
@@ -36,6 +37,7 @@ struct MapperOptions {
   StereoOptions stereo;
   TsdfOptions tsdf = StereoTsdfDefaults();
   MeshOptions mesh = StereoMeshDefaults();
+  EsdfOptions esdf;  // enabled: the TSDF also allocates the free space it sees, and UpdateEsdf works
   int threads = 0;  // all stages; 0 = all cores (overrides the stages' own thread counts)
 };
 
@@ -44,6 +46,7 @@ void VisitFields(V& v, MapperOptions& o) {
   v("stereo", o.stereo);
   v("tsdf", o.tsdf);
   v("mesh", o.mesh);
+  v("esdf", o.esdf);
   v("threads", o.threads);
 }
 
@@ -68,6 +71,11 @@ class Mapper {
   // Fuses one rectified pair (8-bit grey or colour) seen from T_world_cam (left camera).
   MapperFrameStats Integrate(const cv::Mat& left, const cv::Mat& right, const Transform& T_world_cam, double time);
 
+  // Brings the ESDF up to date with the TSDF blocks changed since the last call (incremental);
+  // returns the milliseconds it took. Throws unless the options enable the ESDF.
+  double UpdateEsdf();
+  const EsdfLayer& esdf() const { return esdf_; }
+
   Mesh ExtractMesh() const;
   Mesh ExtractMesh(const MeshOptions& options) const;
   PointCloud SurfaceVoxels() const;
@@ -84,6 +92,7 @@ class Mapper {
   StereoDepth stereo_;
   std::unique_ptr<TsdfIntegrator> integrator_;
   TsdfLayer layer_;
+  EsdfLayer esdf_;
   StereoFrame last_;
 };
 

@@ -28,15 +28,18 @@ const std::string& Dataset() {
 
 TEST(RunCli, MapsASimulatedLapAndReportsAccuracy) {
   const std::string out = testing::FreshTempDir("run_cli_out");
-  const auto r = RunCommand(CONFMAP_CLI_PATH, "run --dataset " + Dataset() + " --max-frames 16 --threads 2 --out " + out);
+  const auto r = RunCommand(CONFMAP_CLI_PATH, "run --dataset " + Dataset() + " --max-frames 16 --esdf --threads 2 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* f : {"mesh.ply", "surface_voxels.ply", "top.png", "side.png", "config.yaml", "metrics.json"})
+  for (const char* f : {"mesh.ply", "surface_voxels.ply", "top.png", "side.png", "config.yaml", "metrics.json",
+                        "esdf.ply", "esdf_slice.png"})
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   const auto m = nlohmann::json::parse(testing::ReadFile(out + "/metrics.json"));
   EXPECT_EQ(m.at("frames").get<int>(), 16);
   for (const char* stage : {"rectify", "stereo", "confidence", "integration", "mesh", "esdf"})
     EXPECT_TRUE(m.at("stage_ms").contains(stage)) << stage;
   EXPECT_GT(m.at("fps").get<double>(), 0.0);
+  EXPECT_GT(m.at("stage_ms").at("esdf").get<double>(), 0.0);
+  EXPECT_GT(m.at("esdf_voxels").get<int>(), 1000);
   // A tenth of a lap at a third of the resolution: little of the tank, but close to the truth.
   EXPECT_LT(m.at("accuracy_mean_m").get<double>(), 0.03);
   EXPECT_GT(m.at("completeness").get<double>(), 0.05);
