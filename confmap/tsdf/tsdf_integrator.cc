@@ -66,7 +66,8 @@ std::unique_ptr<TsdfIntegrator> MakeTsdfIntegrator(const TsdfOptions& options) {
 
 std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options) {
   // Rays are sampled every `stride` pixels; each sample's band segment [q − τ, q + τ] is widened by
-  // the gap to the next sampled ray plus one voxel, so no block the band crosses is missed.
+  // half the gap to the neighbouring sampled rays plus half a voxel diagonal, so no block the band
+  // crosses is missed.
   constexpr int kStride = 8;
   const PinholeCamera& cam = frame.camera;
   const Eigen::Matrix3f R = frame.T_world_cam.rotation().cast<float>();
@@ -98,10 +99,6 @@ std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeo
   }
   return set.Sorted();
 }
-
-}  // namespace confmap
-
-namespace confmap {
 
 std::vector<BlockIndex> BlocksInFreeSpace(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options) {
   // As BlocksNearSurface, on a sparser grid of rays: each ray from its start to q − τ is cut into
