@@ -38,9 +38,10 @@ const char* const* Argv();
 // the CLI options bound afterwards start from the file's values and override them.
 template <typename Options>
 void AddConfigOption(CLI::App& app, Options& options) {
-  static std::string config_path;
-  app.add_option("--config", config_path, "YAML file of options (keys as in the echoed config.yaml); "
-                                          "command-line options override it");
+  // The value was read from argv above; the option is declared so that parsing accepts it.
+  app.add_option_function<std::string>("--config", [](const std::string&) {},
+                                       "YAML file of options (keys as in the echoed config.yaml); "
+                                       "command-line options override it");
   bool invoked = false;
   for (int i = 1; i < Argc(); ++i)
     if (app.get_name() == Argv()[i]) invoked = true;

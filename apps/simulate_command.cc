@@ -1,7 +1,5 @@
 // confmap simulate: render an underwater stereo sequence with ground truth (depth, poses, mesh)
 // into an EuRoC/ASL or TUM RGB-D folder.
-#include <map>
-#include <utility>
 #include <memory>
 
 #include <spdlog/spdlog.h>
@@ -13,28 +11,11 @@
 namespace confmap::cli {
 namespace {
 
-template <typename E>
-CLI::Option* AddChoice(CLI::App& app, const std::string& flag, E& value, const std::string& description) {
-  std::map<std::string, E> names;
-  for (const auto& [e, name] : EnumNames<E>::Get()) names[name] = e;
-  return app.add_option(flag, value, description + " (" + EnumChoices<E>() + ")")
-      ->transform(CLI::CheckedTransformer(names))
-      ->default_str(EnumToString(value));
-}
-
 std::function<void()> SetupSimulate(CLI::App& app) {
   auto o = std::make_shared<sim::SimulatorOptions>();
   auto out = std::make_shared<std::string>();
-  auto config = std::make_shared<std::string>();
-  // The file is read before the options are bound, so the command line overrides it; only when
-  // this subcommand is the one invoked (every subcommand's setup runs).
-  bool invoked = false;
-  for (int i = 1; i < Argc(); ++i) invoked = invoked || app.get_name() == Argv()[i];
-  const std::string config_path = FindConfigArgument(Argc(), Argv());
-  if (invoked && !config_path.empty()) LoadOptionsFile(config_path, *o);
-
-  app.add_option("--config", *config, "YAML file of options (keys as in the echoed simulation.yaml)");
-  AddChoice(app, "--scene", o->scene, "World to simulate");
+  AddConfigOption(app, *o);
+  AddEnumOption(app, "--scene", o->scene, "World to simulate");
   app.add_option("--laps", o->trajectory.laps, "Laps around the tank")->capture_default_str();
   app.add_option("--frames", o->trajectory.frames, "Frames in all; 0 = 150 per lap (tank) or 150 (fjord)")
       ->capture_default_str();
@@ -42,9 +23,9 @@ std::function<void()> SetupSimulate(CLI::App& app) {
   app.add_option("--seed", o->seed, "Seed of textures, rocks and sensor noise")->capture_default_str();
   app.add_option("--width", o->camera.width, "Image width, pixels")->capture_default_str();
   app.add_option("--height", o->camera.height, "Image height, pixels")->capture_default_str();
-  AddChoice(app, "--format", o->format, "Output layout");
+  AddEnumOption(app, "--format", o->format, "Output layout");
   app.add_option("--out", *out, "Output folder")->required();
-  return [o, out, config] {
+  return [o, out] {
     try {
       sim::Validate(*o);
     } catch (const Error& e) {
