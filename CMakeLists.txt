@@ -40,6 +40,8 @@ option(CONFMAP_WITH_TORCH "Build the RAFT-Stereo matcher on libtorch" ${Torch_FO
 if(CONFMAP_WITH_TORCH AND NOT Torch_FOUND)
   message(FATAL_ERROR "CONFMAP_WITH_TORCH is ON but libtorch was not found (install libtorch-dev)")
 endif()
+set(CONFMAP_REAL_DATA_DIR ${PROJECT_SOURCE_DIR}/../shared/real CACHE PATH
+    "Real recordings (EuRoC frames, stereo pairs with ground truth, Kalibr files); tests on them skip when absent")
 set(CONFMAP_RAFT_REFERENCE_DIR ${PROJECT_SOURCE_DIR}/../shared/raft_stereo CACHE PATH
     "RAFT-Stereo reference outputs (checkpoint, pair, official outputs) for the RAFT tests")
 

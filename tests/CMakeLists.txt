@@ -3,7 +3,8 @@ file(GLOB CONFMAP_TEST_SUPPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_
 add_library(confmap_test_support STATIC ${CONFMAP_TEST_SUPPORT_SOURCES})
 target_link_libraries(confmap_test_support PUBLIC confmap GTest::gtest)
 target_compile_definitions(confmap_test_support PUBLIC
-  CONFMAP_OPENCV_SAMPLES_DIR="${CONFMAP_OPENCV_SAMPLES_DIR}")
+  CONFMAP_OPENCV_SAMPLES_DIR="${CONFMAP_OPENCV_SAMPLES_DIR}"
+  CONFMAP_REAL_DATA_DIR="${CONFMAP_REAL_DATA_DIR}")
 
 # End-to-end tests of the command-line tool.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli)
