@@ -44,6 +44,9 @@ std::function<void()> SetupRun(CLI::App& app) {
   auto out = std::make_shared<std::string>();
   AddConfigOption(app, *o);
   app.add_option("--dataset", o->dataset, "EuRoC/ASL data set folder (holding mav0/)");
+  app.add_option("--calib", o->calib,
+                 "Stereo calibration instead of the sensor.yaml files: Kalibr camchain (pinhole-radtan or "
+                 "pinhole-equi, T_cn_cnm1, T_cam_imu) or OpenCV stereo YAML/XML (K1 D1 K2 D2 R T)");
   app.add_option("--poses", o->poses, "TUM trajectory of cam0 (t tx ty tz qx qy qz qw); default: the ground truth");
   app.add_option("--max-frames", o->max_frames, "Use at most this many frames, 0 = all")->capture_default_str();
   app.add_option("--frame-step", o->frame_step, "Use every n-th frame")->capture_default_str();
@@ -56,12 +59,12 @@ std::function<void()> SetupRun(CLI::App& app) {
     spdlog::info("{} frames at {:.2f} frames/s; {} surface voxels, mean confidence {:.3f}", m["frames"].get<int>(),
                  m["fps"].get<double>(), m["map"]["surface_voxels"].get<int>(), m["mean_voxel_confidence"].get<double>());
     if (m.contains("accuracy_mean_m"))
-      spdlog::info("accuracy {:.1f} mm mean, {:.1f} mm RMSE; completeness {:.3f} at {:.0f} mm; map confidence AUC {:.4f} "
-                   "(optimal {:.4f}, random {:.4f})",
+      spdlog::info("accuracy {:.1f} mm mean, {:.1f} mm RMSE; completeness {:.3f} at {:.0f} mm",
                    1e3 * m["accuracy_mean_m"].get<double>(), 1e3 * m["accuracy_rmse_m"].get<double>(),
-                   m["completeness"].get<double>(), 1e3 * m["completeness_tolerance_m"].get<double>(),
-                   m["map_confidence_auc"].get<double>(), m["map_confidence_auc_optimal"].get<double>(),
-                   m["map_confidence_auc_random"].get<double>());
+                   m["completeness"].get<double>(), 1e3 * m["completeness_tolerance_m"].get<double>());
+    if (m.contains("map_confidence_auc"))  // absent when no voxel passes the mesh thresholds
+      spdlog::info("map confidence AUC {:.4f} (optimal {:.4f}, random {:.4f})", m["map_confidence_auc"].get<double>(),
+                   m["map_confidence_auc_optimal"].get<double>(), m["map_confidence_auc_random"].get<double>());
     spdlog::info("wrote {0}/mesh.ply {0}/surface_voxels.ply {0}/top.png {0}/side.png {0}/config.yaml {0}/metrics.json", *out);
   };
 }

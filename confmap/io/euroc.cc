@@ -103,7 +103,7 @@ std::vector<std::pair<int64_t, std::string>> ReadCameraCsv(const std::string& pa
   return rows;
 }
 
-std::vector<StampedPose> ReadGroundTruthCsv(const std::string& path, const Transform& T_body_cam0) {
+std::vector<StampedPose> ReadGroundTruthCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) Fail("{}: cannot open", path);
   std::vector<StampedPose> poses;
@@ -126,7 +126,7 @@ std::vector<StampedPose> ReadGroundTruthCsv(const std::string& path, const Trans
     Transform T_world_body = Transform::Identity();
     T_world_body.linear() = q.normalized().toRotationMatrix();
     T_world_body.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
-    poses.push_back({v[0] * 1e-9, T_world_body * T_body_cam0});
+    poses.push_back({v[0] * 1e-9, T_world_body});
   }
   std::sort(poses.begin(), poses.end(), [](const auto& a, const auto& b) { return a.time < b.time; });
   return poses;
@@ -152,7 +152,7 @@ EurocDataset ReadEuroc(const std::string& dir) {
     if (!fs::is_directory(mav / cam)) Fail("{}: missing camera folder {}", mav.string(), cam);
   const Sensor s0 = ReadSensor((mav / "cam0" / "sensor.yaml").string());
   const Sensor s1 = ReadSensor((mav / "cam1" / "sensor.yaml").string());
-  data.T_body_cam0 = s0.T_BS;
+  data.calibration.T_cam0_imu = s0.T_BS.inverse();
   data.calibration.cam0 = s0.calibration;
   data.calibration.cam1 = s1.calibration;
   const Transform T_cam1_cam0 = s1.T_BS.inverse() * s0.T_BS;
@@ -180,7 +180,7 @@ EurocDataset ReadEuroc(const std::string& dir) {
          csv1, first_unpaired);
 
   const fs::path gt = mav / "state_groundtruth_estimate0" / "data.csv";
-  if (fs::exists(gt)) data.ground_truth = ReadGroundTruthCsv(gt.string(), data.T_body_cam0);
+  if (fs::exists(gt)) data.ground_truth_body = ReadGroundTruthCsv(gt.string());
   for (const char* name : {"ground_truth_mesh_visible.ply", "ground_truth_mesh.ply"})
     if (data.ground_truth_mesh.empty() && fs::exists(root / name)) data.ground_truth_mesh = (root / name).string();
   return data;

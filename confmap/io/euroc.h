@@ -21,9 +21,8 @@ struct EurocFrame {
 struct EurocDataset {
   std::string root;                  // the folder holding mav0/
   std::vector<EurocFrame> frames;    // paired left/right frames in time order
-  StereoCalibration calibration;     // cam1 relative to cam0, from the two sensor.yaml files
-  Transform T_body_cam0;             // cam0's T_BS
-  std::vector<StampedPose> ground_truth;  // T_world_cam0 (body pose × T_BS), seconds; empty if none
+  StereoCalibration calibration;     // from the two sensor.yaml files; T_cam0_imu = cam0's T_BS⁻¹
+  std::vector<StampedPose> ground_truth_body;  // T_world_body (in T_world_cam), seconds; empty if none
   std::string ground_truth_mesh;     // a ground-truth mesh beside mav0/, if the folder has one
 };
 

@@ -15,6 +15,7 @@
 #include "confmap/io/atomic_file.h"
 #include "confmap/io/euroc.h"
 #include "confmap/io/ply.h"
+#include "confmap/stereo/calibration.h"
 #include "confmap/viz/esdf_slice.h"
 #include "confmap/viz/map_render.h"
 
@@ -36,10 +37,16 @@ bool AlreadyRectified(const StereoCalibration& c) {
          std::abs(c.T[2]) < 1e-9 && c.T[0] < 0;
 }
 
-cv::Mat ReadGrey(const std::string& path, const cv::Size& size) {
+cv::Mat ReadGrey(const std::string& path) {
   cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
   if (image.empty()) Fail("{}: cannot read image", path);
-  if (image.size() != size) Fail("{}: image is {}x{}, sensor.yaml says {}x{}", path, image.cols, image.rows, size.width, size.height);
+  return image;
+}
+
+cv::Mat ReadGrey(const std::string& path, const cv::Size& size, const std::string& calibration) {
+  cv::Mat image = ReadGrey(path);
+  if (image.size() != size)
+    Fail("{}: image is {}x{}, {} says {}x{}", path, image.cols, image.rows, calibration, size.width, size.height);
   return image;
 }
 
@@ -58,15 +65,24 @@ void RunOptions::Validate() const {
 nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir, PointCloud* surface_voxels) {
   options.Validate();
   const EurocDataset data = ReadEuroc(options.dataset);
+  const StereoCalibration calibration = options.calib.empty() ? data.calibration : LoadStereoCalibration(options.calib);
 
-  // Every frame's pose is checked before anything is written.
-  std::vector<StampedPose> trajectory = data.ground_truth;
+  // Every frame's pose is checked before anything is written. EuRoC's ground truth is the body
+  // (IMU) pose: T_world_cam0 = T_world_body · T_cam0_imu⁻¹.
+  std::vector<StampedPose> trajectory;
   std::string pose_source = data.root + "/mav0/state_groundtruth_estimate0/data.csv";
   if (!options.poses.empty()) {
     trajectory = ReadTumTrajectory(options.poses);
     pose_source = options.poses;
-  } else if (trajectory.empty()) {
+  } else if (data.ground_truth_body.empty()) {
     Fail("{}: no ground truth (mav0/state_groundtruth_estimate0/data.csv); give a trajectory with --poses", data.root);
+  } else if (!calibration.T_cam0_imu) {
+    Fail("{}: gives no camera-to-IMU transform (T_cam_imu), which the body-frame ground truth of {} needs; add it "
+         "or give cam0 poses with --poses",
+         calibration.source, data.root);
+  } else {
+    const Transform T_imu_cam0 = calibration.T_cam0_imu->inverse();
+    for (const StampedPose& p : data.ground_truth_body) trajectory.push_back({p.time, p.T_world_cam * T_imu_cam0});
   }
   std::vector<const EurocFrame*> frames;
   for (std::size_t i = 0; i < data.frames.size(); i += options.frame_step) {
@@ -77,23 +93,20 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
   for (const EurocFrame* f : frames) poses.push_back(InterpolatePose(trajectory, f->stamp_ns * 1e-9, pose_source, 1e-3));
 
   // Rectification: built once; poses move to the rectified left camera.
-  const cv::Size size = data.calibration.cam0.size;
+  const cv::Size size = calibration.cam0.size.empty() ? ReadGrey(frames.front()->left_path).size() : calibration.cam0.size;
   std::unique_ptr<StereoRectifier> rectifier;
   PinholeCamera camera;
   double baseline = 0;
   Transform T_cam0_rect = Transform::Identity();
-  if (AlreadyRectified(data.calibration)) {
-    const cv::Matx33d& K = data.calibration.cam0.K;
+  if (AlreadyRectified(calibration)) {
+    const cv::Matx33d& K = calibration.cam0.K;
     camera = PinholeCamera{K(0, 0), K(1, 1), K(0, 2), K(1, 2), size.width, size.height};
-    baseline = -data.calibration.T[0];
+    baseline = -calibration.T[0];
   } else {
-    rectifier = std::make_unique<StereoRectifier>(data.calibration, size, options.rectify);
+    rectifier = std::make_unique<StereoRectifier>(calibration, size, options.rectify);
     camera = rectifier->camera();
     baseline = rectifier->baseline();
-    cv::Matx33d R1;
-    rectifier->R1().convertTo(cv::Mat(R1), CV_64F);
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) T_cam0_rect.linear()(r, c) = R1(c, r);  // x_rect = R1 x_raw
+    T_cam0_rect = rectifier->T_cam0_rect();
   }
 
   Mapper mapper(options.mapper, camera, baseline);
@@ -102,7 +115,8 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
   std::size_t pixels = 0, matched = 0, kept = 0;
   Timer wall;
   for (std::size_t i = 0; i < frames.size(); ++i) {
-    cv::Mat left = ReadGrey(frames[i]->left_path, size), right = ReadGrey(frames[i]->right_path, size);
+    cv::Mat left = ReadGrey(frames[i]->left_path, size, calibration.source),
+            right = ReadGrey(frames[i]->right_path, size, calibration.source);
     Timer rect_timer;
     if (rectifier) std::tie(left, right) = rectifier->Rectify(left, right);
     rectify_ms += 1e3 * rect_timer.Seconds();

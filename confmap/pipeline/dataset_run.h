@@ -26,6 +26,7 @@ void VisitFields(V& v, EvaluationOptions& o) {
 
 struct RunOptions {
   std::string dataset;         // EuRoC/ASL folder (holding mav0/)
+  std::string calib;           // Kalibr camchain or OpenCV stereo YAML/XML; empty = the sensor.yaml files
   std::string poses;           // TUM trajectory of cam0; empty = the data set's ground truth
   int max_frames = 0;          // 0 = all
   int frame_step = 1;          // use every n-th frame
@@ -40,6 +41,7 @@ struct RunOptions {
 template <class V>
 void VisitFields(V& v, RunOptions& o) {
   v("dataset", o.dataset);
+  v("calib", o.calib);
   v("poses", o.poses);
   v("max_frames", o.max_frames);
   v("frame_step", o.frame_step);
@@ -51,7 +53,8 @@ void VisitFields(V& v, RunOptions& o) {
 
 // Runs the job, writing OUT/mesh.ply, surface_voxels.ply, top.png, side.png, config.yaml (with the
 // ESDF enabled also esdf.ply and esdf_slice.png) and, last,
-// metrics.json (so a folder with metrics.json is complete). Returns the metrics; the surface voxels
+// metrics.json (so a folder with metrics.json is complete). Ground truth is EuRoC's body pose,
+// composed with the calibration's T_cam0_imu; docs/frames.md spells out the frames. Returns the metrics; the surface voxels
 // (with their `confidence` property) go to `surface_voxels` if given.
 nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir, PointCloud* surface_voxels = nullptr);
 

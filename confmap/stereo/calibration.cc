@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <opencv2/core/persistence.hpp>
 #include <yaml-cpp/yaml.h>
@@ -89,35 +90,57 @@ CameraCalibration KalibrCamera(const YAML::Node& root, const std::string& path, 
   return out;
 }
 
-StereoCalibration LoadKalibr(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    Fail("{}: line {}: {}", path, e.mark.line + 1, e.msg);
+// A 4x4 homogeneous rigid transform written as 4 rows of 4 numbers.
+Transform KalibrTransform(const YAML::Node& node, const std::string& where) {
+  if (!node.IsSequence() || node.size() != 4) Fail("{}: expected a 4x4 matrix (4 rows of 4 numbers)", where);
+  Eigen::Matrix4d m;
+  for (int i = 0; i < 4; ++i) {
+    if (!node[i].IsSequence() || node[i].size() != 4) Fail("{}: row {} is not 4 numbers", where, i + 1);
+    for (int j = 0; j < 4; ++j) {
+      if (!YAML::convert<double>::decode(node[i][j], m(i, j)) || !std::isfinite(m(i, j)))
+        Fail("{}: row {} column {} is not a finite number", where, i + 1, j + 1);
+    }
   }
+  cv::Matx33d R;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R(i, j) = m(i, j);
+  CheckRotation(R, where);
+  Transform T = Transform::Identity();
+  T.linear() = m.topLeftCorner<3, 3>();
+  T.translation() = m.topRightCorner<3, 1>();
+  return T;
+}
+
+// T_cam_imu of one camera: Kalibr's own key, or OpenVINS's T_imu_cam (its inverse).
+std::optional<Transform> KalibrCamFromImu(const YAML::Node& cam, const std::string& where) {
+  if (cam["T_cam_imu"]) return KalibrTransform(cam["T_cam_imu"], where + ".T_cam_imu");
+  if (cam["T_imu_cam"]) return KalibrTransform(cam["T_imu_cam"], where + ".T_imu_cam").inverse();
+  return std::nullopt;
+}
+
+StereoCalibration LoadKalibr(const std::string& path, const YAML::Node& root) {
   StereoCalibration c;
   c.source = path;
   c.cam0 = KalibrCamera(root, path, "cam0");
+  if (!root["cam1"]) Fail("{}: cam1: missing; a stereo rig needs cam0 and cam1, this file describes one camera", path);
   c.cam1 = KalibrCamera(root, path, "cam1");
-  const YAML::Node t = root["cam1"]["T_cn_cnm1"];
+  const std::optional<Transform> T_cam0_imu = KalibrCamFromImu(root["cam0"], path + ": cam0");
+  const std::optional<Transform> T_cam1_imu = KalibrCamFromImu(root["cam1"], path + ": cam1");
   const std::string where = path + ": cam1.T_cn_cnm1";
-  if (!t) Fail("{}: missing (the 4x4 transform from cam0 to cam1)", where);
-  if (!t.IsSequence() || t.size() != 4) Fail("{}: expected a 4x4 matrix (4 rows of 4 numbers)", where);
-  for (int i = 0; i < 4; ++i) {
-    if (!t[i].IsSequence() || t[i].size() != 4) Fail("{}: row {} is not 4 numbers", where, i + 1);
-    for (int j = 0; j < 4; ++j) {
-      double v = 0;
-      try {
-        v = t[i][j].as<double>();
-      } catch (const YAML::Exception&) {
-        Fail("{}: row {} column {} is not a number", where, i + 1, j + 1);
-      }
-      if (i < 3 && j < 3) c.R(i, j) = v;
-      if (i < 3 && j == 3) c.T[i] = v;
-    }
+  Transform T_cam1_cam0;
+  if (root["cam1"]["T_cn_cnm1"]) {
+    T_cam1_cam0 = KalibrTransform(root["cam1"]["T_cn_cnm1"], where);
+  } else if (T_cam0_imu && T_cam1_imu) {
+    T_cam1_cam0 = *T_cam1_imu * T_cam0_imu->inverse();
+  } else {
+    Fail("{}: missing (the 4x4 transform from cam0 to cam1; without it both cameras need T_cam_imu or T_imu_cam)",
+         where);
   }
-  CheckRotation(c.R, where);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) c.R(i, j) = T_cam1_cam0.linear()(i, j);
+    c.T[i] = T_cam1_cam0.translation()[i];
+  }
+  c.T_cam0_imu = T_cam0_imu;
   return c;
 }
 
@@ -188,18 +211,37 @@ StereoCalibration LoadOpenCv(const std::string& path) {
   return c;
 }
 
-bool LooksLikeOpenCv(const std::string& path) {
+// The file as a Kalibr camchain if it is one: YAML (a leading `%YAML` directive line, which
+// OpenCV writes and yaml-cpp rejects, is dropped) whose root holds a `cam0` map. A file that names
+// cam0 but does not parse gets the YAML error; any other file is left to the OpenCV reader.
+std::optional<YAML::Node> KalibrRoot(const std::string& path) {
   std::ifstream in(path);
   if (!in || std::filesystem::is_directory(path)) Fail("{}: cannot open the calibration file", path);
-  std::string first;
-  std::getline(in, first);
-  return first.rfind("%YAML", 0) == 0 || first.rfind("<?xml", 0) == 0 || first.rfind("<opencv_storage", 0) == 0;
+  std::stringstream text;
+  std::string line;
+  bool first = true;
+  while (std::getline(in, line)) {
+    if (first && line.rfind("%YAML", 0) == 0) line.clear();
+    first = false;
+    text << line << "\n";
+  }
+  const std::string content = text.str();
+  if (content.find("<?xml") != std::string::npos || content.find("<opencv_storage") != std::string::npos)
+    return std::nullopt;
+  try {
+    YAML::Node root = YAML::Load(content);
+    if (root.IsMap() && root["cam0"] && root["cam0"].IsMap()) return root;
+  } catch (const YAML::Exception& e) {
+    if (content.find("cam0:") != std::string::npos) Fail("{}: line {}: {}", path, e.mark.line + 1, e.msg);
+  }
+  return std::nullopt;
 }
 
 }  // namespace
 
 StereoCalibration LoadStereoCalibration(const std::string& path) {
-  StereoCalibration c = LooksLikeOpenCv(path) ? LoadOpenCv(path) : LoadKalibr(path);
+  const std::optional<YAML::Node> kalibr = KalibrRoot(path);
+  StereoCalibration c = kalibr ? LoadKalibr(path, *kalibr) : LoadOpenCv(path);
   CheckRig(c);
   return c;
 }

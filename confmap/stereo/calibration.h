@@ -1,15 +1,18 @@
 // Stereo rig calibration as read from files. Owns: the rig's value type and the readers for the
-// formats people already have: Kalibr camchain YAML (pinhole-radtan, pinhole-equidistant) and
-// OpenCV stereo calibration YAML/XML (K1 D1 K2 D2 R T, or M1/M2 as OpenCV's stereo_calib sample
-// writes them), with errors that name the file and field. Does not own: rectification (rectifier.h).
+// formats people already have: Kalibr camchain YAML (pinhole-radtan, pinhole-equidistant; also as
+// OpenVINS writes it, with a `%YAML:1.0` line and T_imu_cam) and OpenCV stereo calibration YAML/XML
+// (K1 D1 K2 D2 R T, or M1/M2 as OpenCV's stereo_calib sample writes them), with errors that name the
+// file and field. Does not own: rectification (rectifier.h). docs/frames.md defines every frame.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
+#include "confmap/core/camera.h"
 #include "confmap/core/options.h"
 
 namespace confmap {
@@ -33,12 +36,18 @@ struct StereoCalibration {
   CameraCalibration cam0, cam1;
   cv::Matx33d R = cv::Matx33d::eye();
   cv::Vec3d T;
+  // Kalibr's T_cam_imu of cam0 (x_cam0 = T_cam0_imu · x_imu), when the file relates the rig to an
+  // IMU or body frame: Kalibr T_cam_imu, OpenVINS T_imu_cam (inverted), EuRoC T_BS (inverted).
+  std::optional<Transform> T_cam0_imu;
   std::string source;  // the file it came from, for messages
 };
 
-// Reads either format, told apart by content (a `cam0:` map is Kalibr; `%YAML:1.0` or XML is
-// OpenCV). Throws confmap::Error naming the file and field: missing or malformed field, unknown
-// distortion model, R not a rotation (any |RᵀR − I| entry or |det R − 1| over 1e-4).
+// Reads either format, told apart by content: YAML whose root holds a `cam0:` map is Kalibr (a
+// leading `%YAML` directive line is ignored), anything else OpenCV FileStorage. Kalibr's cam1
+// pose comes from T_cn_cnm1 (x_cam1 = T_cn_cnm1 · x_cam0) or, when the file has none, from both
+// cameras' T_cam_imu / T_imu_cam. Throws confmap::Error naming the file and field: missing or
+// malformed field, unknown distortion model, R not a rotation (any |RᵀR − I| entry or
+// |det R − 1| over 1e-4).
 StereoCalibration LoadStereoCalibration(const std::string& path);
 
 // Writes OpenCV's FileStorage format (K1 D1 K2 D2 R T, image_width/image_height, distortion_model).

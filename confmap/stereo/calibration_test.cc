@@ -2,12 +2,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 #include <spdlog/fmt/fmt.h>
 
 #include "confmap/core/error.h"
+#include "tests/support/real_data.h"
 
 namespace confmap {
 namespace {
@@ -165,6 +167,102 @@ TEST_F(CalibrationFiles, OpenCvSampleNamesAndErrors) {
                                   "<T type_id=\"opencv-matrix\"><rows>2</rows><cols>1</cols><dt>d</dt><data>-0.1 0.</data></T>\n"
                                   "</opencv_storage>\n");
   EXPECT_NE(ErrorOf(bad_t).find("badt.xml: T: expected 3x1"), std::string::npos) << ErrorOf(bad_t);
+}
+
+// OpenVINS writes Kalibr's layout behind an OpenCV `%YAML:1.0` line, with T_imu_cam (the inverse
+// of Kalibr's T_cam_imu) and mostly no T_cn_cnm1. Baselines are the rigs' published ones.
+TEST(RealCalibrationFiles, ReadsOpenVinsKalibrFiles) {
+  CONFMAP_REQUIRE_REAL_DATA("kalibr_camchains");
+  const struct {
+    const char* rig;
+    double baseline, tolerance;  // metres
+    DistortionModel model;
+  } rigs[] = {
+      {"euroc_mav", 0.110, 0.002, DistortionModel::kRadtan},       // EuRoC VI-sensor: 11 cm
+      {"tum_vi", 0.101, 0.003, DistortionModel::kEquidistant},     // TUM-VI: about 10 cm
+      {"rs_t265", 0.064, 0.002, DistortionModel::kEquidistant},    // RealSense T265: 64 mm
+  };
+  for (const auto& r : rigs) {
+    const std::string path = testing::RealDataPath(fmt::format("kalibr_camchains/openvins_{}_kalibr_imucam_chain.yaml", r.rig));
+    StereoCalibration c;
+    ASSERT_NO_THROW(c = LoadStereoCalibration(path)) << path;
+    EXPECT_NEAR(cv::norm(c.T), r.baseline, r.tolerance) << r.rig;
+    EXPECT_EQ(c.cam0.model, r.model) << r.rig;
+    EXPECT_TRUE(c.T_cam0_imu.has_value()) << r.rig;
+  }
+  // The remaining rigs read too, each with a plausible baseline.
+  for (const char* rig : {"kaist", "uzhfpv_indoor"}) {
+    const std::string path = testing::RealDataPath(fmt::format("kalibr_camchains/openvins_{}_kalibr_imucam_chain.yaml", rig));
+    StereoCalibration c;
+    ASSERT_NO_THROW(c = LoadStereoCalibration(path)) << path;
+    EXPECT_GT(cv::norm(c.T), 0.02) << rig;
+    EXPECT_LT(cv::norm(c.T), 1.0) << rig;
+  }
+  // The D455 file describes one camera: not a stereo rig, and the message says so.
+  try {
+    LoadStereoCalibration(testing::RealDataPath("kalibr_camchains/openvins_rs_d455_kalibr_imucam_chain.yaml"));
+    ADD_FAILURE() << "a one-camera file was taken as a stereo rig";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("d455_kalibr_imucam_chain.yaml: cam1: missing"), std::string::npos) << e.what();
+  }
+}
+
+// The OpenVINS EuRoC file holds EuRoC's own T_BS as T_imu_cam: read back, T_cam0_imu⁻¹ must be
+// those numbers, and the rig it implies must match the one Kalibr's own camchain states.
+TEST(RealCalibrationFiles, OpenVinsImuTransformsAreEurocBodyTransforms) {
+  CONFMAP_REQUIRE_REAL_DATA("kalibr_camchains");
+  const StereoCalibration c =
+      LoadStereoCalibration(testing::RealDataPath("kalibr_camchains/openvins_euroc_mav_kalibr_imucam_chain.yaml"));
+  ASSERT_TRUE(c.T_cam0_imu.has_value());
+  // EuRoC V1_01 cam0 sensor.yaml T_BS, first row and translation.
+  const Eigen::Matrix4d T_BS = c.T_cam0_imu->inverse().matrix();
+  EXPECT_NEAR(T_BS(0, 0), 0.0148655429818, 1e-9);
+  EXPECT_NEAR(T_BS(0, 1), -0.999880929698, 1e-9);
+  EXPECT_NEAR(T_BS(0, 3), -0.0216401454975, 1e-9);
+  EXPECT_NEAR(T_BS(1, 3), -0.064676986768, 1e-9);
+  EXPECT_NEAR(T_BS(2, 3), 0.00981073058949, 1e-9);
+  // cam1 sits 11 cm along cam0's +x, as Kalibr's camchain of the same sensor says (T_x = −0.110).
+  EXPECT_NEAR(c.T[0], -0.110, 0.001);
+  EXPECT_LT(std::abs(c.T[1]), 0.002);
+  EXPECT_LT(std::abs(c.T[2]), 0.002);
+}
+
+// Kalibr's own camchain states both T_cn_cnm1 and each camera's T_cam_imu. Deriving cam1's pose
+// from the two T_cam_imu (the file with T_cn_cnm1 removed) must give Kalibr's T_cn_cnm1.
+TEST(RealCalibrationFiles, KalibrCamImuChainAgreesWithTcnCnm1) {
+  CONFMAP_REQUIRE_REAL_DATA("kalibr_camchains/voxblox_euroc_camchain.yaml");
+  const std::string path = testing::RealDataPath("kalibr_camchains/voxblox_euroc_camchain.yaml");
+  const StereoCalibration stated = LoadStereoCalibration(path);
+  EXPECT_EQ(stated.cam0.model, DistortionModel::kEquidistant);
+  EXPECT_NEAR(cv::norm(stated.T), 0.1101, 0.0001);
+  ASSERT_TRUE(stated.T_cam0_imu.has_value());
+
+  std::ifstream in(path);
+  std::stringstream without;
+  std::string line;
+  int skip = 0;
+  while (std::getline(in, line)) {
+    if (line.find("T_cn_cnm1:") != std::string::npos) skip = 5;  // the key and its 4 rows
+    if (skip > 0) {
+      --skip;
+      continue;
+    }
+    without << line << "\n";
+  }
+  const fs::path dir = fs::temp_directory_path() / fmt::format("confmap_calib_real_{}", ::getpid());
+  fs::create_directories(dir);
+  const std::string copy = (dir / "camchain_no_tcn.yaml").string();
+  std::ofstream(copy) << without.str();
+  const StereoCalibration derived = LoadStereoCalibration(copy);
+  fs::remove_all(dir);
+  EXPECT_LT(cv::norm(derived.R - stated.R, cv::NORM_INF), 1e-4);
+  EXPECT_LT(cv::norm(derived.T - stated.T), 1e-4);
+}
+
+TEST_F(CalibrationFiles, YamlDirectiveLineDoesNotHideKalibr) {
+  const StereoCalibration c = LoadStereoCalibration(Write("ov.yaml", "%YAML:1.0 # OpenCV header\n\n" + Kalibr("radtan")));
+  EXPECT_DOUBLE_EQ(c.T[0], -0.11);
+  EXPECT_FALSE(c.T_cam0_imu.has_value());
 }
 
 }  // namespace

@@ -62,6 +62,15 @@ std::pair<cv::Mat, cv::Mat> StereoRectifier::Rectify(const cv::Mat& left, const 
   return out;
 }
 
+Transform StereoRectifier::T_cam0_rect() const {
+  cv::Mat R1;
+  R1_.convertTo(R1, CV_64F);
+  Transform T = Transform::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) T.linear()(r, c) = R1.at<double>(c, r);
+  return T;
+}
+
 std::vector<cv::Point2f> StereoRectifier::RectifyPoints(const std::vector<cv::Point2f>& raw, int camera) const {
   const CameraCalibration& cam = camera == 0 ? calibration_.cam0 : calibration_.cam1;
   const cv::Mat K(cam.K), D(cam.distortion, true);

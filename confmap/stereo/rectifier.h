@@ -40,6 +40,9 @@ class StereoRectifier {
   double baseline() const { return baseline_; }            // metres (units of the calibration's T)
   cv::Size size() const { return size_; }
   const cv::Mat& R1() const { return R1_; }  // rectified-from-raw rotation of camera 0 (OpenCV's R1)
+  // The rectified left camera in the raw cam0 frame (x_cam0 = T_cam0_rect · x_rect; a rotation,
+  // R1ᵀ): a pose of raw cam0 times this is the pose of the image the stereo stage sees.
+  Transform T_cam0_rect() const;
 
  private:
   StereoCalibration calibration_;

@@ -178,6 +178,39 @@ TEST(StereoRectifier, ProjectedScenePointsShareRowsForBothLensModels) {
   }
 }
 
+// A scene point moved into the rectified frame with T_cam0_rect and projected with the rectified
+// camera must land where the raw, distorted projection lands once rectified: the transform the
+// mapper composes into every pose.
+TEST(StereoRectifier, RectifiedFrameTransformMatchesRectifiedPixels) {
+  for (DistortionModel model : {DistortionModel::kRadtan, DistortionModel::kEquidistant}) {
+    StereoCalibration c = SyntheticRig();
+    c.cam0.model = c.cam1.model = model;
+    c.cam0.distortion = {-0.05, 0.01, 0, 0};
+    c.cam1.distortion = {-0.04, 0.008, 0, 0};
+    cv::Rodrigues(cv::Vec3d(0.03, -0.05, 0.02), c.R);  // a rig far enough from parallel that R1 ≠ I
+    c.T = cv::Vec3d(-0.12, 0.01, 0.008);
+    std::vector<cv::Point3d> scene;
+    for (double x = -0.5; x <= 0.5; x += 0.25)
+      for (double y = -0.3; y <= 0.3; y += 0.15) scene.emplace_back(x, y, 2.0 - 0.4 * y);
+    std::vector<cv::Point2d> raw;
+    const cv::Mat K0(c.cam0.K), D0(c.cam0.distortion);
+    if (model == DistortionModel::kRadtan)
+      cv::projectPoints(scene, cv::Vec3d(), cv::Vec3d(), K0, D0, raw);
+    else
+      cv::fisheye::projectPoints(scene, raw, cv::Vec3d(), cv::Vec3d(), K0, D0);
+    const StereoRectifier rectifier(c);
+    const Transform T_rect_cam0 = rectifier.T_cam0_rect().inverse();
+    EXPECT_GT((rectifier.T_cam0_rect().linear() - Eigen::Matrix3d::Identity()).norm(), 1e-3);
+    const auto rectified = rectifier.RectifyPoints(std::vector<cv::Point2f>(raw.begin(), raw.end()), 0);
+    for (std::size_t i = 0; i < scene.size(); ++i) {
+      const Eigen::Vector2d p =
+          rectifier.camera().Project(T_rect_cam0 * Eigen::Vector3d(scene[i].x, scene[i].y, scene[i].z));
+      EXPECT_NEAR(p.x(), rectified[i].x, 0.02) << EnumToString(model) << " point " << i;
+      EXPECT_NEAR(p.y(), rectified[i].y, 0.02) << EnumToString(model) << " point " << i;
+    }
+  }
+}
+
 TEST(StereoRectifier, RejectsWrongSizesAndLayouts) {
   const StereoRectifier rectifier(SyntheticRig());
   EXPECT_THROW(rectifier.Rectify(cv::Mat(480, 640, CV_8U), cv::Mat(479, 640, CV_8U)), Error);

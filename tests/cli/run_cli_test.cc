@@ -79,6 +79,22 @@ TEST(RunCli, BadInputNamesTheFileAndLeavesNoFinishedFolder) {
   std::ofstream(copy + "/bad2.yaml") << "max_frames: many\n";
   ExpectRunError("--dataset " + copy + " --config " + copy + "/bad2.yaml", "bad2.yaml.max_frames: expected an integer");
 
+  // A calibration that does not exist, one that is not a stereo rig, and one with no camera-to-IMU
+  // transform while the poses are the body-frame ground truth.
+  ExpectRunError("--dataset " + copy + " --calib " + copy + "/none.yaml", "none.yaml: cannot open the calibration file");
+  std::ofstream(copy + "/mono.yaml") << "cam0:\n  camera_model: pinhole\n  intrinsics: [360, 360, 120, 90]\n"
+                                        "  distortion_model: radtan\n  distortion_coeffs: [0, 0, 0, 0]\n"
+                                        "  resolution: [240, 180]\n";
+  ExpectRunError("--dataset " + copy + " --calib " + copy + "/mono.yaml", "mono.yaml: cam1: missing");
+  std::ofstream(copy + "/opencv.yaml")
+      << "%YAML:1.0\nK1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 360., 0., 120., 0., 360., 90., 0., 0., 1. ]\n"
+         "D1: !!opencv-matrix\n   rows: 1\n   cols: 4\n   dt: d\n   data: [ 0., 0., 0., 0. ]\n"
+         "K2: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 360., 0., 120., 0., 360., 90., 0., 0., 1. ]\n"
+         "D2: !!opencv-matrix\n   rows: 1\n   cols: 4\n   dt: d\n   data: [ 0., 0., 0., 0. ]\n"
+         "R: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1., 0., 0., 0., 1., 0., 0., 0., 1. ]\n"
+         "T: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n   data: [ -0.1, 0., 0. ]\n";
+  ExpectRunError("--dataset " + copy + " --calib " + copy + "/opencv.yaml", "opencv.yaml: gives no camera-to-IMU transform");
+
   // A trajectory that does not cover the frames.
   std::ofstream(copy + "/short.txt") << "1.0 0 0 0 0 0 0 1\n1.1 0 0 0 0 0 0 1\n";
   ExpectRunError("--dataset " + copy + " --poses " + copy + "/short.txt", "short.txt: trajectory covers");

@@ -1,0 +1,148 @@
+// `RunDataset` on real recordings: EuRoC MAV V1_01 (raw radtan images, T_BS, body-frame ground
+// truth). The truth the maps are held to comes from outside confmap: gravity (the Vicon frame's z
+// is up, so the floor must come out level) and a second, independent calibration of the same rig.
+#include "confmap/pipeline/dataset_run.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include <Eigen/Eigenvalues>
+
+#include "tests/support/cli.h"
+#include "tests/support/real_data.h"
+
+namespace confmap {
+namespace {
+
+constexpr const char* kEuroc = "euroc_v1_01_first40";
+
+struct Plane {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // unit, pointing up (z ≥ 0)
+  double offset = 0;                                  // normal · p = offset
+  std::size_t inliers = 0;
+};
+
+// The near-horizontal plane (normal within 30° of world z) through the most points within
+// `tolerance` (RANSAC with a fixed seed), refined by a least-squares fit to its inliers: the
+// floor, where the map is right. The mats leaning on the walls make bigger planes than the floor
+// in some views, hence the restriction to candidates that could be a floor at all.
+Plane FloorPlane(const std::vector<Eigen::Vector3f>& points, double tolerance) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<std::size_t> pick(0, points.size() - 1);
+  Plane best;
+  for (int iteration = 0; iteration < 400; ++iteration) {
+    const Eigen::Vector3d a = points[pick(rng)].cast<double>(), b = points[pick(rng)].cast<double>(),
+                          c = points[pick(rng)].cast<double>();
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    if (n.norm() < 1e-9) continue;
+    n.normalize();
+    if (std::abs(n.z()) < std::cos(30.0 * M_PI / 180.0)) continue;
+    const double d = n.dot(a);
+    std::size_t count = 0;
+    for (const auto& p : points) count += std::abs(n.dot(p.cast<double>()) - d) < tolerance;
+    if (count > best.inliers) best = {n, d, count};
+  }
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> in;
+  for (const auto& p : points)
+    if (std::abs(best.normal.dot(p.cast<double>()) - best.offset) < tolerance) in.push_back(p.cast<double>());
+  for (const auto& p : in) mean += p / static_cast<double>(in.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : in) cov += (p - mean) * (p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  best.normal = eig.eigenvectors().col(0);
+  if (best.normal.z() < 0) best.normal = -best.normal;
+  best.offset = best.normal.dot(mean);
+  return best;
+}
+
+double DegreesFromVertical(const Plane& p) { return std::acos(std::min(1.0, std::abs(p.normal.z()))) * 180.0 / M_PI; }
+
+RunOptions EurocRun() {
+  RunOptions o;
+  o.dataset = testing::RealDataPath(kEuroc);
+  o.max_frames = 8;
+  o.frame_step = 5;
+  o.render_width = 256;
+  o.mapper.threads = 2;
+  return o;
+}
+
+// The EuRoC sensor.yaml path: raw radtan images rectified, poses composed through T_BS and the
+// rectifying rotation. The camera looks at the floor of the Vicon room from about a metre up;
+// the largest plane of the map must be that floor, level to a few degrees.
+TEST(EurocRealData, MapsTheViconRoomWithALevelFloor) {
+  CONFMAP_REQUIRE_REAL_DATA(kEuroc);
+  PointCloud voxels;
+  const nlohmann::json m = RunDataset(EurocRun(), testing::FreshTempDir("euroc_run"), &voxels);
+  EXPECT_EQ(m.at("frames").get<int>(), 8);
+  EXPECT_GT(m.at("map").at("blocks").get<int>(), 20);
+  EXPECT_GT(m.at("map").at("mesh_triangles").get<int>(), 5000);
+  ASSERT_GT(voxels.points.size(), 2000u);
+  const Plane floor = FloorPlane(voxels.points, 0.03);
+  std::printf("floor: %zu of %zu surface voxels, %.2f° from level, at z = %.3f m\n", floor.inliers,
+              voxels.points.size(), DegreesFromVertical(floor), floor.offset / floor.normal.z());
+  EXPECT_GT(floor.inliers, voxels.points.size() / 5);
+  // The camera is 0.92 m above the Vicon origin, looking 22° down (docs/frames.md); the floor it
+  // sees is the origin's plane.
+  EXPECT_NEAR(floor.offset / floor.normal.z(), 0.0, 0.08);
+  EXPECT_LT(DegreesFromVertical(floor), 4.0);
+}
+
+// Two calibrations of the same rig — EuRoC's radtan sensor.yaml and Kalibr's equidistant camchain
+// (a separate calibration) — must put the floor at the same height. Control: the camchain with
+// T_cam_imu replaced by the identity (the body-to-camera rotation dropped) tilts the floor.
+TEST(EurocRealData, KalibrCamchainAgreesWithSensorYaml) {
+  CONFMAP_REQUIRE_REAL_DATA(kEuroc);
+  CONFMAP_REQUIRE_REAL_DATA("kalibr_camchains/voxblox_euroc_camchain.yaml");
+  PointCloud yaml_voxels, kalibr_voxels, wrong_voxels;
+  RunDataset(EurocRun(), testing::FreshTempDir("euroc_yaml"), &yaml_voxels);
+  RunOptions kalibr = EurocRun();
+  kalibr.calib = testing::RealDataPath("kalibr_camchains/voxblox_euroc_camchain.yaml");
+  RunDataset(kalibr, testing::FreshTempDir("euroc_kalibr"), &kalibr_voxels);
+  const Plane a = FloorPlane(yaml_voxels.points, 0.03), b = FloorPlane(kalibr_voxels.points, 0.03);
+  const double za = a.offset / a.normal.z(), zb = b.offset / b.normal.z();
+  std::printf("floor at z = %.3f m (sensor.yaml) and %.3f m (Kalibr), %.2f° and %.2f° from level\n", za, zb,
+              DegreesFromVertical(a), DegreesFromVertical(b));
+  EXPECT_LT(DegreesFromVertical(b), 4.0);
+  EXPECT_NEAR(za, zb, 0.05);
+
+  // Control: the same camchain without its camera-to-IMU rotation.
+  const std::string dir = testing::FreshTempDir("euroc_wrong");
+  std::ifstream in(kalibr.calib);
+  std::ofstream out(dir + "/camchain.yaml");
+  std::string line;
+  int row = -1;
+  while (std::getline(in, line)) {
+    if (line.find("T_cam_imu:") != std::string::npos) {
+      row = 0;
+      out << line << "\n";
+      continue;
+    }
+    if (row >= 0 && row < 4) {
+      out << "  - [" << (row == 0 ? "1, 0, 0, 0" : row == 1 ? "0, 1, 0, 0" : row == 2 ? "0, 0, 1, 0" : "0, 0, 0, 1")
+          << "]\n";
+      ++row;
+      continue;
+    }
+    row = -1;
+    out << line << "\n";
+  }
+  out.close();
+  RunOptions wrong = kalibr;
+  wrong.calib = dir + "/camchain.yaml";
+  RunDataset(wrong, dir + "/out", &wrong_voxels);
+  const Plane c = FloorPlane(wrong_voxels.points, 0.03);
+  const double share = double(b.inliers) / kalibr_voxels.points.size(),
+               wrong_share = double(c.inliers) / wrong_voxels.points.size();
+  std::printf("floor share %.3f; control without T_cam_imu: best level plane holds %.3f, %.2f° from level\n", share,
+              wrong_share, DegreesFromVertical(c));
+  EXPECT_GT(share, 0.15);
+  EXPECT_LT(wrong_share, share / 2);
+}
+
+}  // namespace
+}  // namespace confmap
