@@ -3,6 +3,8 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <sstream>
+#include <string>
 
 #include "confmap/core/error.h"
 #include "confmap/io/atomic_file.h"
@@ -18,16 +20,38 @@ void WritePfm(const std::string& path, const cv::Mat& image) {
   });
 }
 
+namespace {
+
+// One header line, '\n' excluded, without the whitespace around it ("\r", trailing spaces).
+bool ReadHeaderLine(std::istream& in, std::string& line) {
+  if (!std::getline(in, line)) return false;
+  const auto first = line.find_first_not_of(" \t\r");
+  const auto last = line.find_last_not_of(" \t\r");
+  line = first == std::string::npos ? std::string() : line.substr(first, last - first + 1);
+  return true;
+}
+
+}  // namespace
+
 cv::Mat ReadPfm(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) Fail("{}: cannot open the PFM file", path);
-  std::string magic;
+  // The header is three text lines ("Pf", "<width> <height>", "<scale>") and the floats start right
+  // after the third '\n'. Writers differ in the whitespace they leave inside those lines, so each
+  // line is read whole rather than token by token.
+  std::string magic, size_line, scale_line;
+  if (!ReadHeaderLine(in, magic) || magic != "Pf") Fail("{}: not a grey PFM file (expected the 'Pf' header)", path);
+  if (!ReadHeaderLine(in, size_line) || !ReadHeaderLine(in, scale_line))
+    Fail("{}: the PFM header ends early (expected 'Pf', '<width> <height>' and '<scale>' lines)", path);
   int width = 0, height = 0;
   double scale = 0;
-  in >> magic >> width >> height >> scale;
-  if (!in || magic != "Pf") Fail("{}: not a grey PFM file (expected the 'Pf' header)", path);
+  std::istringstream size_in(size_line), scale_in(scale_line);
+  std::string rest;
+  if (!(size_in >> width >> height) || (size_in >> rest))
+    Fail("{}: bad PFM size line '{}' (expected '<width> <height>')", path, size_line);
+  if (!(scale_in >> scale) || (scale_in >> rest))
+    Fail("{}: bad PFM scale line '{}' (expected one number)", path, scale_line);
   if (width <= 0 || height <= 0 || scale == 0) Fail("{}: bad PFM header (size {}x{}, scale {})", path, width, height, scale);
-  in.get();  // the single whitespace byte after the scale
   cv::Mat image(height, width, CV_32F);
   const bool swap = scale > 0;  // positive scale = big-endian
   for (int y = height - 1; y >= 0; --y) {
