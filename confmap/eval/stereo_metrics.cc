@@ -12,6 +12,27 @@
 #include "confmap/stereo/pfm.h"
 
 namespace confmap {
+namespace {
+
+// Some tools save a grey disparity as RGB (Middlebury 2006 does): three equal channels are that
+// grey image; three that differ are not a disparity at all.
+cv::Mat EqualChannels(const cv::Mat& raw, const std::string& path) {
+  std::vector<cv::Mat> channels;
+  cv::split(raw, channels);
+  for (std::size_t k = 1; k < channels.size(); ++k) {
+    const cv::Mat differ = channels[k] != channels[0];
+    const int count = cv::countNonZero(differ);
+    if (count == 0) continue;
+    std::vector<cv::Point> where;
+    cv::findNonZero(differ, where);
+    Fail("{}: the ground-truth disparity has {} channels that differ at {} pixels (first at x={} y={}); expected "
+         "one channel or three equal ones",
+         path, raw.channels(), count, where.front().x, where.front().y);
+  }
+  return channels[0];
+}
+
+}  // namespace
 
 cv::Mat ReadGroundTruthDisparity(const std::string& path, double scale) {
   if (!(scale > 0)) Fail("{}: the ground-truth scale must be positive, got {}", path, scale);
@@ -24,8 +45,10 @@ cv::Mat ReadGroundTruthDisparity(const std::string& path, double scale) {
     raw = cv::imread(path, cv::IMREAD_UNCHANGED);
     if (raw.empty()) Fail("{}: cannot read the ground-truth image", path);
   }
-  if (raw.channels() != 1) Fail("{}: expected a single-channel ground-truth disparity, got {} channels", path,
-                                raw.channels());
+  if (raw.channels() == 3) raw = EqualChannels(raw, path);
+  if (raw.channels() != 1)
+    Fail("{}: expected a ground-truth disparity of one channel or three equal ones, got {} channels", path,
+         raw.channels());
   cv::Mat gt;
   raw.convertTo(gt, CV_32F, 1.0 / scale);
   const float nan = std::numeric_limits<float>::quiet_NaN();

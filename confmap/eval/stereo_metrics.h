@@ -22,7 +22,8 @@ struct StereoMetrics {
 };
 
 // Ground-truth disparity (CV_32F pixels, NaN unknown) from an image whose value / scale is the
-// disparity and 0 (or a non-finite value) means unknown: 8/16-bit PNG or PFM. Throws naming the file.
+// disparity and 0 (or a non-finite value) means unknown: 8/16-bit PNG, PGM or PFM, grey or with three
+// equal channels. Throws naming the file.
 cv::Mat ReadGroundTruthDisparity(const std::string& path, double scale);
 
 // `disparity` and `confidence` CV_32F of the ground truth's size (NaN = no estimate / none);

@@ -2,11 +2,14 @@
 
 #include <cmath>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "confmap/core/error.h"
+#include "tests/support/real_data.h"
 
 namespace confmap {
 namespace {
@@ -43,6 +46,95 @@ TEST(ReadGroundTruthDisparity, ScalesAndMarksZeroUnknown) {
   EXPECT_FLOAT_EQ(gt.at<float>(0, 2), 1000.0f / 256.0f);
   EXPECT_THROW(ReadGroundTruthDisparity(path, 1.0), Error);
   EXPECT_THROW(EvaluateDisparity(cv::Mat(2, 2, CV_32F), cv::Mat(), cv::Mat(2, 3, CV_32F)), Error);
+}
+
+std::string TempPng(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("confmap_" + name + "_" + std::to_string(::getpid()) + ".png"))
+      .string();
+}
+
+int ValidPixels(const cv::Mat& gt) { return cv::countNonZero(gt == gt); }  // NaN != NaN
+
+// The raw values in the real-file tests below were decoded from the files' bytes outside confmap
+// (zlib-inflated PNG rows, PGM bytes after the header); the scales are those pairs.tsv lists.
+TEST(ReadGroundTruthDisparity, ThreeEqualChannelsReadAsTheGreyImage) {
+  CONFMAP_REQUIRE_REAL_DATA("stereo/mb2003_cones/disp2.png");
+  // Cones' disp2.png is stored grey; its three-channel copy is what Middlebury 2006 publishes.
+  const std::string grey_path = testing::RealDataPath("stereo/mb2003_cones/disp2.png");
+  const cv::Mat grey = ReadGroundTruthDisparity(grey_path, 4.0);
+  ASSERT_EQ(grey.size(), cv::Size(450, 375));
+  EXPECT_FLOAT_EQ(grey.at<float>(187, 225), 114 / 4.0f);
+  EXPECT_FLOAT_EQ(grey.at<float>(0, 0), 68 / 4.0f);
+  EXPECT_EQ(ValidPixels(grey), 163321);
+  const cv::Mat raw = cv::imread(grey_path, cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(raw.channels(), 1);
+  cv::Mat rgb;
+  cv::merge(std::vector<cv::Mat>{raw, raw, raw}, rgb);
+  const std::string path = TempPng("gt_rgb");
+  ASSERT_TRUE(cv::imwrite(path, rgb));
+  ASSERT_EQ(cv::imread(path, cv::IMREAD_UNCHANGED).channels(), 3);
+  const cv::Mat from_rgb = ReadGroundTruthDisparity(path, 4.0);
+  std::filesystem::remove(path);
+  ASSERT_EQ(from_rgb.size(), grey.size());
+  EXPECT_EQ(ValidPixels(from_rgb), 163321);
+  EXPECT_FLOAT_EQ(from_rgb.at<float>(187, 225), 114 / 4.0f);
+  EXPECT_EQ(cv::norm(from_rgb, grey, cv::NORM_INF, grey == grey), 0.0);
+}
+
+TEST(ReadGroundTruthDisparity, ChannelsThatDifferFailNamingTheFile) {
+  cv::Mat rgb(2, 3, CV_8UC3, cv::Scalar(40, 40, 40));
+  rgb.at<cv::Vec3b>(1, 2) = cv::Vec3b(40, 41, 40);
+  const std::string path = TempPng("gt_rgb_differ");
+  ASSERT_TRUE(cv::imwrite(path, rgb));
+  try {
+    ReadGroundTruthDisparity(path, 1.0);
+    ADD_FAILURE() << "accepted channels that differ";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_EQ(message.rfind(path + ": ", 0), 0u) << message;
+    EXPECT_NE(message.find("channels that differ at 1 pixels (first at x=2 y=1)"), std::string::npos) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(ReadGroundTruthDisparity, Kitti16BitIsValueOver256AndSparse) {
+  CONFMAP_REQUIRE_REAL_DATA("stereo/kitti2015_000046/000046_10_disp_occ_0.png");
+  const cv::Mat gt =
+      ReadGroundTruthDisparity(testing::RealDataPath("stereo/kitti2015_000046/000046_10_disp_occ_0.png"), 256.0);
+  ASSERT_EQ(gt.size(), cv::Size(1242, 375));
+  EXPECT_FLOAT_EQ(gt.at<float>(250, 1000), 6522 / 256.0f);  // 25.48 px
+  EXPECT_FLOAT_EQ(gt.at<float>(300, 805), 10533 / 256.0f);
+  EXPECT_TRUE(std::isnan(gt.at<float>(300, 600)));          // raw 0: no LiDAR return
+  EXPECT_EQ(ValidPixels(gt), 55068);                         // 11.8 % of the image
+  double max_disparity = 0;
+  cv::Mat finite = gt.clone();
+  cv::patchNaNs(finite, 0);
+  cv::minMaxLoc(finite, nullptr, &max_disparity);
+  EXPECT_FLOAT_EQ(static_cast<float>(max_disparity), 16829 / 256.0f);  // 65.7 px, near the car at the bottom
+}
+
+TEST(ReadGroundTruthDisparity, Middlebury2001Pgm) {
+  CONFMAP_REQUIRE_REAL_DATA("stereo/mb2001_tsukuba/truedisp.row3.col3.pgm");
+  const cv::Mat tsukuba =
+      ReadGroundTruthDisparity(testing::RealDataPath("stereo/mb2001_tsukuba/truedisp.row3.col3.pgm"), 16.0);
+  ASSERT_EQ(tsukuba.size(), cv::Size(384, 288));
+  EXPECT_FLOAT_EQ(tsukuba.at<float>(144, 192), 128 / 16.0f);
+  EXPECT_TRUE(std::isnan(tsukuba.at<float>(100, 17)));  // the unlabelled 18-px border
+  EXPECT_FLOAT_EQ(tsukuba.at<float>(100, 18), 80 / 16.0f);
+  EXPECT_EQ(ValidPixels(tsukuba), 87696);
+
+  CONFMAP_REQUIRE_REAL_DATA("stereo/mb2001_venus/disp2.pgm");
+  const cv::Mat venus = ReadGroundTruthDisparity(testing::RealDataPath("stereo/mb2001_venus/disp2.pgm"), 8.0);
+  ASSERT_EQ(venus.size(), cv::Size(434, 383));
+  EXPECT_FLOAT_EQ(venus.at<float>(200, 200), 50 / 8.0f);
+  EXPECT_EQ(ValidPixels(venus), 434 * 383);  // dense
+
+  CONFMAP_REQUIRE_REAL_DATA("stereo/mb2001_barn1/disp2.pgm");
+  const cv::Mat barn = ReadGroundTruthDisparity(testing::RealDataPath("stereo/mb2001_barn1/disp2.pgm"), 8.0);
+  ASSERT_EQ(barn.size(), cv::Size(432, 381));
+  EXPECT_FLOAT_EQ(barn.at<float>(200, 200), 35 / 8.0f);
+  EXPECT_EQ(ValidPixels(barn), 432 * 381);
 }
 
 }  // namespace
