@@ -55,4 +55,18 @@ Sparsification ComputeSparsification(const std::vector<float>& error, const std:
   return out;
 }
 
+double TrapezoidArea(const std::vector<double>& curve) {
+  if (curve.empty()) Fail("sparsification: no curve to integrate");
+  const double dx = 1.0 / static_cast<double>(curve.size());
+  double area = 0;
+  for (std::size_t i = 1; i < curve.size(); ++i) area += 0.5 * (curve[i - 1] + curve[i]) * dx;
+  return area;
+}
+
+double OptimalBinaryArea(double bad_rate) {
+  if (bad_rate <= 0) return 0;
+  if (bad_rate >= 1) return 1;  // the limit of (1 − b)·ln(1 − b) is 0
+  return bad_rate + (1 - bad_rate) * std::log(1 - bad_rate);
+}
+
 }  // namespace confmap

@@ -25,4 +25,14 @@ std::vector<double> SparsificationCurve(const std::vector<float>& error, const s
 Sparsification ComputeSparsification(const std::vector<float>& error, const std::vector<float>& confidence,
                                      int steps = 20);
 
+// The confidence literature's area (Poggi et al., TPAMI 2021; the LAF-Net evaluation code): the
+// trapezoid rule over the points of `curve` at densities 1/n, 2/n, … 1 spaced 1/n apart, which is
+// np.trapz(curve, dx=1/n). It runs from the first density, not from 0, so a flat curve at b has the
+// area (1 − 1/n)·b: 0.95·b for 20 points. Throws confmap::Error if the curve is empty.
+double TrapezoidArea(const std::vector<double>& curve);
+
+// The area from density 0 to 1 under the best curve of a 0/1 error with rate b, where all errors are
+// ranked last: ∫ max(0, 1 − (1 − b)/p) dp = b + (1 − b)·ln(1 − b) (Poggi et al., TPAMI 2021).
+double OptimalBinaryArea(double bad_rate);
+
 }  // namespace confmap

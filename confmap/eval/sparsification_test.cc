@@ -1,5 +1,7 @@
 #include "confmap/eval/sparsification.h"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "confmap/core/error.h"
@@ -46,6 +48,23 @@ TEST(Sparsification, TwentyStepsAndNaNConfidenceRanksLast) {
   EXPECT_DOUBLE_EQ(s.curve[19], 0.01);
   EXPECT_DOUBLE_EQ(s.auc, 0.01 / 20);
   EXPECT_DOUBLE_EQ(s.auc, s.auc_optimal);
+}
+
+TEST(Sparsification, TrapezoidAreaStartsAtTheFirstDensity) {
+  // The curve p at p = 0.05 … 1: ∫ p dp from 0.05 to 1 = (1 − 0.05²) / 2, exact for a line.
+  std::vector<double> line(20);
+  for (int k = 1; k <= 20; ++k) line[k - 1] = k / 20.0;
+  EXPECT_NEAR(TrapezoidArea(line), (1 - 0.05 * 0.05) / 2, 1e-12);
+  EXPECT_NEAR(TrapezoidArea(std::vector<double>(20, 0.3)), 0.95 * 0.3, 1e-12);
+  EXPECT_DOUBLE_EQ(TrapezoidArea({0.7}), 0.0);
+  EXPECT_THROW(TrapezoidArea({}), Error);
+}
+
+TEST(Sparsification, OptimalBinaryAreaIsTheClosedForm) {
+  EXPECT_NEAR(OptimalBinaryArea(0.2), 0.2 + 0.8 * std::log(0.8), 1e-15);
+  EXPECT_NEAR(OptimalBinaryArea(0.2), 0.021485, 1e-6);
+  EXPECT_DOUBLE_EQ(OptimalBinaryArea(0.0), 0.0);
+  EXPECT_DOUBLE_EQ(OptimalBinaryArea(1.0), 1.0);
 }
 
 TEST(Sparsification, RejectsBadInput) {

@@ -68,9 +68,9 @@ StereoMetrics EvaluateDisparity(const cv::Mat& disparity, const cv::Mat& confide
   if (!confidence.empty() && (confidence.type() != CV_32F || confidence.size() != gt.size()))
     Fail("eval-stereo: the confidence must be CV_32F and the ground truth's size");
   StereoMetrics m;
-  std::size_t over2 = 0, over4 = 0;
+  std::size_t over2 = 0, over3 = 0, over4 = 0;
   double error_sum = 0;
-  std::vector<float> bad, conf;
+  std::vector<float> bad, bad3, conf;
   for (int y = 0; y < gt.rows; ++y) {
     const float* g = gt.ptr<float>(y);
     const float* d = disparity.ptr<float>(y);
@@ -83,9 +83,11 @@ StereoMetrics EvaluateDisparity(const cv::Mat& disparity, const cv::Mat& confide
       const float error = std::abs(d[x] - g[x]);
       error_sum += error;
       over2 += error > 2.0f;
+      over3 += error > 3.0f;
       over4 += error > 4.0f;
       if (c) {
         bad.push_back(error > 2.0f ? 1.0f : 0.0f);
+        bad3.push_back(error > 3.0f ? 1.0f : 0.0f);
         conf.push_back(c[x]);
       }
     }
@@ -94,15 +96,23 @@ StereoMetrics EvaluateDisparity(const cv::Mat& disparity, const cv::Mat& confide
   const double gt_n = static_cast<double>(m.gt_pixels), est_n = static_cast<double>(m.estimated_pixels);
   m.density = est_n / gt_n;
   m.bad2 = (gt_n - est_n + over2) / gt_n;
+  m.bad3 = (gt_n - est_n + over3) / gt_n;
   m.bad4 = (gt_n - est_n + over4) / gt_n;
   if (m.estimated_pixels > 0) {
     m.epe = error_sum / est_n;
     m.bad2_est = over2 / est_n;
+    m.bad3_est = over3 / est_n;
     if (!bad.empty()) {
       const Sparsification s = ComputeSparsification(bad, conf);
       m.auc = s.auc;
       m.auc_optimal = s.auc_optimal;
       m.auc_random = s.auc_random;
+      // Ties in the confidence enter as their mean, where LAF-Net's percentile cut keeps every
+      // sample tied at the threshold; for a confidence without large tie groups the two agree.
+      const Sparsification s3 = ComputeSparsification(bad3, conf);
+      m.auc_bad3 = TrapezoidArea(s3.curve);
+      m.auc_bad3_optimal = OptimalBinaryArea(m.bad3_est);
+      m.auc_bad3_random = m.bad3_est;
     }
   }
   return m;

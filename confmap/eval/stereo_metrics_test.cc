@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -26,12 +27,71 @@ TEST(EvaluateDisparity, RatesFollowTheirDefinitions) {
   EXPECT_DOUBLE_EQ(m.density, 0.8);
   EXPECT_NEAR(m.epe, (0.5 + 3 + 5 + 0) / 4.0, 1e-12);
   EXPECT_DOUBLE_EQ(m.bad2, 3.0 / 5);      // missing + two over 2 px
+  EXPECT_DOUBLE_EQ(m.bad3, 2.0 / 5);      // missing + one over 3 px (3.0 is not over)
   EXPECT_DOUBLE_EQ(m.bad4, 2.0 / 5);      // missing + one over 4 px
+  EXPECT_DOUBLE_EQ(m.bad3_est, 1.0 / 4);
   EXPECT_DOUBLE_EQ(m.bad2_est, 2.0 / 4);
   EXPECT_DOUBLE_EQ(m.auc_random, m.bad2_est);
   // Confidence ranks both good pixels first: a perfect ranking.
   EXPECT_NEAR(m.auc, m.auc_optimal, 1e-12);
   EXPECT_LT(m.auc, m.auc_random);
+}
+
+// A large sample of errors with a bad-3 rate near 0.23 (not on the 5 % grid), as a disparity against a
+// constant ground truth, and the confidence built from the error by `rank`.
+struct Bad3Sample {
+  cv::Mat disparity, gt, oracle, random, inverted;
+  double b3 = 0;  // counted here, not by the code under test
+};
+
+Bad3Sample MakeBad3Sample() {
+  Bad3Sample s;
+  const int rows = 400, cols = 500;
+  s.gt = cv::Mat(rows, cols, CV_32F, cv::Scalar(20.0f));
+  s.disparity.create(rows, cols, CV_32F);
+  s.oracle.create(rows, cols, CV_32F);
+  s.random.create(rows, cols, CV_32F);
+  s.inverted.create(rows, cols, CV_32F);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::size_t bad = 0;
+  for (int y = 0; y < rows; ++y)
+    for (int x = 0; x < cols; ++x) {
+      const float error = unit(rng) < 0.23f ? 3.05f + 10.0f * unit(rng) : 2.95f * unit(rng);
+      bad += error > 3.0f;
+      s.disparity.at<float>(y, x) = 20.0f + (unit(rng) < 0.5f ? error : -error);
+      s.oracle.at<float>(y, x) = -error;
+      s.inverted.at<float>(y, x) = error;
+      s.random.at<float>(y, x) = unit(rng);
+    }
+  s.b3 = static_cast<double>(bad) / (rows * cols);
+  return s;
+}
+
+TEST(EvaluateDisparity, Bad3ProtocolMatchesTheClosedFormOptimum) {
+  const Bad3Sample s = MakeBad3Sample();
+  ASSERT_GT(s.b3, 0.2);
+  ASSERT_LT(s.b3, 0.26);
+  const double b3 = s.b3;
+  const double optimal = b3 + (1 - b3) * std::log(1 - b3);  // Poggi et al., TPAMI 2021
+  const StereoMetrics oracle = EvaluateDisparity(s.disparity, s.oracle, s.gt);
+  EXPECT_NEAR(oracle.bad3_est, b3, 1e-12);
+  EXPECT_NEAR(oracle.auc_bad3_optimal, optimal, 1e-12);
+  EXPECT_NEAR(oracle.auc_bad3_random, b3, 1e-12);
+  // The closed form integrates the optimal curve from density 0, the trapezoid from 0.05 over 20
+  // points; the curve is 0 below density 1 − b3, so only the trapezoid's own error is left: under
+  // 5e-4 for b3 up to 0.5 (3e-4 at b3 = 0.225).
+  EXPECT_NEAR(oracle.auc_bad3, optimal, 5e-4);
+
+  // A random ranking keeps the bad-3 rate flat at b3: area 0.95·b3 from density 0.05 to 1.
+  const StereoMetrics random = EvaluateDisparity(s.disparity, s.random, s.gt);
+  EXPECT_NEAR(random.auc_bad3, 0.95 * b3, 3e-3);
+  EXPECT_GT(random.auc_bad3, 5 * optimal);
+
+  // Most-wrong first: the curve starts at 1, well above the flat b3.
+  const StereoMetrics inverted = EvaluateDisparity(s.disparity, s.inverted, s.gt);
+  EXPECT_GT(inverted.auc_bad3, b3);
+  EXPECT_GT(inverted.auc_bad3, 2 * random.auc_bad3);
 }
 
 TEST(ReadGroundTruthDisparity, ScalesAndMarksZeroUnknown) {
