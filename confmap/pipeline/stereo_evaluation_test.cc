@@ -1,0 +1,108 @@
+#include "confmap/pipeline/stereo_evaluation.h"
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "confmap/core/error.h"
+#include "tests/support/cli.h"
+#include "tests/support/real_data.h"
+
+namespace confmap {
+namespace {
+
+TEST(StereoManifest, ReadsTheRealPairsWithTheirScales) {
+  CONFMAP_REQUIRE_REAL_DATA("stereo/pairs.tsv");
+  const auto pairs = ReadStereoManifest(testing::RealDataPath("stereo/pairs.tsv"));
+  const std::vector<std::string> names = {"mb2001_tsukuba", "mb2001_venus",     "mb2001_barn1",
+                                          "mb2003_cones",   "mb2003_teddy",     "eth3d_playground",
+                                          "kitti2015_000046", "mb2014q_motorcycle"};
+  // The scales the folders' PROVENANCE.txt give: value / scale = disparity.
+  const std::vector<double> scales = {16, 8, 8, 4, 4, 1, 256, 1};
+  ASSERT_EQ(pairs.size(), names.size());
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    EXPECT_EQ(pairs[i].name, names[i]);
+    EXPECT_EQ(pairs[i].gt_scale, scales[i]) << names[i];
+    for (const std::string* file : {&pairs[i].left, &pairs[i].right, &pairs[i].gt})
+      EXPECT_TRUE(std::filesystem::is_regular_file(*file)) << *file;
+  }
+  EXPECT_EQ(pairs[0].gt, testing::RealDataPath("stereo/mb2001_tsukuba/truedisp.row3.col3.pgm"));
+  EXPECT_EQ(pairs[0].notes, "0 = unknown");
+}
+
+// Writes `text` as <dir>/m.tsv beside three empty files a, b, g and returns the error it gives.
+std::string ManifestError(const std::string& dir, const std::string& text) {
+  for (const char* f : {"a.png", "b.png", "g.png"}) std::ofstream(dir + "/" + f) << "";
+  const std::string path = dir + "/m.tsv";
+  std::ofstream(path) << text;
+  try {
+    ReadStereoManifest(path);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(StereoManifest, BadLinesNameTheManifestAndLine) {
+  const std::string dir = testing::FreshTempDir("stereo_manifest");
+  const std::string m = dir + "/m.tsv";
+  const std::string header = "# name\tleft\tright\tgt\tgt_scale\tnotes\n";
+  const std::string good = "p\ta.png\tb.png\tg.png\t4\tfine\n";
+  EXPECT_EQ(ManifestError(dir, header + good + "q a.png b.png g.png 4\n"),
+            m + ":3: expected 5 or 6 tab-separated fields (name left right gt gt_scale [notes]), got 1");
+  EXPECT_EQ(ManifestError(dir, header + "p\ta.png\tb.png\tg.png\tfour\n"), m + ":2: gt_scale 'four' is not a positive number");
+  EXPECT_EQ(ManifestError(dir, header + "p\ta.png\tb.png\tg.png\t-1\n"), m + ":2: gt_scale '-1' is not a positive number");
+  EXPECT_EQ(ManifestError(dir, header + "\n" + good + "q\ta.png\tc.png\tg.png\t1\n"),
+            m + ":4: the right file " + dir + "/c.png does not exist");
+  EXPECT_EQ(ManifestError(dir, header + good + good), m + ":3: the name 'p' appears twice");
+  EXPECT_EQ(ManifestError(dir, header), m + ": the manifest lists no pair");
+  EXPECT_EQ(ManifestError(dir, header + good), "no error");
+  EXPECT_THROW(ReadStereoManifest(dir + "/none.tsv"), Error);
+}
+
+TEST(ReadStereoImage, Middlebury2001PpmPairsMatchTheirGroundTruth) {
+  CONFMAP_REQUIRE_REAL_DATA("stereo/pairs.tsv");
+  const auto pairs = ReadStereoManifest(testing::RealDataPath("stereo/pairs.tsv"));
+  // Sizes and the RGB of tsukuba's (100, 100) decoded from the PPM bytes outside confmap.
+  const cv::Mat tsukuba = ReadStereoImage(pairs[0].left);
+  ASSERT_EQ(tsukuba.type(), CV_8UC3);
+  ASSERT_EQ(tsukuba.size(), cv::Size(384, 288));
+  EXPECT_EQ(tsukuba.at<cv::Vec3b>(100, 100), cv::Vec3b(83, 72, 85));  // BGR of RGB (85, 72, 83)
+  const std::vector<cv::Size> sizes = {{384, 288}, {434, 383}, {432, 381}};
+  for (int i = 0; i < 3; ++i) {
+    for (const std::string* file : {&pairs[i].left, &pairs[i].right})
+      EXPECT_EQ(ReadStereoImage(*file).size(), sizes[i]) << *file;
+    EXPECT_EQ(ReadGroundTruthDisparity(pairs[i].gt, pairs[i].gt_scale).size(), sizes[i]) << pairs[i].gt;
+  }
+  EXPECT_THROW(ReadStereoImage(pairs[0].left + ".missing"), Error);
+}
+
+TEST(EvaluateStereoPair, TsukubaScoresAgainstItsGroundTruth) {
+  CONFMAP_REQUIRE_REAL_DATA("stereo/pairs.tsv");
+  const auto pairs = ReadStereoManifest(testing::RealDataPath("stereo/pairs.tsv"));
+  StereoOptions options;
+  options.threads = 2;
+  const StereoPairScores s = EvaluateStereoPair(pairs[0], options);
+  EXPECT_EQ(s.width, 384);
+  EXPECT_EQ(s.height, 288);
+  EXPECT_EQ(s.metrics.gt_pixels, 87696u);  // non-zero pixels of the PGM
+  EXPECT_EQ(s.num_disparities, 16);        // largest ground truth 224 / 16 = 14 px
+  EXPECT_GT(s.metrics.density, 0.8);
+  EXPECT_LT(s.metrics.bad2, 0.2);  // SGBM on tsukuba: a few percent wrong, as published
+  EXPECT_LT(s.metrics.auc, s.metrics.auc_random);
+  EXPECT_LT(s.metrics.auc_bad3, s.metrics.auc_bad3_random);
+  EXPECT_GT(s.matcher_ms, 0);
+  const nlohmann::json j = StereoScoresJson(s);
+  EXPECT_EQ(j.at("bad3").get<double>(), s.metrics.bad3);
+  EXPECT_EQ(j.at("auc_bad3_optimal").get<double>(), s.metrics.auc_bad3_optimal);
+
+  StereoPairFiles swapped = pairs[0];
+  swapped.gt = pairs[1].gt;  // venus' ground truth is 434x383
+  EXPECT_THROW(EvaluateStereoPair(swapped, options), Error);
+}
+
+}  // namespace
+}  // namespace confmap
