@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
 
   nlohmann::json out = {{"width", size.width}, {"height", size.height}, {"num_disparities", 128},
                         {"threads", threads}, {"repeats", repeats}};
-  for (ConfidenceMode mode : {ConfidenceMode::kCosine, ConfidenceMode::kCosineTimesLr}) {
+  for (ConfidenceMode mode : {ConfidenceMode::kCosine, ConfidenceMode::kCosineTimesLr, ConfidenceMode::kAgreement,
+                              ConfidenceMode::kCombined}) {
     StereoOptions options;
     options.sgbm.num_disparities = 128;
     options.threads = threads;

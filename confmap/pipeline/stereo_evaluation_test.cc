@@ -104,5 +104,32 @@ TEST(EvaluateStereoPair, TsukubaScoresAgainstItsGroundTruth) {
   EXPECT_THROW(EvaluateStereoPair(swapped, options), Error);
 }
 
+// The default confidence on the real suite: sparsification auc / auc_random (lower ranks errors
+// better; 1 is a random ranking) averaged over the 8 pairs and on the worst pair. Control: the
+// previous default, the paper's cosine times left-right consistency without disparity agreement,
+// on the same matches, does clearly worse.
+TEST(RealStereoSuite, DefaultConfidenceRanksErrorsOnEveryPair) {
+  CONFMAP_REQUIRE_REAL_DATA("stereo/pairs.tsv");
+  const auto pairs = ReadStereoManifest(testing::RealDataPath("stereo/pairs.tsv"));
+  StereoOptions combined;
+  combined.threads = 2;
+  StereoOptions control = combined;
+  control.confidence.mode = ConfidenceMode::kCosineTimesLr;
+  double mean = 0, worst = 0, control_mean = 0;
+  for (const auto& pair : pairs) {
+    const StereoPairScores a = EvaluateStereoPair(pair, combined), b = EvaluateStereoPair(pair, control);
+    const double ratio = a.metrics.auc / a.metrics.auc_random, control_ratio = b.metrics.auc / b.metrics.auc_random;
+    std::printf("%-20s combined %.3f  cosine_x_lr %.3f\n", pair.name.c_str(), ratio, control_ratio);
+    EXPECT_EQ(a.metrics.bad2, b.metrics.bad2) << pair.name;  // the confidence does not change the match
+    mean += ratio / pairs.size();
+    control_mean += control_ratio / pairs.size();
+    worst = std::max(worst, ratio);
+  }
+  std::printf("mean combined %.4f, cosine_x_lr %.4f; worst combined %.3f\n", mean, control_mean, worst);
+  EXPECT_LE(mean, 0.22);
+  EXPECT_LE(worst, 0.5);
+  EXPECT_GT(control_mean, mean + 0.1);
+}
+
 }  // namespace
 }  // namespace confmap

@@ -14,11 +14,28 @@ const std::vector<std::pair<ConfidenceMode, std::string>>& EnumNames<ConfidenceM
       {ConfidenceMode::kCosine, "cosine"},
       {ConfidenceMode::kCosineTimesLr, "cosine_x_lr"},
       {ConfidenceMode::kLr, "lr"},
+      {ConfidenceMode::kAgreement, "agreement"},
+      {ConfidenceMode::kCombined, "combined"},
   };
   return names;
 }
 
-bool NeedsRightDisparity(ConfidenceMode mode) { return mode != ConfidenceMode::kCosine; }
+bool NeedsRightDisparity(ConfidenceMode mode) {
+  return mode == ConfidenceMode::kCosineTimesLr || mode == ConfidenceMode::kLr || mode == ConfidenceMode::kCombined;
+}
+
+void ValidateConfidenceOptions(const ConfidenceOptions& o) {
+  if (!(o.lr_scale > 0)) Fail("confidence.lr_scale: expected a positive number, got {}", o.lr_scale);
+  if (!(o.agreement_tolerance > 0)) Fail("confidence.agreement_tolerance: expected a positive number, got {}", o.agreement_tolerance);
+  if (o.agreement_radius < 1 || o.agreement_radius > 50)
+    Fail("confidence.agreement_radius: expected 1 to 50 pixels, got {}", o.agreement_radius);
+  if (o.agreement_line_radius < 1 || o.agreement_line_radius > 200)
+    Fail("confidence.agreement_line_radius: expected 1 to 200 pixels, got {}", o.agreement_line_radius);
+  if (!(o.square_agreement_exponent >= 0 && o.square_agreement_exponent <= 10))
+    Fail("confidence.square_agreement_exponent: expected 0 to 10, got {}", o.square_agreement_exponent);
+  if (!(o.cosine_exponent >= 0 && o.cosine_exponent <= 10))
+    Fail("confidence.cosine_exponent: expected 0 to 10, got {}", o.cosine_exponent);
+}
 
 namespace {
 
@@ -131,7 +148,57 @@ cv::Mat LeftRightConsistency(const cv::Mat& disparity, const cv::Mat& disparity_
   return out;
 }
 
+cv::Mat DisparityAgreement(const cv::Mat& disparity, int radius_x, int radius_y, float tolerance, int threads) {
+  if (disparity.empty() || disparity.type() != CV_32F) Fail("confidence: expected a CV_32F disparity map");
+  if (radius_x < 0 || radius_y < 0) Fail("confidence: agreement radii must not be negative");
+  const int width = disparity.cols, height = disparity.rows;
+  cv::Mat out(disparity.size(), CV_32F);
+  ParallelFor(height, threads, [&](std::size_t row) {
+    const int y = static_cast<int>(row);
+    const int y0 = std::max(0, y - radius_y), y1 = std::min(height - 1, y + radius_y);
+    const float* centre = disparity.ptr<float>(y);
+    float* a = out.ptr<float>(y);
+    for (int x = 0; x < width; ++x) {
+      const float d = centre[x];
+      if (std::isnan(d)) {
+        a[x] = kNaN;
+        continue;
+      }
+      const int x0 = std::max(0, x - radius_x), x1 = std::min(width - 1, x + radius_x);
+      int agree = 0;
+      for (int yy = y0; yy <= y1; ++yy) {
+        const float* r = disparity.ptr<float>(yy);
+        for (int xx = x0; xx <= x1; ++xx) agree += std::abs(r[xx] - d) <= tolerance;  // NaN compares false
+      }
+      a[x] = static_cast<float>(agree) / static_cast<float>((y1 - y0 + 1) * (x1 - x0 + 1));
+    }
+  });
+  return out;
+}
+
+cv::Mat AgreementConfidence(const cv::Mat& disparity, const ConfidenceOptions& o, int threads) {
+  ValidateConfidenceOptions(o);
+  const int r = o.agreement_line_radius;
+  const cv::Mat row = DisparityAgreement(disparity, r, 0, o.agreement_tolerance, threads);
+  const cv::Mat column = DisparityAgreement(disparity, 0, r, o.agreement_tolerance, threads);
+  const cv::Mat square =
+      DisparityAgreement(disparity, o.agreement_radius, o.agreement_radius, o.agreement_tolerance, threads);
+  cv::Mat out(disparity.size(), CV_32F);
+  const float e = o.square_agreement_exponent;
+  for (int y = 0; y < disparity.rows; ++y) {
+    const float *d = disparity.ptr<float>(y), *a = row.ptr<float>(y), *b = column.ptr<float>(y),
+                *c = square.ptr<float>(y);
+    float* out_row = out.ptr<float>(y);
+    for (int x = 0; x < disparity.cols; ++x) {
+      const float xr = x - d[x];
+      out_row[x] = xr >= 0.0f ? std::max(a[x], b[x]) * std::pow(c[x], e) : kNaN;  // NaN d fails the test too
+    }
+  }
+  return out;
+}
+
 cv::Mat ComputeConfidence(const StereoMatch& match, const ConfidenceOptions& options, int threads) {
+  ValidateConfidenceOptions(options);
   if (NeedsRightDisparity(options.mode) && match.disparity_right.empty())
     Fail("confidence.mode: '{}' needs the right view's disparity, which this matcher did not compute",
          EnumToString(options.mode));
@@ -145,6 +212,18 @@ cv::Mat ComputeConfidence(const StereoMatch& match, const ConfidenceOptions& opt
       const cv::Mat lr = LeftRightConsistency(match.disparity, match.disparity_right, options.lr_scale);
       cosine = cosine.mul(lr);  // NaN stays NaN
       return cosine;
+    }
+    case ConfidenceMode::kAgreement:
+      return AgreementConfidence(match.disparity, options, threads);
+    case ConfidenceMode::kCombined: {
+      cv::Mat out = AgreementConfidence(match.disparity, options, threads);
+      out = out.mul(LeftRightConsistency(match.disparity, match.disparity_right, options.lr_scale));
+      if (options.cosine_exponent > 0) {
+        cv::Mat cosine = CosineConfidence(match.disparity, match.left_features, match.right_features, threads);
+        cv::pow(cosine, options.cosine_exponent, cosine);  // NaN stays NaN
+        out = out.mul(cosine);
+      }
+      return out;
     }
   }
   throw Error("internal: unknown confidence mode");

@@ -1,6 +1,7 @@
 #include "confmap/stereo/confidence.h"
 
 #include <cmath>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -120,7 +121,7 @@ TEST(LeftRightConsistency, IsExpOfDisparityDisagreementAtTheRoundedMatch) {
   EXPECT_TRUE(std::isnan(c.at<float>(0, 3)));                        // x − d = −2
 }
 
-TEST(ComputeConfidence, CombinedModeIsTheProductAndNeedsRightDisparity) {
+TEST(ComputeConfidence, CosineTimesLrIsTheProductAndNeedsRightDisparity) {
   StereoMatch match;
   match.left_features = Row({1, 0, 1, 1});
   match.right_features = Row({1, 1, 1, 0});
@@ -135,6 +136,76 @@ TEST(ComputeConfidence, CombinedModeIsTheProductAndNeedsRightDisparity) {
   options.mode = ConfidenceMode::kCosine;
   EXPECT_NEAR(ComputeConfidence(match, options, 1).at<float>(0, 0), Cos(1, 0, 1, 1), 1e-6);
   EXPECT_EQ(EnumFromString<ConfidenceMode>("cosine", "test"), ConfidenceMode::kCosine);
+}
+
+// A fronto-parallel surface at 20 px with one wrong pixel (an island of 35 px) in the middle.
+cv::Mat PlaneWithIsland(int width, int height) {
+  cv::Mat d(height, width, CV_32F, cv::Scalar(20.0f));
+  d.at<float>(height / 2, width / 2) = 35.0f;
+  return d;
+}
+
+TEST(DisparityAgreement, CountsNeighboursWithinToleranceOverTheInImageWindow) {
+  cv::Mat d = PlaneWithIsland(41, 31);
+  d.at<float>(5, 5) = std::numeric_limits<float>::quiet_NaN();
+  d.at<float>(5, 7) = 20.9f;   // within 1 px: agrees
+  d.at<float>(5, 9) = 22.5f;   // not within 1 px of 20 nor of 20.9
+  const cv::Mat a = DisparityAgreement(d, 2, 2, 1.0f, 1);
+  EXPECT_FLOAT_EQ(a.at<float>(20, 30), 1.0f);               // untouched 5x5 window
+  EXPECT_FLOAT_EQ(a.at<float>(15, 20), 1.0f / 25.0f);       // the island agrees only with itself
+  EXPECT_FLOAT_EQ(a.at<float>(14, 20), 24.0f / 25.0f);      // a neighbour of it: the island disagrees
+  EXPECT_FLOAT_EQ(a.at<float>(0, 0), 1.0f);                 // a corner: 3x3 of 3x3 in the image agree
+  EXPECT_TRUE(std::isnan(a.at<float>(5, 5)));               // no disparity, no agreement
+  EXPECT_FLOAT_EQ(a.at<float>(5, 7), 23.0f / 25.0f);        // NaN at (5,5) and 22.5 at (5,9) disagree
+  // Row and column segments.
+  EXPECT_FLOAT_EQ(DisparityAgreement(d, 3, 0, 1.0f, 1).at<float>(15, 19), 6.0f / 7.0f);
+  EXPECT_FLOAT_EQ(DisparityAgreement(d, 0, 3, 1.0f, 1).at<float>(14, 20), 6.0f / 7.0f);
+  // Threads change nothing.
+  EXPECT_EQ(cv::norm(a, DisparityAgreement(d, 2, 2, 1.0f, 3), cv::NORM_INF), 0.0);
+}
+
+// A slanted surface (the disparity of a floor grows 0.4 px a row) disagrees with itself over a
+// square window but not along a row. AgreementConfidence keeps it confident, and still ranks a
+// wrong pixel on it far below; with the segments removed (radius 0) the slant would rank low.
+TEST(AgreementConfidence, SlantedSurfacesStayConfidentAndIslandsDoNot) {
+  cv::Mat d(61, 81, CV_32F);
+  for (int y = 0; y < d.rows; ++y)
+    for (int x = 0; x < d.cols; ++x) d.at<float>(y, x) = 10.0f + 0.4f * y;
+  d.at<float>(30, 60) += 7.0f;
+  ConfidenceOptions o;
+  const cv::Mat square = DisparityAgreement(d, o.agreement_radius, o.agreement_radius, o.agreement_tolerance, 1);
+  EXPECT_LT(square.at<float>(30, 40), 0.5f);
+  const cv::Mat c = AgreementConfidence(d, o, 1);
+  EXPECT_GT(c.at<float>(30, 40), 0.8f);
+  EXPECT_LT(c.at<float>(30, 60), 0.1f);
+  EXPECT_NEAR(c.at<float>(30, 40), std::pow(square.at<float>(30, 40), 0.25f), 1e-6);  // the row agrees fully
+  // Matches that leave the right image have no confidence.
+  EXPECT_TRUE(std::isnan(c.at<float>(30, 5)));   // x − d = 5 − 22 < 0
+  EXPECT_FALSE(std::isnan(c.at<float>(30, 30)));
+}
+
+TEST(ComputeConfidence, CombinedModeMultipliesCosineLrAndAgreement) {
+  StereoMatch match;
+  match.disparity = cv::Mat(9, 12, CV_32F, cv::Scalar(1.0f));
+  match.disparity_right = match.disparity.clone();
+  match.disparity_right.at<float>(4, 5) = 3.0f;  // right view disagrees by 2 px for left (4, 6)
+  match.left_features.channels = match.right_features.channels = 2;
+  match.left_features.data = cv::Mat(9, 24, CV_32F, cv::Scalar(1.0f));
+  match.right_features.data = cv::Mat(9, 24, CV_32F, cv::Scalar(1.0f));
+  match.right_features.data.at<float>(4, 2 * 5) = 0.0f;  // right pixel (4, 5): feature (0, 1), cos 1/√2
+  ConfidenceOptions o;
+  ASSERT_EQ(o.mode, ConfidenceMode::kCombined);
+  ASSERT_TRUE(NeedsRightDisparity(o.mode));
+  const cv::Mat c = ComputeConfidence(match, o, 1);
+  const float agreement = AgreementConfidence(match.disparity, o, 1).at<float>(4, 6);
+  EXPECT_FLOAT_EQ(agreement, 1.0f);
+  EXPECT_NEAR(c.at<float>(4, 6), std::pow(1.0 / std::sqrt(2.0), 0.1) * std::exp(-2.0), 1e-5);
+  EXPECT_NEAR(c.at<float>(4, 9), 1.0, 1e-6);
+  EXPECT_TRUE(std::isnan(c.at<float>(4, 0)));  // x − d < 0
+  o.cosine_exponent = 0;
+  EXPECT_NEAR(ComputeConfidence(match, o, 1).at<float>(4, 6), std::exp(-2.0), 1e-6);
+  o.agreement_radius = 0;
+  EXPECT_THROW(ComputeConfidence(match, o, 1), Error);
 }
 
 }  // namespace
