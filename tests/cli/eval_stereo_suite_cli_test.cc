@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "confmap/stereo/confidence.h"
 #include "tests/support/cli.h"
 #include "tests/support/real_data.h"
 
@@ -85,7 +86,7 @@ TEST(EvalStereoSuiteCli, RealManifestGivesATableOfEightPairsAndTheMeanAsJson) {
   }
   for (const auto& key : keys) EXPECT_TRUE(j.at("mean").contains(key)) << key;
   EXPECT_NEAR(j.at("mean").at("epe").get<double>(), epe_sum / names.size(), 1e-12);
-  EXPECT_EQ(j.at("confidence").get<std::string>(), "cosine_x_lr");
+  EXPECT_EQ(j.at("confidence").get<std::string>(), EnumToString(ConfidenceOptions().mode));  // the default, echoed
 }
 
 TEST(EvalStereoSuiteCli, JsonToStdoutIsOneDocumentAndTheTableGoesToStderr) {

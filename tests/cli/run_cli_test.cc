@@ -3,10 +3,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "confmap/io/euroc.h"
 #include "confmap/io/ply.h"
+#include "confmap/stereo/calibration.h"
 #include "tests/support/cli.h"
 
 namespace confmap {
@@ -54,6 +58,38 @@ TEST(RunCli, MapsASimulatedLapAndReportsAccuracy) {
   const auto em = nlohmann::json::parse(e.output);
   EXPECT_NEAR(em.at("accuracy_mean_m").get<double>(), m.at("accuracy_mean_m").get<double>(), 1e-6);
   EXPECT_NEAR(em.at("completeness").get<double>(), m.at("completeness").get<double>(), 1e-4);  // float vs double tolerance
+}
+
+// The same lap mapped from an OpenCV stereo calibration and a TUM trajectory of cam0 instead of
+// the sensor.yaml files and the body-frame ground truth: the simulator's cam0 is its body (T_BS =
+// identity), so the map must come out the same.
+TEST(RunCli, OpenCvCalibrationAndTumPosesMapLikeTheSensorFiles) {
+  const std::string dir = testing::FreshTempDir("run_cli_calib");
+  SaveStereoCalibration(dir + "/stereo.yaml", ReadEuroc(Dataset()).calibration);
+  {
+    std::ifstream in(Dataset() + "/mav0/state_groundtruth_estimate0/data.csv");
+    std::ofstream out(dir + "/cam0.txt");
+    out.precision(17);
+    for (std::string line; std::getline(in, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      std::stringstream ss(line);
+      std::vector<double> v;
+      for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+      out << v[0] * 1e-9 << " " << v[1] << " " << v[2] << " " << v[3] << " " << v[5] << " " << v[6] << " " << v[7]
+          << " " << v[4] << "\n";  // EuRoC: t[ns] p q(w x y z); TUM: t[s] p q(x y z w)
+    }
+  }
+  const std::string a = dir + "/sensor", b = dir + "/opencv";
+  const std::string common = "run --dataset " + Dataset() + " --max-frames 6 --threads 2 --out ";
+  const auto ra = RunCommand(CONFMAP_CLI_PATH, common + a);
+  ASSERT_EQ(ra.exit_code, 0) << ra.output;
+  const auto rb = RunCommand(CONFMAP_CLI_PATH, common + b + " --calib " + dir + "/stereo.yaml --poses " + dir + "/cam0.txt");
+  ASSERT_EQ(rb.exit_code, 0) << rb.output;
+  const auto ma = nlohmann::json::parse(testing::ReadFile(a + "/metrics.json"));
+  const auto mb = nlohmann::json::parse(testing::ReadFile(b + "/metrics.json"));
+  EXPECT_EQ(ma.at("map").at("surface_voxels"), mb.at("map").at("surface_voxels"));
+  EXPECT_NEAR(ma.at("accuracy_mean_m").get<double>(), mb.at("accuracy_mean_m").get<double>(), 1e-4);
+  EXPECT_NE(testing::ReadFile(b + "/config.yaml").find("stereo.yaml"), std::string::npos);  // echoed
 }
 
 void ExpectRunError(const std::string& args, const std::string& expected) {
