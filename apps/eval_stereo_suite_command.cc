@@ -13,7 +13,7 @@
 #include "apps/stereo_eval_options.h"
 #include "confmap/core/error.h"
 #include "confmap/core/options.h"
-#include "confmap/io/atomic_file.h"
+#include "confmap/core/atomic_file.h"
 #include "confmap/pipeline/stereo_evaluation.h"
 
 namespace confmap::cli {

@@ -50,7 +50,7 @@ std::function<void()> SetupFuseDepth(CLI::App& app) {
     if (o->esdf.enabled)
       spdlog::info("ESDF: {0} observed voxels in {1:.2f} s; wrote {2}/esdf.ply {2}/esdf_slice.png", r.esdf_voxels,
                    r.esdf_s, *out);
-    spdlog::info("wrote {0}/mesh.ply {0}/surface_voxels.ply {0}/config.yaml {0}/timing.json", *out);
+    spdlog::info("wrote {0}/mesh.ply {0}/surface_voxels.ply {0}/config.yaml {0}/metrics.json", *out);
   };
 }
 

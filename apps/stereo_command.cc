@@ -12,16 +12,19 @@
 #include <spdlog/spdlog.h>
 
 #include "apps/command.h"
+#include "confmap/core/colormap.h"
 #include "confmap/core/error.h"
 #include "confmap/core/options.h"
 #include "confmap/core/timer.h"
-#include "confmap/io/atomic_file.h"
-#include "confmap/io/npy.h"
+#include "confmap/core/atomic_file.h"
+#include "confmap/core/npy.h"
 #include "confmap/io/ply.h"
+#include "confmap/pipeline/stereo_evaluation.h"
 #include "confmap/stereo/calibration.h"
 #include "confmap/stereo/pfm.h"
 #include "confmap/stereo/rectifier.h"
 #include "confmap/stereo/stereo.h"
+#include "confmap/viz/map_render.h"
 
 namespace confmap::cli {
 namespace {
@@ -29,38 +32,20 @@ namespace {
 struct StereoArgs {
   std::string left, right, calib, out;
   double fx = 0, baseline = 0, cx = NAN, cy = NAN;
-  std::string matcher, confidence, features;  // enum names, checked when the command runs
   StereoOptions options;
   RectifyOptions rectify;
 };
 
-cv::Mat ReadImage(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) Fail("{}: cannot read the image (no such file)", path);
-  cv::Mat image = cv::imread(path, cv::IMREAD_ANYCOLOR);
-  if (image.empty()) Fail("{}: cannot read the image", path);
-  return image;
-}
-
-void WriteImage(const std::string& path, const cv::Mat& image) {
-  std::vector<uint8_t> bytes;
-  if (!cv::imencode(".png", image, bytes)) Fail("{}: cannot encode the PNG", path);
-  WriteFileAtomically(path, [&](std::ostream& out) {
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  });
-}
-
-// Violet (lowest) to red (highest), as the map's confidence colouring (DESIGN.md §6).
-cv::Vec3b Vibgyor(float t) {
-  t = std::clamp(t, 0.0f, 1.0f);
-  cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(static_cast<uint8_t>(135 * (1 - t)), 255, 255)), bgr;
-  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
-  return bgr.at<cv::Vec3b>(0, 0);
+// The map's confidence scale (core/colormap.h) as an OpenCV BGR pixel.
+cv::Vec3b VibgyorBgr(float t) {
+  const Rgb rgb = Vibgyor(t, 0.0f, 1.0f);
+  return {rgb[2], rgb[1], rgb[0]};
 }
 
 // False colour of a float image, `lo` violet and `hi` red (lo > hi reverses the scale); NaN black.
 cv::Mat FalseColour(const cv::Mat& values, float lo, float hi) {
   std::array<cv::Vec3b, 256> lut;
-  for (int i = 0; i < 256; ++i) lut[i] = Vibgyor(i / 255.0f);
+  for (int i = 0; i < 256; ++i) lut[i] = VibgyorBgr(i / 255.0f);
   cv::Mat out(values.size(), CV_8UC3, cv::Scalar(0, 0, 0));
   const float scale = hi != lo ? 255.0f / (hi - lo) : 0.0f;
   for (int y = 0; y < values.rows; ++y)
@@ -111,11 +96,8 @@ cv::Mat Labelled(const cv::Mat& image, const std::string& label) {
 
 void Run(StereoArgs& a) {
   StereoOptions& options = a.options;
-  options.matcher = EnumFromString<MatcherKind>(a.matcher, "--matcher");
-  options.confidence.mode = EnumFromString<ConfidenceMode>(a.confidence, "--confidence");
-  options.features.kind = EnumFromString<FeatureKind>(a.features, "--features");
   if (options.threads > 0) cv::setNumThreads(options.threads);
-  cv::Mat left = ReadImage(a.left), right = ReadImage(a.right);
+  cv::Mat left = ReadStereoImage(a.left), right = ReadStereoImage(a.right);
   if (left.size() != right.size())
     Fail("{}: the right image is {}x{} but the left image {} is {}x{}", a.right, right.cols, right.rows, a.left,
          left.cols, left.rows);
@@ -145,11 +127,11 @@ void Run(StereoArgs& a) {
   const StereoFrame frame = stereo.Compute(left, right, camera.fx, baseline);
   const std::string dir = a.out + "/";
   WritePfm(dir + "disparity.pfm", frame.disparity);
-  WriteImage(dir + "disparity.png", Fixed16(frame.disparity, 256.0f));
-  WriteImage(dir + "confidence.png", Fixed16(frame.confidence, 65535.0f));
-  WriteImage(dir + "confidence_color.png", FalseColour(frame.confidence, 0.0f, 1.0f));
+  WritePng(dir + "disparity.png", Fixed16(frame.disparity, 256.0f));
+  WritePng(dir + "confidence.png", Fixed16(frame.confidence, 65535.0f));
+  WritePng(dir + "confidence_color.png", FalseColour(frame.confidence, 0.0f, 1.0f));
   WritePfm(dir + "depth.pfm", frame.depth);
-  if (!a.calib.empty()) WriteImage(dir + "left_rectified.png", left);
+  if (!a.calib.empty()) WritePng(dir + "left_rectified.png", left);
   if (const auto* raft = dynamic_cast<const RaftMatcher*>(&stereo.matcher()); raft && options.raft.save_network_outputs) {
     WriteNpy(dir + "flow.npy", raft->last_outputs().flow);
     WriteNpy(dir + "fmap_left.npy", raft->last_outputs().fmap_left);
@@ -159,8 +141,7 @@ void Run(StereoArgs& a) {
   const std::vector<StereoPoint> points = BackProject(frame.depth, frame.confidence, camera);
   PointCloud cloud = ToPointCloud(points);
   for (const StereoPoint& p : points) {
-    const cv::Vec3b bgr = Vibgyor(std::isnan(p.confidence) ? 0.0f : p.confidence);
-    cloud.colors.push_back({bgr[2], bgr[1], bgr[0]});
+    cloud.colors.push_back(Vibgyor(std::isnan(p.confidence) ? 0.0f : p.confidence, 0.0f, 1.0f));
   }
   WritePly(dir + "points.ply", cloud);
 
@@ -171,9 +152,9 @@ void Run(StereoArgs& a) {
   cv::hconcat(Labelled(FalseColour(frame.confidence, 0.0f, 1.0f), "confidence (violet low, red high)"),
               Labelled(FalseColour(frame.depth, zhi, zlo), fmt::format("depth {:.2f} m (red) - {:.2f} m (violet)", zlo, zhi)), bottom);
   cv::vconcat(top, bottom, panel);
-  WriteImage(dir + "panel.png", panel);
+  WritePng(dir + "panel.png", panel);
 
-  WriteTextFileAtomically(dir + "options.yaml", OptionsToYaml(options));
+  WriteTextFileAtomically(dir + "config.yaml", OptionsToYaml(options));
   const nlohmann::json summary = {
       {"width", left.cols},
       {"height", left.rows},
@@ -207,19 +188,21 @@ std::function<void()> Setup(CLI::App& app) {
   app.add_option("--cx", a->cx, "Principal point x (default: image centre)")->needs(fx);
   app.add_option("--cy", a->cy, "Principal point y (default: image centre)")->needs(fx);
   app.add_option("--out", a->out, "Output folder")->required();
-  a->matcher = EnumToString(o.matcher);
-  a->confidence = EnumToString(o.confidence.mode);
-  a->features = EnumToString(o.features.kind);
-  app.add_option("--matcher", a->matcher, "Matcher: " + EnumChoices<MatcherKind>())->capture_default_str();
-  app.add_option("--confidence", a->confidence, "Confidence: " + EnumChoices<ConfidenceMode>())->capture_default_str();
-  app.add_option("--features", a->features, "Features for the confidence: " + EnumChoices<FeatureKind>())
-      ->capture_default_str();
+  AddEnumOption(app, "--matcher", o.matcher, "Matcher");
+  AddEnumOption(app, "--confidence", o.confidence.mode, "Confidence");
+  AddEnumOption(app, "--features", o.features.kind, "Features for the confidence");
   app.add_option("--window", o.features.window, "Feature patch samples per side (odd)")->capture_default_str();
   app.add_option("--dilation", o.features.dilation, "Pixels between feature patch samples")->capture_default_str();
   app.add_option("--min-confidence", o.depth.min_confidence, "C_min: depth is dropped below it")->capture_default_str();
   app.add_option("--num-disparities", o.sgbm.num_disparities, "Disparity search range (multiple of 16)")
       ->capture_default_str();
-  app.add_option("--weights", o.raft.weights, "RAFT-Stereo checkpoint in the official format (--matcher raft)");
+  app.add_option_function<std::string>(
+      "--weights",
+      [&o](const std::string& path) {
+        o.raft.weights = path;
+        o.matcher = MatcherKind::kRaft;
+      },
+      "RAFT-Stereo checkpoint in the official format; selects --matcher raft");
   AddEnumOption(app, "--raft-config", o.raft.config, "RAFT-Stereo preset; auto reads it from the checkpoint");
   app.add_option("--iters", o.raft.iters, "RAFT-Stereo GRU iterations (0 = the preset's)")->capture_default_str();
   app.add_flag("--save-network-outputs", o.raft.save_network_outputs,

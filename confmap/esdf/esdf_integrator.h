@@ -26,7 +26,7 @@
 
 #include "confmap/core/options.h"
 #include "confmap/esdf/esdf_layer.h"
-#include "confmap/tsdf/tsdf_integrator.h"
+#include "confmap/tsdf/tsdf_layer.h"
 
 namespace confmap {
 

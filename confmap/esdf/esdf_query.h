@@ -10,8 +10,8 @@
 #include <Eigen/Core>
 
 #include "confmap/esdf/esdf_layer.h"
-#include "confmap/mesh/mesh.h"
-#include "confmap/tsdf/tsdf_integrator.h"
+#include "confmap/core/mesh.h"
+#include "confmap/tsdf/tsdf_layer.h"
 
 namespace confmap {
 

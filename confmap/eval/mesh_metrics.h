@@ -7,8 +7,9 @@
 #include <unordered_map>
 #include <vector>
 
+#include "confmap/core/mesh.h"
+#include "confmap/core/spatial_hash.h"
 #include "confmap/eval/sparsification.h"
-#include "confmap/mesh/mesh.h"
 
 namespace confmap {
 
@@ -22,8 +23,7 @@ class MeshDistance {
  private:
   struct CellHash {
     std::size_t operator()(const Eigen::Vector3i& c) const {
-      return static_cast<std::size_t>(c.x()) * 73856093u ^ static_cast<std::size_t>(c.y()) * 19349669u ^
-             static_cast<std::size_t>(c.z()) * 83492791u;
+      return SpatialHash(c.x(), c.y(), c.z());
     }
   };
   Eigen::Vector3i CellOf(const Eigen::Vector3f& p) const;

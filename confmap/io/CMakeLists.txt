@@ -1,3 +1,2 @@
-target_sources(confmap PRIVATE atomic_file.cc euroc.cc ply.cc tum.cc)
-target_sources(confmap PRIVATE npy.cc)
-confmap_add_test(io_test ply_test.cc tum_test.cc npy_test.cc)
+confmap_add_stage(io SOURCES euroc.cc ply.cc tum.cc DEPENDS core stereo)
+confmap_add_test(io_test ply_test.cc tum_test.cc)

@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "confmap/core/error.h"
-#include "confmap/io/atomic_file.h"
+#include "confmap/core/atomic_file.h"
 
 namespace confmap {
 namespace {

@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "confmap/mesh/mesh.h"
+#include "confmap/core/mesh.h"
 
 namespace confmap {
 

@@ -1,2 +1,2 @@
-target_sources(confmap PRIVATE layer.cc)
+confmap_add_stage(map SOURCES layer.cc DEPENDS core)
 confmap_add_test(map_test index_test.cc layer_test.cc)

@@ -11,6 +11,8 @@
 
 #include <Eigen/Core>
 
+#include "confmap/core/spatial_hash.h"
+
 namespace confmap {
 
 // Index of a block in the block grid.
@@ -39,9 +41,7 @@ struct GlobalVoxelIndex {
 
 struct BlockIndexHash {
   std::size_t operator()(const BlockIndex& b) const {
-    // Large primes as in Teschner et al. spatial hashing.
-    return static_cast<std::size_t>(b.x) * 73856093u ^ static_cast<std::size_t>(b.y) * 19349669u ^
-           static_cast<std::size_t>(b.z) * 83492791u;
+    return SpatialHash(b.x, b.y, b.z);
   }
 };
 

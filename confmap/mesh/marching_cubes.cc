@@ -4,8 +4,10 @@
 #include <cmath>
 #include <unordered_map>
 
+#include <Eigen/Geometry>  // cross products
+
+#include "confmap/core/colormap.h"
 #include "confmap/core/parallel.h"
-#include "confmap/viz/colormap.h"
 
 namespace confmap {
 

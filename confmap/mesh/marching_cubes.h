@@ -5,8 +5,8 @@
 #pragma once
 
 #include "confmap/core/options.h"
-#include "confmap/mesh/mesh.h"
-#include "confmap/tsdf/tsdf_integrator.h"
+#include "confmap/core/mesh.h"
+#include "confmap/tsdf/tsdf_layer.h"
 
 namespace confmap {
 

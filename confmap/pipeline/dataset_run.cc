@@ -12,7 +12,7 @@
 #include "confmap/core/timer.h"
 #include "confmap/esdf/esdf_query.h"
 #include "confmap/eval/mesh_metrics.h"
-#include "confmap/io/atomic_file.h"
+#include "confmap/core/atomic_file.h"
 #include "confmap/io/euroc.h"
 #include "confmap/io/ply.h"
 #include "confmap/stereo/calibration.h"

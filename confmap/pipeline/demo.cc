@@ -3,7 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "confmap/core/timer.h"
-#include "confmap/io/atomic_file.h"
+#include "confmap/core/atomic_file.h"
 #include "confmap/sim/dataset.h"
 #include "confmap/sim/material.h"
 

@@ -10,7 +10,7 @@
 #include "confmap/core/options.h"
 #include "confmap/core/progress.h"
 #include "confmap/core/timer.h"
-#include "confmap/io/atomic_file.h"
+#include "confmap/core/atomic_file.h"
 #include "confmap/io/ply.h"
 #include "confmap/esdf/esdf_query.h"
 #include "confmap/io/tum.h"
@@ -118,7 +118,7 @@ DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::s
     timing["esdf_voxels"] = report.esdf_voxels;
     timing["esdf_bytes_per_block"] = layer.geometry().voxels_per_block() * EsdfLayer::BytesPerVoxel();
   }
-  WriteTextFileAtomically(out_dir + "/timing.json", timing.dump(2) + "\n");
+  WriteTextFileAtomically(out_dir + "/metrics.json", timing.dump(2) + "\n");
   return report;
 }
 

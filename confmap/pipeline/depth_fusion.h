@@ -54,7 +54,7 @@ struct DepthFusionReport {
 };
 
 // Runs the whole job and writes OUT/mesh.ply, OUT/surface_voxels.ply, OUT/config.yaml and
-// OUT/timing.json, with esdf.enabled also OUT/esdf.ply and OUT/esdf_slice.png (every file written
+// OUT/metrics.json, with esdf.enabled also OUT/esdf.ply and OUT/esdf_slice.png (every file written
 // atomically, and only after every frame was fused).
 DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::string& out_dir);
 

@@ -1,5 +1,5 @@
-// The one facade the CLI, the ROS node and the bindings use: a rectified stereo pair with
-// T_world_cam in, a confidence-aware TSDF map out. Owns: running matcher → confidence → depth →
+// The facade over the mapping stages: a rectified stereo pair with T_world_cam in, a
+// confidence-aware TSDF map out. Owns: running matcher → confidence → depth →
 // TSDF per frame, per-stage timings and filtering counts, and meshes / surface voxels on request.
 // Does not own: reading data sets, rectifying raw images (callers do both), or writing files.
 #pragma once
@@ -16,10 +16,9 @@
 namespace confmap {
 
 // Stereo depth is noisy in a way clean depth is not, so the Mapper's TSDF and mesh defaults differ
-// from the plain structs'. Measured on the simulated 150-frame tank lap (docs/configuration.md):
-// distances along the ray beat tangent planes fitted to noisy neighbours, 1/z² weighting follows
-// stereo's depth error growth, and leaving out voxels under weight 0.5 or confidence 0.5 trades
-// 12.4 mm mean error at 0.96 completeness (5 cm) for 6.6 mm at 0.93.
+// from the plain structs': distances along the ray rather than tangent planes fitted to noisy
+// neighbours, 1/z² weighting after stereo's depth error growth, and mesh thresholds on weight and
+// confidence. docs/configuration.md gives the measurements behind them.
 inline TsdfOptions StereoTsdfDefaults() {
   TsdfOptions o;
   o.distance = DistanceModel::kRay;

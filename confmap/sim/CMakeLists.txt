@@ -1,3 +1,2 @@
-target_sources(confmap PRIVATE scene.cc heightfield.cc material.cc render.cc worlds.cc trajectory.cc simulator.cc
-               dataset.cc visibility.cc)
+confmap_add_stage(sim SOURCES scene.cc heightfield.cc material.cc render.cc worlds.cc trajectory.cc simulator.cc dataset.cc visibility.cc DEPENDS core io)
 confmap_add_test(sim_test scene_test.cc heightfield_test.cc render_test.cc trajectory_test.cc dataset_test.cc visibility_test.cc)

@@ -7,7 +7,7 @@
 #include <spdlog/fmt/fmt.h>
 
 #include "confmap/core/error.h"
-#include "confmap/io/atomic_file.h"
+#include "confmap/core/atomic_file.h"
 #include "confmap/io/ply.h"
 #include "confmap/sim/visibility.h"
 

@@ -14,7 +14,7 @@
 #include <opencv2/core.hpp>
 
 #include "confmap/core/camera.h"
-#include "confmap/mesh/mesh.h"
+#include "confmap/core/mesh.h"
 #include "confmap/sim/material.h"
 
 namespace confmap::sim {

@@ -9,7 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include "confmap/core/camera.h"
-#include "confmap/mesh/mesh.h"
+#include "confmap/core/mesh.h"
 
 namespace confmap::sim {
 

@@ -9,7 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "confmap/core/error.h"
-#include "confmap/io/atomic_file.h"
+#include "confmap/core/atomic_file.h"
 
 namespace confmap {
 

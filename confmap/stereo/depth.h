@@ -1,4 +1,4 @@
-// Depth from disparity (DESIGN.md §2). Owns: Z = f·B/d with the confidence and range cut, and
+// Depth from disparity. Owns: Z = f·B/d with the confidence and range cut, and
 // back-projection of the kept pixels to camera-frame points carrying their confidence and pixel.
 // Does not own: where disparity or confidence come from, or what the map does with the points.
 #pragma once
@@ -9,13 +9,12 @@
 #include <opencv2/core.hpp>
 
 #include "confmap/core/camera.h"
-#include "confmap/mesh/mesh.h"
+#include "confmap/core/mesh.h"
 
 namespace confmap {
 
 struct DepthOptions {
-  float min_confidence = 0.2f;  // C_min; below it (or with no confidence) dropped. On Aloe with the
-                                // default confidence this keeps 96 % of matches and halves bad-2
+  float min_confidence = 0.2f;  // C_min; below it (or with no confidence) dropped
   float z_min = 0.1f;           // metres
   float z_max = 20.0f;          // metres
 };

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "confmap/core/error.h"
-#include "confmap/io/atomic_file.h"
+#include "confmap/core/atomic_file.h"
 
 namespace confmap {
 

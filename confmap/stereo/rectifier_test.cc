@@ -138,17 +138,23 @@ TEST(StereoRectifier, EquidistantRigRectifies) {
   EXPECT_EQ(l.size(), cv::Size(640, 480));
 }
 
+// SyntheticRig with distorted lenses of `model`, cam1 turned by `rotation` (Rodrigues) and offset by T.
+StereoCalibration DistortedRig(DistortionModel model, const cv::Vec3d& rotation, const cv::Vec3d& T) {
+  StereoCalibration c = SyntheticRig();
+  c.cam0.model = c.cam1.model = model;
+  c.cam0.distortion = {-0.05, 0.01, 0, 0};
+  c.cam1.distortion = {-0.04, 0.008, 0, 0};
+  cv::Rodrigues(rotation, c.R);
+  c.T = T;
+  return c;
+}
+
 // Points of one scene projected through each distorted camera must land on equal rows once
 // rectified, for both lens models and both alpha settings.
 TEST(StereoRectifier, ProjectedScenePointsShareRowsForBothLensModels) {
   for (DistortionModel model : {DistortionModel::kRadtan, DistortionModel::kEquidistant}) {
-    StereoCalibration c = SyntheticRig();
-    c.cam0.model = c.cam1.model = model;
-    c.cam0.distortion = {-0.05, 0.01, 0, 0};
-    c.cam1.distortion = {-0.04, 0.008, 0, 0};
+    StereoCalibration c = DistortedRig(model, cv::Vec3d(0.01, -0.02, 0.005), cv::Vec3d(-0.12, 0.003, 0.002));
     c.cam1.K = cv::Matx33d(505, 0, 325, 0, 505, 236, 0, 0, 1);
-    cv::Rodrigues(cv::Vec3d(0.01, -0.02, 0.005), c.R);
-    c.T = cv::Vec3d(-0.12, 0.003, 0.002);
     std::vector<cv::Point3d> scene;
     for (double x = -0.6; x <= 0.6; x += 0.1)
       for (double y = -0.4; y <= 0.4; y += 0.1) scene.emplace_back(x, y, 1.5 + 0.3 * x);
@@ -183,12 +189,8 @@ TEST(StereoRectifier, ProjectedScenePointsShareRowsForBothLensModels) {
 // mapper composes into every pose.
 TEST(StereoRectifier, RectifiedFrameTransformMatchesRectifiedPixels) {
   for (DistortionModel model : {DistortionModel::kRadtan, DistortionModel::kEquidistant}) {
-    StereoCalibration c = SyntheticRig();
-    c.cam0.model = c.cam1.model = model;
-    c.cam0.distortion = {-0.05, 0.01, 0, 0};
-    c.cam1.distortion = {-0.04, 0.008, 0, 0};
-    cv::Rodrigues(cv::Vec3d(0.03, -0.05, 0.02), c.R);  // a rig far enough from parallel that R1 ≠ I
-    c.T = cv::Vec3d(-0.12, 0.01, 0.008);
+    // A rig far enough from parallel that R1 ≠ I.
+    const StereoCalibration c = DistortedRig(model, cv::Vec3d(0.03, -0.05, 0.02), cv::Vec3d(-0.12, 0.01, 0.008));
     std::vector<cv::Point3d> scene;
     for (double x = -0.5; x <= 0.5; x += 0.25)
       for (double y = -0.3; y <= 0.3; y += 0.15) scene.emplace_back(x, y, 2.0 - 0.4 * y);

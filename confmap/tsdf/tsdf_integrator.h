@@ -16,11 +16,10 @@
 #include "confmap/core/camera.h"
 #include "confmap/map/layer.h"
 #include "confmap/map/voxels.h"
+#include "confmap/tsdf/tsdf_layer.h"
 #include "confmap/tsdf/weighting.h"
 
 namespace confmap {
-
-using TsdfLayer = Layer<TsdfVoxel>;
 
 enum class IntegratorKind {
   kProjective,  // every voxel of the touched blocks is projected into the image (KinectFusion, nvblox)

@@ -1,4 +1,4 @@
-// The two policies of TSDF fusion from DESIGN.md §4–5: how much one measurement counts (Weighting)
+// The two policies of TSDF fusion (docs/method.md, items 4 and 5): how much one measurement counts (Weighting)
 // and how a voxel's weight and confidence change when it is fused (WeightUpdate). Both integrators
 // call these; adding a variant means one enum value, one case here and a test of its formula.
 #pragma once

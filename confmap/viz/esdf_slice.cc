@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <climits>
 
-#include "confmap/viz/colormap.h"
+#include "confmap/core/colormap.h"
 
 namespace confmap {
 

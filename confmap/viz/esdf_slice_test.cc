@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "confmap/viz/colormap.h"
+#include "confmap/core/colormap.h"
 
 namespace confmap {
 namespace {

@@ -8,7 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "confmap/core/error.h"
-#include "confmap/io/atomic_file.h"
+#include "confmap/core/atomic_file.h"
 
 namespace confmap {
 namespace {

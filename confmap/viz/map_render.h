@@ -6,7 +6,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "confmap/mesh/mesh.h"
+#include "confmap/core/mesh.h"
 
 namespace confmap {
 

@@ -82,7 +82,7 @@ TEST(FuseDepthCli, WritesAccurateMeshVoxelsConfigAndTiming) {
   EXPECT_LT(sum / mesh.vertices.size(), 0.1 * 0.04);
   EXPECT_GT(ReadPlyMesh(out + "/surface_voxels.ply").vertices.size(), 500u);
 
-  const auto timing = nlohmann::json::parse(testing::ReadFile(out + "/timing.json"));
+  const auto timing = nlohmann::json::parse(testing::ReadFile(out + "/metrics.json"));
   EXPECT_EQ(timing.at("frames").get<int>(), 12);
   for (const char* key : {"integration_s", "mesh_s", "blocks", "peak_rss_mb"}) EXPECT_TRUE(timing.contains(key)) << key;
   EXPECT_GT(timing.at("blocks").get<int>(), 0);
@@ -125,7 +125,7 @@ TEST(FuseDepthCli, EsdfWritesDistancesSliceAndTiming) {
   EXPECT_LT(sum / points.size(), 0.5 * 0.04);
   const cv::Mat slice = cv::imread(out + "/esdf_slice.png");
   EXPECT_GT(slice.cols, 100);
-  const auto timing = nlohmann::json::parse(testing::ReadFile(out + "/timing.json"));
+  const auto timing = nlohmann::json::parse(testing::ReadFile(out + "/metrics.json"));
   EXPECT_GT(timing.at("esdf_s").get<double>(), 0.0);
   EXPECT_EQ(timing.at("esdf_voxels").get<std::size_t>(), points.size());
   const std::string config = testing::ReadFile(out + "/config.yaml");
@@ -142,7 +142,7 @@ void ExpectOneLineError(const std::string& args, const std::string& expected_par
   EXPECT_EQ(r.output.find('\n', at), r.output.size() - 1) << r.output;
   EXPECT_NE(r.output.find(expected_part, at), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out + "/mesh.ply"));
-  EXPECT_FALSE(fs::exists(out + "/timing.json"));
+  EXPECT_FALSE(fs::exists(out + "/metrics.json"));
 }
 
 TEST(FuseDepthCli, BadInputStopsWithOneLineErrorAndNoOutputs) {

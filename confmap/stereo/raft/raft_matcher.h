@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "confmap/core/options.h"
-#include "confmap/io/npy.h"
+#include "confmap/core/npy.h"
 #include "confmap/stereo/stereo_matcher.h"
 
 namespace confmap {

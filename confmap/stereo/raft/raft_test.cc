@@ -10,7 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "confmap/core/error.h"
-#include "confmap/io/npy.h"
+#include "confmap/core/npy.h"
 #include "confmap/stereo/confidence.h"
 #include "confmap/stereo/stereo.h"
 

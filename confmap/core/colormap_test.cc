@@ -1,4 +1,4 @@
-#include "confmap/viz/colormap.h"
+#include "confmap/core/colormap.h"
 
 #include <gtest/gtest.h>
 

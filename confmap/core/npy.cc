@@ -1,11 +1,11 @@
-#include "confmap/io/npy.h"
+#include "confmap/core/npy.h"
 
 #include <cstring>
 #include <fstream>
 #include <sstream>
 
 #include "confmap/core/error.h"
-#include "confmap/io/atomic_file.h"
+#include "confmap/core/atomic_file.h"
 
 namespace confmap {
 namespace {

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "confmap/mesh/mesh.h"
+#include "confmap/core/mesh.h"
 
 namespace confmap {
 

@@ -1,4 +1,4 @@
-#include "confmap/io/atomic_file.h"
+#include "confmap/core/atomic_file.h"
 
 #include <unistd.h>
 

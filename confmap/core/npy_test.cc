@@ -1,4 +1,4 @@
-#include "confmap/io/npy.h"
+#include "confmap/core/npy.h"
 
 #include <filesystem>
 #include <fstream>
