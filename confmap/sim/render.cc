@@ -147,4 +147,33 @@ StereoFrame RenderStereo(const Scene& scene, const StereoRig& rig, const Transfo
   return frame;
 }
 
+cv::Mat AddDepthNoise(const cv::Mat& depth, double k, uint64_t seed) {
+  CV_Assert(depth.type() == CV_32F);
+  cv::Mat noisy = depth.clone();
+  for (int v = 0; v < noisy.rows; ++v) {
+    float* row = noisy.ptr<float>(v);
+    for (int u = 0; u < noisy.cols; ++u) {
+      const double z = row[u];
+      if (!(z > 0)) continue;
+      row[u] = static_cast<float>(std::max(0.0, z + k * z * z * Gaussian(seed, static_cast<uint64_t>(v) * noisy.cols + u)));
+    }
+  }
+  return noisy;
+}
+
+cv::Mat AddDisparityNoise(const cv::Mat& depth, double focal_times_baseline, double sigma_px, uint64_t seed) {
+  CV_Assert(depth.type() == CV_32F);
+  cv::Mat noisy = depth.clone();
+  for (int v = 0; v < noisy.rows; ++v) {
+    float* row = noisy.ptr<float>(v);
+    for (int u = 0; u < noisy.cols; ++u) {
+      const double z = row[u];
+      if (!(z > 0)) continue;
+      const double d = focal_times_baseline / z + sigma_px * Gaussian(seed, static_cast<uint64_t>(v) * noisy.cols + u);
+      row[u] = d > 0 ? static_cast<float>(focal_times_baseline / d) : 0.0f;
+    }
+  }
+  return noisy;
+}
+
 }  // namespace confmap::sim

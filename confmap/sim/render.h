@@ -96,4 +96,13 @@ cv::Mat RenderImage(const Scene& scene, const PinholeCamera& camera, const Trans
                     const Transform& T_world_light, const ImageOptions& options, uint64_t noise_seed,
                     cv::Mat* depth = nullptr, cv::Mat* regions = nullptr);
 
+// Depth-sensor noise for tests and benchmarks: z + σ·n with σ = k·z², n standard normal and
+// deterministic in (seed, pixel). Pixels without depth (0) stay without.
+cv::Mat AddDepthNoise(const cv::Mat& depth, double k, uint64_t seed);
+
+// Stereo-like depth noise: the disparity d = f·B / z gets σ_d pixels of Gaussian noise and
+// z = f·B / (d + n) (so the error grows as z² and has stereo's long far-side tail). Noisy
+// disparities ≤ 0 leave the pixel without depth. Deterministic in (seed, pixel).
+cv::Mat AddDisparityNoise(const cv::Mat& depth, double focal_times_baseline, double sigma_px, uint64_t seed);
+
 }  // namespace confmap::sim
