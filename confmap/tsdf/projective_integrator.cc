@@ -142,7 +142,7 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
           if (free_mark) {
             MarkFree(*voxel, o);
           } else {
-            if (IsFreeSpaceMark(*voxel, o)) *voxel = TsdfVoxel{};
+            if (IsFreeSpaceMark(*voxel)) *voxel = TsdfVoxel{};
             FuseVoxel(*voxel, o.weight_update, o.max_weight, sdf, w, ConfidenceWeight(in), intensity);
           }
           ++updated;

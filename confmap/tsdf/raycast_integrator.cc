@@ -180,7 +180,7 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
     auto& [block, updates] = *work[wi];
     for (const VoxelUpdate* u : updates) {
       TsdfVoxel& voxel = block->voxel(u->linear);
-      if (IsFreeSpaceMark(voxel, o)) voxel = TsdfVoxel{};
+      if (IsFreeSpaceMark(voxel)) voxel = TsdfVoxel{};
       const float intensity = has_intensity ? u->intensity : voxel.intensity;
       FuseVoxel(voxel, o.weight_update, o.max_weight, u->sdf, u->weight, u->confidence_weight, intensity);
     }

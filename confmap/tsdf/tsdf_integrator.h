@@ -139,12 +139,11 @@ inline void MarkFree(TsdfVoxel& v, const TsdfOptions& o) {
   v.distance = o.truncation;
   v.weight = o.free_space_weight;
   v.confidence = 0.0f;
+  v.free_space = true;
 }
 
 // Whether a voxel holds nothing but a free-space mark.
-inline bool IsFreeSpaceMark(const TsdfVoxel& v, const TsdfOptions& o) {
-  return o.allocate_free_space && v.weight == o.free_space_weight && v.distance == o.truncation && v.confidence == 0.0f;
-}
+inline bool IsFreeSpaceMark(const TsdfVoxel& v) { return v.free_space; }
 
 // Blocks that the viewing rays cross between the camera (or free_space_distance in front of the
 // measured point) and the start of the band at q − τ: what allocate_free_space adds. Sorted.

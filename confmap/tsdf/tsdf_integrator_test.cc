@@ -231,24 +231,31 @@ TEST(TsdfIntegrator, FirstSurfaceMeasurementReplacesAFreeSpaceMark) {
   const Transform pose = testing::LookAt({0.1, 0.05, 2.0}, {0, 0, 0});
   const Eigen::Vector3f p(0.02f, 0.01f, 0.52f);  // voxel centre 0.525: 7.5 cm above the raised floor
   for (IntegratorKind kind : {IntegratorKind::kProjective, IntegratorKind::kRaycast}) {
-    TsdfOptions o = Options(kind);
-    o.allocate_free_space = true;
-    o.weighting = Weighting::kConfidence;
-    o.weight_update = WeightUpdate::kAverage;
-    TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
-    const auto integrator = MakeTsdfIntegrator(o);
-    const sim::Scene floor = testing::GroundPlaneScene();
-    for (const sim::Scene* scene : std::vector<const sim::Scene*>{&floor, &raised}) {
-      DepthFrame frame = RenderFrame(*scene, SmallCamera(), pose);
-      frame.confidence = cv::Mat(frame.depth.size(), CV_32F, cv::Scalar(0.6f));
-      integrator->Integrate(frame, layer);
-      if (scene == &floor) {
-        ASSERT_TRUE(IsFreeSpaceMark(*layer.FindVoxel(layer.geometry().VoxelOf(p)), o)) << EnumToString(kind);
+    // The second run may use another free_space_weight (a map reloaded with other options): the
+    // mark is a flag on the voxel, not a weight to recognise.
+    for (float second_weight : {1e-3f, 2e-3f}) {
+      TsdfOptions o = Options(kind);
+      o.allocate_free_space = true;
+      o.weighting = Weighting::kConfidence;
+      o.weight_update = WeightUpdate::kAverage;
+      TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+      const auto first = MakeTsdfIntegrator(o);
+      o.free_space_weight = second_weight;
+      const auto second = MakeTsdfIntegrator(o);
+      const sim::Scene floor = testing::GroundPlaneScene();
+      for (const sim::Scene* scene : std::vector<const sim::Scene*>{&floor, &raised}) {
+        DepthFrame frame = RenderFrame(*scene, SmallCamera(), pose);
+        frame.confidence = cv::Mat(frame.depth.size(), CV_32F, cv::Scalar(0.6f));
+        (scene == &floor ? first : second)->Integrate(frame, layer);
+        if (scene == &floor) {
+          ASSERT_TRUE(IsFreeSpaceMark(*layer.FindVoxel(layer.geometry().VoxelOf(p)))) << EnumToString(kind);
+        }
       }
+      const TsdfVoxel& v = *layer.FindVoxel(layer.geometry().VoxelOf(p));
+      EXPECT_FALSE(IsFreeSpaceMark(v)) << EnumToString(kind);
+      EXPECT_NEAR(v.distance, 0.075f, 0.1f * kVoxel) << EnumToString(kind) << " " << second_weight;
+      EXPECT_FLOAT_EQ(v.confidence, 0.6f) << EnumToString(kind) << " " << second_weight;
     }
-    const TsdfVoxel& v = *layer.FindVoxel(layer.geometry().VoxelOf(p));
-    EXPECT_NEAR(v.distance, 0.075f, 0.1f * kVoxel) << EnumToString(kind);
-    EXPECT_FLOAT_EQ(v.confidence, 0.6f) << EnumToString(kind);
   }
 }
 
