@@ -10,8 +10,12 @@
 namespace confmap {
 namespace {
 
+// The measured points that fall into one voxel: one ray is cast to their weighted mean and stands
+// for all of them (Voxblox merged), so it carries their summed weight.
 struct Bundle {
   Eigen::Vector3d point_sum = Eigen::Vector3d::Zero();
+  Eigen::Vector3d weighted_point_sum = Eigen::Vector3d::Zero();  // by each point's own weight
+  double point_weight_sum = 0;
   double depth_sum = 0, confidence_sum = 0, intensity_sum = 0;
   Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();  // world frame
   int count = 0;
@@ -21,6 +25,7 @@ struct VoxelUpdate {
   TsdfLayer::BlockType* block;
   int linear;
   float sdf, weight, confidence_weight, intensity;
+  int points;
 };
 
 struct GlobalVoxelHash {
@@ -57,7 +62,11 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
       auto [it, inserted] = bundle_of.try_emplace(g.VoxelOf(q.cast<float>()), bundles.size());
       if (inserted) bundles.emplace_back();
       Bundle& b = bundles[it->second];
+      // A point's own weight: the weighting at the surface, where the voxel's pixel is the point's.
+      const double point_weight = ComputeWeight(o.weighting, WeightInputs{0.0f, o.truncation, g.voxel_size(), z, c, c});
       b.point_sum += q;
+      b.weighted_point_sum += point_weight * q;
+      b.point_weight_sum += point_weight;
       b.depth_sum += z;
       b.confidence_sum += c;
       float n[3];
@@ -95,7 +104,8 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
     auto& out = gathered[ci];
     for (std::size_t bi = ci * chunk; bi < std::min(bundles.size(), (ci + 1) * chunk); ++bi) {
       const Bundle& b = bundles[bi];
-      const Eigen::Vector3f q = (b.point_sum / b.count).cast<float>();
+      const Eigen::Vector3f q =
+          (b.point_weight_sum > 0 ? b.weighted_point_sum / b.point_weight_sum : b.point_sum / b.count).cast<float>();
       const float depth = static_cast<float>(b.depth_sum / b.count);
       const float c_point = static_cast<float>(b.confidence_sum / b.count);
       const float intensity = static_cast<float>(b.intensity_sum / b.count);
@@ -156,9 +166,11 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
                 }
               }
             }
+            // The bundle's points share the voxel, so its weight is their count times the weight at
+            // their mean depth and confidence: the sum of their weights.
             const WeightInputs in{sdf, tau, mu, depth, c_voxel, c_point};
-            const float w = ComputeWeight(o.weighting, in);
-            if (w > 0.0f) out.push_back({block, linear, sdf, w, ConfidenceWeight(in), intensity});
+            const float w = static_cast<float>(b.count) * ComputeWeight(o.weighting, in);
+            if (w > 0.0f) out.push_back({block, linear, sdf, w, ConfidenceWeight(in), intensity, b.count});
           }
         }
         const int axis = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
@@ -169,7 +181,8 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
     }
   });
 
-  // 4. Group by block (stable: bundle order kept inside a block) and apply block by block.
+  // 4. Group by block (stable: bundle order kept inside a block), sum each voxel's rays into one
+  // observation in that order and fuse it once.
   std::unordered_map<TsdfLayer::BlockType*, std::vector<const VoxelUpdate*>> per_block;
   for (const auto& list : gathered)
     for (const auto& update : list) per_block[update.block].push_back(&update);
@@ -178,11 +191,20 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
   for (auto& entry : per_block) work.push_back(&entry);
   ParallelFor(work.size(), o.threads, [&](std::size_t wi) {
     auto& [block, updates] = *work[wi];
+    thread_local std::vector<VoxelObservation> sums;  // all empty between blocks
+    thread_local std::vector<int> touched;
+    if (sums.size() < static_cast<std::size_t>(g.voxels_per_block())) sums.resize(g.voxels_per_block());
+    touched.clear();
     for (const VoxelUpdate* u : updates) {
-      TsdfVoxel& voxel = block->voxel(u->linear);
+      VoxelObservation& sum = sums[u->linear];
+      if (sum.points == 0) touched.push_back(u->linear);
+      sum.Add(u->sdf, u->weight, u->confidence_weight, u->intensity, u->points);
+    }
+    for (int linear : touched) {
+      TsdfVoxel& voxel = block->voxel(linear);
       if (IsFreeSpaceMark(voxel)) voxel = TsdfVoxel{};
-      const float intensity = has_intensity ? u->intensity : voxel.intensity;
-      FuseVoxel(voxel, o.weight_update, o.max_weight, u->sdf, u->weight, u->confidence_weight, intensity);
+      FuseObservation(voxel, o.weight_update, o.max_weight, sums[linear], has_intensity);
+      sums[linear] = VoxelObservation{};
     }
     block->updated = true;
     block->holds_inside = false;

@@ -14,6 +14,7 @@ namespace {
 using testing::OrbitPoses;
 using testing::RenderFrame;
 using testing::SmallCamera;
+using testing::SpherePoses;
 
 constexpr float kVoxel = 0.05f;
 
@@ -70,14 +71,6 @@ TEST(TsdfIntegrator, PlaneDistanceWithinTenthOfVoxelInsideTheBand) {
     EXPECT_GT(checked, 5000) << EnumToString(kind);
     EXPECT_LT(worst, 0.1 * kVoxel) << EnumToString(kind);
   }
-}
-
-std::vector<Transform> SpherePoses() {
-  std::vector<Transform> poses = OrbitPoses(Eigen::Vector3d::Zero(), 2.6, 0.8, 8);
-  for (const auto& p : OrbitPoses(Eigen::Vector3d::Zero(), 2.0, -1.6, 4)) poses.push_back(p);
-  poses.push_back(testing::LookAt(Eigen::Vector3d(0.05, 0.02, 2.8), Eigen::Vector3d::Zero()));
-  poses.push_back(testing::LookAt(Eigen::Vector3d(-0.04, 0.03, -2.8), Eigen::Vector3d::Zero()));
-  return poses;
 }
 
 double Percentile(std::vector<double> values, double p) {
@@ -256,6 +249,44 @@ TEST(TsdfIntegrator, FirstSurfaceMeasurementReplacesAFreeSpaceMark) {
       EXPECT_NEAR(v.distance, 0.075f, 0.1f * kVoxel) << EnumToString(kind) << " " << second_weight;
       EXPECT_FLOAT_EQ(v.confidence, 0.6f) << EnumToString(kind) << " " << second_weight;
     }
+  }
+}
+
+TEST(TsdfIntegrator, AveragingRulesFuseOneObservationPerVoxelPerFrame) {
+  // The same frame seen upside down (camera rolled 180°, images rotated) reverses the raster order
+  // of its rays. Fused once per voxel per frame, the averaging rules give the same voxels; fused
+  // ray by ray, a voxel would keep what its last rays said.
+  const PinholeCamera cam = SmallCamera();
+  const Transform pose = testing::LookAt({0.2, -0.1, 1.6}, {0, 0, 0});
+  Transform rolled = pose;
+  rolled.linear() = pose.linear() * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  DepthFrame a = RenderFrame(testing::GroundPlaneScene(), cam, pose);
+  a.confidence = cv::Mat(a.depth.size(), CV_32F);
+  for (int v = 0; v < cam.height; ++v)
+    for (int u = 0; u < cam.width; ++u) a.confidence.at<float>(v, u) = 0.2f + 0.8f * static_cast<float>((u * 7 + v * 13) % 10) / 9;
+  DepthFrame b;
+  b.camera = cam;
+  b.T_world_cam = rolled;
+  cv::flip(a.depth, b.depth, -1);
+  cv::flip(a.confidence, b.confidence, -1);
+  for (WeightUpdate update : {WeightUpdate::kAverage, WeightUpdate::kDecoupled}) {
+    TsdfOptions o = Options(IntegratorKind::kRaycast, DistanceModel::kRay);
+    o.weighting = Weighting::kConfidence;
+    o.weight_update = update;
+    TsdfLayer la(GridGeometry(o.voxel_size, o.voxels_per_side)), lb(GridGeometry(o.voxel_size, o.voxels_per_side));
+    MakeTsdfIntegrator(o)->Integrate(a, la);
+    MakeTsdfIntegrator(o)->Integrate(b, lb);
+    double sum = 0;
+    int n = 0;
+    ForEachObservedVoxel(la, [&](const GlobalVoxelIndex& gv, const Eigen::Vector3d& c, const TsdfVoxel& va) {
+      const TsdfVoxel* vb = lb.FindVoxel(gv);
+      if (!vb || vb->weight <= 0 || std::abs(c.z()) > 2 * kVoxel) return;
+      sum += std::abs(va.confidence - vb->confidence);
+      ++n;
+    });
+    EXPECT_GT(n, 1000) << EnumToString(update);
+    std::cout << EnumToString(update) << ": mean |Δ confidence| " << sum / n << "\n";
+    EXPECT_LT(sum / n, 1e-4) << EnumToString(update);  // measured 0 (0.0104 fused ray by ray)
   }
 }
 

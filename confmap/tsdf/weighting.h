@@ -1,8 +1,10 @@
-// The two policies of TSDF fusion (docs/method.md, items 4 and 5): how much one measurement counts (Weighting)
-// and how a voxel's weight and confidence change when it is fused (WeightUpdate). Both integrators
-// call these; adding a variant means one enum value, one case here and a test of its formula.
+// The two policies of TSDF fusion (docs/method.md, items 4 and 5): how much one measurement counts
+// (Weighting) and how a voxel's weight and confidence change when it is fused (WeightUpdate), once
+// per voxel per frame. Both integrators call these; adding a variant means one enum value, one case
+// here and a test of its formula.
 #pragma once
 
+#include <algorithm>
 #include <string>
 #include <utility>
 #include <vector>
@@ -77,6 +79,41 @@ inline void FuseVoxel(TsdfVoxel& voxel, WeightUpdate update, float max_weight, f
       voxel.confidence = first ? confidence_weight : 0.5f * (voxel.confidence + confidence_weight);
       break;
   }
+}
+
+// One frame's evidence for one voxel: every ray of the frame that crosses it, summed, so that a
+// voxel is fused once per frame however many rays cross it (the averaging rules count frames,
+// not rays: fused ray by ray, a voxel would hold the last ray in raster order). Sums are in
+// double and in the caller's fixed order, so results do not depend on the thread count.
+struct VoxelObservation {
+  double weight = 0;              // Σ ω of the rays (a ray stands for `points` measured points)
+  double weighted_sdf = 0;        // Σ ω ρ
+  double weighted_intensity = 0;  // Σ ω I
+  double confidence_weight = 0;   // Σ n ω_C
+  int points = 0;                 // Σ n, the measured points behind the rays
+
+  void Add(float sdf, float ray_weight, float ray_confidence_weight, float intensity, int ray_points) {
+    weight += ray_weight;
+    weighted_sdf += static_cast<double>(ray_weight) * sdf;
+    weighted_intensity += static_cast<double>(ray_weight) * intensity;
+    confidence_weight += static_cast<double>(ray_points) * ray_confidence_weight;
+    points += ray_points;
+  }
+};
+
+// Fuses a frame's summed observation with FuseVoxel: the weighted mean distance and intensity,
+// with the summed weight under `accumulate` and `decoupled` (Voxblox merged: many points count
+// more than one) and, under `average`, the mean weight of one point, since that rule tracks what
+// one measurement is worth rather than how many there were. The confidence weight is the mean
+// per point. Without an intensity image the voxel keeps its own.
+inline void FuseObservation(TsdfVoxel& voxel, WeightUpdate update, float max_weight, const VoxelObservation& obs,
+                            bool has_intensity) {
+  if (!(obs.weight > 0.0) || obs.points <= 0) return;
+  const float sdf = static_cast<float>(obs.weighted_sdf / obs.weight);
+  const float intensity = has_intensity ? static_cast<float>(obs.weighted_intensity / obs.weight) : voxel.intensity;
+  const float weight = static_cast<float>(update == WeightUpdate::kAverage ? obs.weight / obs.points : obs.weight);
+  const float confidence_weight = static_cast<float>(obs.confidence_weight / obs.points);
+  FuseVoxel(voxel, update, max_weight, sdf, weight, confidence_weight, intensity);
 }
 
 }  // namespace confmap

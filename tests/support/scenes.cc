@@ -51,6 +51,14 @@ sim::Scene SphereScene(const Eigen::Vector3d& center, double radius) {
   return scene;
 }
 
+std::vector<Transform> SpherePoses() {
+  std::vector<Transform> poses = OrbitPoses(Eigen::Vector3d::Zero(), 2.6, 0.8, 8);
+  for (const auto& p : OrbitPoses(Eigen::Vector3d::Zero(), 2.0, -1.6, 4)) poses.push_back(p);
+  poses.push_back(LookAt(Eigen::Vector3d(0.05, 0.02, 2.8), Eigen::Vector3d::Zero()));
+  poses.push_back(LookAt(Eigen::Vector3d(-0.04, 0.03, -2.8), Eigen::Vector3d::Zero()));
+  return poses;
+}
+
 sim::Scene GroundPlaneScene() {
   sim::Scene scene;
   scene.Add(std::make_shared<sim::Plane>(Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1)));

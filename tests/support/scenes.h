@@ -23,6 +23,8 @@ DepthFrame RenderFrame(const sim::Scene& scene, const PinholeCamera& camera, con
                        double max_depth = 1e9);
 
 sim::Scene SphereScene(const Eigen::Vector3d& center, double radius);
+// 14 views of a sphere at the origin from all around it (2.6 to 2.8 m away), poles included.
+std::vector<Transform> SpherePoses();
 // The plane z = 0 (free space above it).
 sim::Scene GroundPlaneScene();
 

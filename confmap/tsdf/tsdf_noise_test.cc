@@ -1,0 +1,228 @@
+// Fusion of noisy depth against analytic truth: a plane and a sphere under depth noise σ = k·z²
+// and under stereo-like disparity noise (z = f·B / (d + n)), for both integrators. Clean depth
+// alone cannot tell a fusion rule that averages measurements from one that keeps the last or the
+// loudest of them.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <iostream>
+
+#include "confmap/mesh/marching_cubes.h"
+#include "confmap/sim/render.h"
+#include "confmap/tsdf/tsdf_integrator.h"
+#include "tests/support/scenes.h"
+
+namespace confmap {
+namespace {
+
+constexpr float kVoxel = 0.05f;
+
+enum class Noise { kNone, kDepth, kDisparity };
+
+struct NoiseModel {
+  Noise kind = Noise::kNone;
+  double amount = 0;          // k of σ = k·z² (kDepth), σ_d in pixels (kDisparity)
+  double focal_baseline = 0;  // f·B, pixel·metres (kDisparity)
+};
+
+TsdfOptions Options(IntegratorKind kind, DistanceModel distance = DistanceModel::kRay) {
+  TsdfOptions o;
+  o.voxel_size = kVoxel;
+  o.voxels_per_side = 8;
+  o.truncation = 4 * kVoxel;
+  o.integrator = kind;
+  o.distance = distance;
+  o.weighting = Weighting::kConstant;
+  o.weight_update = WeightUpdate::kAccumulate;
+  return o;
+}
+
+DepthFrame NoisyFrame(const sim::Scene& scene, const PinholeCamera& cam, const Transform& pose, const NoiseModel& noise,
+                      uint64_t seed) {
+  DepthFrame frame = testing::RenderFrame(scene, cam, pose);
+  if (noise.kind == Noise::kDepth) frame.depth = sim::AddDepthNoise(frame.depth, noise.amount, seed);
+  if (noise.kind == Noise::kDisparity)
+    frame.depth = sim::AddDisparityNoise(frame.depth, noise.focal_baseline, noise.amount, seed);
+  return frame;
+}
+
+TsdfLayer Fuse(const sim::Scene& scene, const std::vector<Transform>& poses, const TsdfOptions& o,
+               const PinholeCamera& cam, const NoiseModel& noise) {
+  TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+  const auto integrator = MakeTsdfIntegrator(o);
+  for (std::size_t k = 0; k < poses.size(); ++k) integrator->Integrate(NoisyFrame(scene, cam, poses[k], noise, 17 + k), layer);
+  return layer;
+}
+
+using Truth = std::function<double(const Eigen::Vector3d&)>;  // analytic signed distance
+using Region = std::function<bool(const Eigen::Vector3d&)>;   // where every view sees the surface
+
+// Mean distance of the mesh's vertices in `region` to the analytic surface.
+double MeshError(const TsdfLayer& layer, const Truth& truth, const Region& region) {
+  const Mesh mesh = ExtractMesh(layer, MeshOptions{});
+  double sum = 0;
+  int n = 0;
+  for (const auto& v : mesh.vertices) {
+    if (!region(v.cast<double>())) continue;
+    sum += std::abs(truth(v.cast<double>()));
+    ++n;
+  }
+  EXPECT_GT(n, 100);
+  return n > 0 ? sum / n : INFINITY;
+}
+
+// Mean |Φ − truth| over observed voxels in `region` within a voxel of the surface (meaningful for
+// the plane, where the ray distance along a near-normal ray is close to the Euclidean one).
+double NearSurfaceError(const TsdfLayer& layer, const Truth& truth, const Region& region) {
+  const GridGeometry& g = layer.geometry();
+  double sum = 0;
+  int n = 0;
+  for (const BlockIndex& b : layer.SortedIndices()) {
+    const auto& block = *layer.Find(b);
+    for (int i = 0; i < g.voxels_per_block(); ++i) {
+      const TsdfVoxel& v = block.voxel(i);
+      const Eigen::Vector3d c = g.VoxelCenter(g.GlobalOf(b, g.FromLinear(i))).cast<double>();
+      if (v.weight <= 0 || !region(c) || std::abs(truth(c)) >= kVoxel) continue;
+      sum += std::abs(v.distance - truth(c));
+      ++n;
+    }
+  }
+  EXPECT_GT(n, 100);
+  return n > 0 ? sum / n : INFINITY;
+}
+
+// Mean |Φ_a − Φ_b| over voxels both layers observed in `region` within two voxels of the surface.
+double Disagreement(const TsdfLayer& a, const TsdfLayer& b, const Truth& truth, const Region& region) {
+  const GridGeometry& g = a.geometry();
+  double sum = 0;
+  int n = 0;
+  for (const BlockIndex& bi : a.SortedIndices()) {
+    const auto& block = *a.Find(bi);
+    for (int i = 0; i < g.voxels_per_block(); ++i) {
+      const GlobalVoxelIndex gv = g.GlobalOf(bi, g.FromLinear(i));
+      const Eigen::Vector3d c = g.VoxelCenter(gv).cast<double>();
+      const TsdfVoxel& va = block.voxel(i);
+      const TsdfVoxel* vb = b.FindVoxel(gv);
+      if (va.weight <= 0 || !vb || vb->weight <= 0 || !region(c) || std::abs(truth(c)) >= 2 * kVoxel) continue;
+      sum += std::abs(va.distance - vb->distance);
+      ++n;
+    }
+  }
+  EXPECT_GT(n, 100);
+  return n > 0 ? sum / n : INFINITY;
+}
+
+// Mean |z_noisy − z| of one frame's valid pixels: how far a single unfused measurement errs.
+double RawDepthError(const sim::Scene& scene, const PinholeCamera& cam, const Transform& pose, const NoiseModel& noise) {
+  const cv::Mat exact = testing::RenderFrame(scene, cam, pose).depth;
+  const cv::Mat noisy = NoisyFrame(scene, cam, pose, noise, 17).depth;
+  double sum = 0;
+  int n = 0;
+  for (int v = 0; v < exact.rows; ++v)
+    for (int u = 0; u < exact.cols; ++u)
+      if (exact.at<float>(v, u) > 0 && noisy.at<float>(v, u) > 0) {
+        sum += std::abs(noisy.at<float>(v, u) - exact.at<float>(v, u));
+        ++n;
+      }
+  return sum / std::max(1, n);
+}
+
+// The plane z = 0 seen from 2.4 m by 30 cameras looking down from a 0.4 m circle.
+std::vector<Transform> PlaneFromAbove() {
+  std::vector<Transform> poses;
+  for (int i = 0; i < 30; ++i) {
+    const double a = 2 * M_PI * i / 30;
+    poses.push_back(testing::LookAt({0.4 * std::cos(a), 0.4 * std::sin(a), 2.4}, {0.1 * std::cos(3 * a), 0.1 * std::sin(2 * a), 0}));
+  }
+  return poses;
+}
+const Truth kPlaneTruth = [](const Eigen::Vector3d& p) { return p.z(); };
+const Region kPlaneCentre = [](const Eigen::Vector3d& p) { return std::abs(p.x()) < 0.6 && std::abs(p.y()) < 0.5; };
+
+// A stereo rig of the small camera's focal length: f·B = 240 px · 0.1 m.
+PinholeCamera StereoCamera() { return testing::SmallCamera(320, 240); }
+constexpr double kFocalBaseline = 240 * 0.1;
+
+// The quick check: a ray bundle must count its points. Far-side stereo outliers scatter
+// into voxels behind the plane, one or two points each; a bundle that pulled as hard as the
+// surface voxels' bundles of dozens of points dragged the zero crossing back (12.5 mm measured on
+// this setup before bundles were weighted by their points, 2.5 mm after; projective 13.0 mm).
+TEST(TsdfNoisyDepth, RaycastBundlesCountTheirPointsOnAPlaneUnderDisparityNoise) {
+  const sim::Scene scene = testing::GroundPlaneScene();
+  const NoiseModel noise{Noise::kDisparity, 0.3, kFocalBaseline};
+  const PinholeCamera cam = StereoCamera();
+  const auto poses = PlaneFromAbove();
+  const TsdfLayer layer = Fuse(scene, poses, Options(IntegratorKind::kRaycast), cam, noise);
+  const double raycast = MeshError(layer, kPlaneTruth, kPlaneCentre);
+  const double phi = NearSurfaceError(layer, kPlaneTruth, kPlaneCentre);
+  const double projective =
+      MeshError(Fuse(scene, poses, Options(IntegratorKind::kProjective), cam, noise), kPlaneTruth, kPlaneCentre);
+  // Controls: one frame's depth errs by centimetres, and exact depth meshes to a fraction of a millimetre.
+  const double raw = RawDepthError(scene, cam, poses[0], noise);
+  const double exact = MeshError(Fuse(scene, poses, Options(IntegratorKind::kRaycast), cam, {}), kPlaneTruth, kPlaneCentre);
+  std::cout << "raycast " << 1e3 * raycast << " mm (Φ " << 1e3 * phi << " mm), projective " << 1e3 * projective << " mm, raw depth " << 1e3 * raw
+            << " mm, exact depth " << 1e3 * exact << " mm\n";
+  EXPECT_GT(raw, 0.04);      // measured 58.7 mm
+  EXPECT_LT(exact, 0.0005);  // measured 0.09 mm
+  EXPECT_LT(raycast, 0.004);  // measured 2.52 mm (12.5 mm with one point's weight per bundle)
+  EXPECT_LT(phi, 0.0045);     // measured 3.00 mm
+}
+
+struct Case {
+  const char* name;
+  sim::Scene scene;
+  std::vector<Transform> poses;
+  Truth truth;
+  Region region;
+};
+
+std::vector<Case> Cases() {
+  const double radius = 0.8;
+  return {{"plane", testing::GroundPlaneScene(), PlaneFromAbove(), kPlaneTruth, kPlaneCentre},
+          {"sphere", testing::SphereScene(Eigen::Vector3d::Zero(), radius), testing::SpherePoses(),
+           [radius](const Eigen::Vector3d& p) { return p.norm() - radius; }, [](const Eigen::Vector3d&) { return true; }}};
+}
+
+// Bounds with margin over the measured values (mm, in the comments), ray distance (the stored
+// distance that holds on noisy depth), constant weighting, accumulate.
+struct Bounds {
+  double projective, raycast;  // mean mesh vertex distance to the surface
+  double disagreement;         // mean |Φ_projective − Φ_raycast| within two voxels of the surface
+};
+
+void ExpectWithin(const Case& c, const NoiseModel& noise, const Bounds& bounds) {
+  const PinholeCamera cam = StereoCamera();
+  const TsdfLayer p = Fuse(c.scene, c.poses, Options(IntegratorKind::kProjective), cam, noise);
+  const TsdfLayer r = Fuse(c.scene, c.poses, Options(IntegratorKind::kRaycast), cam, noise);
+  const double raw = RawDepthError(c.scene, cam, c.poses[0], noise);
+  const double ep = MeshError(p, c.truth, c.region), er = MeshError(r, c.truth, c.region);
+  const double disagreement = Disagreement(p, r, c.truth, c.region);
+  std::cout << c.name << ": raw depth " << 1e3 * raw << " mm, mesh projective " << 1e3 * ep << " mm, raycast "
+            << 1e3 * er << " mm, |Φp − Φr| " << 1e3 * disagreement << " mm\n";
+  EXPECT_GT(raw, 1.5 * std::max(bounds.projective, bounds.raycast)) << c.name;  // control: fusion must average
+  EXPECT_LT(ep, bounds.projective) << c.name;
+  EXPECT_LT(er, bounds.raycast) << c.name;
+  EXPECT_LT(disagreement, bounds.disagreement) << c.name;
+}
+
+// σ = 0.005·z²: 23 mm mean raw error on the plane at 2.4 m, 17 mm on the sphere.
+TEST(TsdfNoisyDepth, PlaneAndSphereUnderDepthNoiseStayNearTheTruthAndIntegratorsAgree) {
+  const NoiseModel noise{Noise::kDepth, 0.005, 0};
+  const std::vector<Case> cases = Cases();
+  ExpectWithin(cases[0], noise, {0.005, 0.002, 0.0065});  // measured 3.27, 0.93, 4.34
+  ExpectWithin(cases[1], noise, {0.008, 0.008, 0.020});   // measured 6.15, 6.07, 15.1
+}
+
+// σ_d = 0.3 px at f·B = 24 px·m: 59 mm mean raw error on the plane, 43 mm on the sphere, with the
+// far-side tail of z = f·B / d. The projective integrator takes one pixel per voxel, so its
+// truncation sees the whole tail; the ray bundles average it first.
+TEST(TsdfNoisyDepth, PlaneAndSphereUnderDisparityNoiseStayNearTheTruthAndIntegratorsAgree) {
+  const NoiseModel noise{Noise::kDisparity, 0.3, kFocalBaseline};
+  const std::vector<Case> cases = Cases();
+  ExpectWithin(cases[0], noise, {0.018, 0.004, 0.014});  // measured 13.0, 2.52, 10.5
+  ExpectWithin(cases[1], noise, {0.018, 0.008, 0.032});  // measured 12.9, 5.18, 25.1
+}
+
+}  // namespace
+}  // namespace confmap
