@@ -15,13 +15,23 @@
 
 namespace confmap {
 
+// Depth sensors are noisy too, so fuse-depth stores the distance along the ray rather than to a
+// tangent plane fitted to noisy neighbours: on the 300-frame tank sequence with σ = 0.005·z²
+// depth noise (bench/tsdf_bench, docs/configuration.md) the plane distance more than doubles the
+// mean mesh error. The other TSDF fields keep the plain struct's defaults.
+inline TsdfOptions DepthTsdfDefaults() {
+  TsdfOptions o;
+  o.distance = DistanceModel::kRay;
+  return o;
+}
+
 struct DepthFusionOptions {
   std::string tum;             // TUM RGB-D folder
   double fx = NAN, fy = NAN;   // pixels; required
   double cx = NAN, cy = NAN;   // pixels; required
   double depth_scale = 5000;   // depth PNG value per metre (TUM: 5000)
   double max_time_difference = 0.02;  // seconds between a depth image and its pose
-  TsdfOptions tsdf;
+  TsdfOptions tsdf = DepthTsdfDefaults();
   MeshOptions mesh;
   EsdfOptions esdf;  // enabled: free space is allocated and the ESDF of the final map written out
 
