@@ -6,6 +6,9 @@ target_compile_definitions(confmap_test_support PUBLIC
   CONFMAP_OPENCV_SAMPLES_DIR="${CONFMAP_OPENCV_SAMPLES_DIR}"
   CONFMAP_REAL_DATA_DIR="${CONFMAP_REAL_DATA_DIR}")
 
+# Tests that cross stages.
+add_subdirectory(fusion)
+
 # End-to-end tests of the command-line tool.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli)
   add_subdirectory(cli)
