@@ -45,6 +45,10 @@ struct BlockIndexHash {
   }
 };
 
+struct GlobalVoxelIndexHash {
+  std::size_t operator()(const GlobalVoxelIndex& v) const { return SpatialHash(v.x, v.y, v.z); }
+};
+
 inline int64_t FloorDiv(int64_t a, int64_t b) {
   const int64_t q = a / b;
   return (a % b != 0 && ((a < 0) != (b < 0))) ? q - 1 : q;

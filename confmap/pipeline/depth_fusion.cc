@@ -14,6 +14,7 @@
 #include "confmap/io/ply.h"
 #include "confmap/esdf/esdf_query.h"
 #include "confmap/io/tum.h"
+#include "confmap/pipeline/mapper.h"
 #include "confmap/viz/esdf_slice.h"
 #include "confmap/viz/map_render.h"
 
@@ -49,17 +50,17 @@ DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::s
   camera.Validate("camera");
   EnsureDirectory(out_dir);
 
-  DepthFusionOptions effective = options;
-  // The ESDF needs the free space the camera saw through, not only the band near surfaces.
-  if (options.esdf.enabled) effective.tsdf.allocate_free_space = true;
-  TsdfLayer layer(GridGeometry(options.tsdf.voxel_size, options.tsdf.voxels_per_side));
-  const auto integrator = MakeTsdfIntegrator(effective.tsdf);
+  MapperOptions mapper_options;
+  mapper_options.tsdf = options.tsdf;
+  mapper_options.mesh = options.mesh;
+  mapper_options.esdf = options.esdf;
+  Mapper mapper(mapper_options, camera);
+  DepthFusionOptions effective = options;  // the Mapper's rule: the ESDF makes the TSDF keep free space
+  effective.tsdf = mapper.options().tsdf;
   DepthFusionReport report;
   ProgressLine progress("fuse-depth", frames.size());
   for (const TumFrame& f : frames) {
     DepthFrame frame;
-    frame.camera = camera;
-    frame.T_world_cam = f.T_world_cam;
     frame.depth = ReadDepthPng(f.depth_path, options.depth_scale, camera.width, camera.height);
     if (!f.intensity_path.empty()) {
       frame.intensity = cv::imread(f.intensity_path, cv::IMREAD_GRAYSCALE);
@@ -68,29 +69,24 @@ DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::s
         Fail("{}: image is {}x{}, expected {}x{} like the depth", f.intensity_path, frame.intensity.cols,
              frame.intensity.rows, camera.width, camera.height);
     }
-    Timer timer;
-    integrator->Integrate(frame, layer);
-    report.integration_s += timer.Seconds();
+    report.integration_s += 1e-3 * mapper.IntegrateDepth(frame, f.T_world_cam).integration_ms;
     ++report.frames;
     progress.Update(report.frames, fmt::format("{:.1f} ms/frame integration", 1e3 * report.integration_s / report.frames));
   }
   progress.Finish();
 
   Timer mesh_timer;
-  const Mesh mesh = ExtractMesh(layer, options.mesh);
+  const Mesh mesh = mapper.ExtractMesh();
   report.mesh_s = mesh_timer.Seconds();
-  const PointCloud voxels = ExtractSurfaceVoxels(layer, options.mesh);
+  const PointCloud voxels = mapper.SurfaceVoxels();
+  const TsdfLayer& layer = mapper.tsdf();
   report.blocks = layer.size();
   report.mesh_vertices = mesh.vertices.size();
   report.mesh_triangles = mesh.triangles.size();
   report.surface_voxels = voxels.points.size();
   // An offline job needs the field once, for the final map: one batch update beats one per frame.
-  EsdfLayer esdf(layer.geometry());
-  if (options.esdf.enabled) {
-    Timer esdf_timer;
-    EsdfIntegrator(options.esdf).UpdateAll(layer, esdf);
-    report.esdf_s = esdf_timer.Seconds();
-  }
+  if (options.esdf.enabled) report.esdf_s = 1e-3 * mapper.RebuildEsdf();
+  const EsdfLayer& esdf = mapper.esdf();
   const PointCloud esdf_cloud = options.esdf.enabled ? ExtractEsdfCloud(esdf) : PointCloud{};
   report.esdf_voxels = esdf_cloud.points.size();
   report.peak_rss_mb = PeakRssMb();

@@ -1,7 +1,8 @@
 // The depth-only mapping job behind `confmap fuse-depth`: a TUM RGB-D sequence in, a TSDF map's
 // mesh, surface voxels, effective options and timings out. Owns: the per-frame loop (read depth
 // and intensity, integrate), the output folder's contents and the figures reported.
-// Does not own: stereo (stereo/), the stereo Mapper (mapper.h), or any file format's details (io/).
+// Fusion itself goes through the Mapper (mapper.h), as every job's does. Does not own: stereo
+// (stereo/) or any file format's details (io/).
 #pragma once
 
 #include <cmath>

@@ -19,22 +19,27 @@ MapperOptions Effective(MapperOptions o) {
 
 }  // namespace
 
-Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera, double baseline)
+Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera)
     : options_(Effective(options)),
       camera_(camera),
-      baseline_(baseline),
-      stereo_(options_.stereo),
+      baseline_(0),
       integrator_(MakeTsdfIntegrator(options_.tsdf)),
       layer_(GridGeometry(options_.tsdf.voxel_size, options_.tsdf.voxels_per_side)),
       esdf_(layer_.geometry()) {
   if (options_.esdf.enabled) options_.esdf.Validate("mapper.esdf");
-  camera_.Validate("rectified camera");
+  camera_.Validate("camera");
+}
+
+Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera, double baseline) : Mapper(options, camera) {
   if (!(baseline > 0)) Fail("stereo baseline must be positive, got {} m", baseline);
+  baseline_ = baseline;
+  stereo_ = std::make_unique<StereoDepth>(options_.stereo);
 }
 
 Mapper::~Mapper() = default;
 
 MapperFrameStats Mapper::Integrate(const cv::Mat& left, const cv::Mat& right, const Transform& T_world_cam, double) {
+  if (!stereo_) Fail("mapper: built for depth input (no stereo baseline); use IntegrateDepth");
   if (left.size() != right.size()) Fail("stereo pair: left is {}x{}, right {}x{}", left.cols, left.rows, right.cols, right.rows);
   if (left.cols != camera_.width || left.rows != camera_.height)
     Fail("stereo pair: image is {}x{}, the rectified camera {}x{}", left.cols, left.rows, camera_.width, camera_.height);
@@ -42,7 +47,7 @@ MapperFrameStats Mapper::Integrate(const cv::Mat& left, const cv::Mat& right, co
   cv::Mat left_grey = left, right_grey = right;
   if (left.channels() == 3) cv::cvtColor(left, left_grey, cv::COLOR_BGR2GRAY);
   if (right.channels() == 3) cv::cvtColor(right, right_grey, cv::COLOR_BGR2GRAY);
-  last_ = stereo_.Compute(left_grey, right_grey, camera_.fx, baseline_);
+  last_ = stereo_->Compute(left_grey, right_grey, camera_.fx, baseline_);
   stats.stereo_ms = last_.matcher_ms + last_.features_ms;
   stats.confidence_ms = last_.confidence_ms;
   stats.depth_ms = last_.depth_ms;
@@ -59,8 +64,17 @@ MapperFrameStats Mapper::Integrate(const cv::Mat& left, const cv::Mat& right, co
   frame.depth = last_.depth;
   frame.confidence = last_.confidence;
   frame.intensity = left_grey;
+  const MapperFrameStats fused = IntegrateDepth(frame, T_world_cam);
+  stats.voxels_updated = fused.voxels_updated;
+  stats.integration_ms = fused.integration_ms;
+  return stats;
+}
+
+MapperFrameStats Mapper::IntegrateDepth(DepthFrame frame, const Transform& T_world_cam) {
   frame.camera = camera_;
   frame.T_world_cam = T_world_cam;
+  MapperFrameStats stats;
+  stats.pixels = frame.depth.total();
   Timer timer;
   stats.voxels_updated = integrator_->Integrate(frame, layer_).voxels_updated;
   stats.integration_ms = 1e3 * timer.Seconds();
@@ -71,6 +85,13 @@ double Mapper::UpdateEsdf() {
   if (!options_.esdf.enabled) Fail("mapper.esdf.enabled: the ESDF is off; enable it to build one");
   Timer timer;
   EsdfIntegrator(options_.esdf).Update(layer_, esdf_);
+  return 1e3 * timer.Seconds();
+}
+
+double Mapper::RebuildEsdf() {
+  if (!options_.esdf.enabled) Fail("mapper.esdf.enabled: the ESDF is off; enable it to build one");
+  Timer timer;
+  EsdfIntegrator(options_.esdf).UpdateAll(layer_, esdf_);
   return 1e3 * timer.Seconds();
 }
 

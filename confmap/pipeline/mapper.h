@@ -63,16 +63,25 @@ struct MapperFrameStats {
 
 class Mapper {
  public:
-  // `camera` and `baseline` describe the rectified pair (left camera, metres).
+  // A stereo mapper: `camera` and `baseline` describe the rectified pair (left camera, metres).
   Mapper(const MapperOptions& options, const PinholeCamera& camera, double baseline);
+  // A depth mapper (IntegrateDepth only): `camera` is the depth camera; options.stereo is unused.
+  Mapper(const MapperOptions& options, const PinholeCamera& camera);
   ~Mapper();
 
   // Fuses one rectified pair (8-bit grey or colour) seen from T_world_cam (left camera).
   MapperFrameStats Integrate(const cv::Mat& left, const cv::Mat& right, const Transform& T_world_cam, double time);
 
+  // Fuses depth from any source (a depth camera, another network) seen from T_world_cam; the
+  // frame's depth, confidence and intensity must have the Mapper's camera size (its camera and
+  // pose fields are set here).
+  MapperFrameStats IntegrateDepth(DepthFrame frame, const Transform& T_world_cam);
+
   // Brings the ESDF up to date with the TSDF blocks changed since the last call (incremental);
   // returns the milliseconds it took. Throws unless the options enable the ESDF.
   double UpdateEsdf();
+  // The ESDF of the whole map recomputed in one batch, for jobs that need it once at the end.
+  double RebuildEsdf();
   const EsdfLayer& esdf() const { return esdf_; }
 
   Mesh ExtractMesh() const;
@@ -88,7 +97,7 @@ class Mapper {
   MapperOptions options_;
   PinholeCamera camera_;
   double baseline_;
-  StereoDepth stereo_;
+  std::unique_ptr<StereoDepth> stereo_;  // null for a depth mapper
   std::unique_ptr<TsdfIntegrator> integrator_;
   TsdfLayer layer_;
   EsdfLayer esdf_;

@@ -28,12 +28,6 @@ struct VoxelUpdate {
   int points;
 };
 
-struct GlobalVoxelHash {
-  std::size_t operator()(const GlobalVoxelIndex& v) const {
-    return static_cast<std::size_t>(v.x * 73856093ll ^ v.y * 19349669ll ^ v.z * 83492791ll);
-  }
-};
-
 }  // namespace
 
 IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer& layer) const {
@@ -45,7 +39,7 @@ IntegrationStats RaycastIntegrator::Integrate(const DepthFrame& frame, TsdfLayer
 
   // 1. Bundle points per voxel, in pixel order.
   std::vector<Bundle> bundles;
-  std::unordered_map<GlobalVoxelIndex, std::size_t, GlobalVoxelHash> bundle_of;
+  std::unordered_map<GlobalVoxelIndex, std::size_t, GlobalVoxelIndexHash> bundle_of;
   bundle_of.reserve(static_cast<std::size_t>(cam.width) * cam.height / 8);
   const bool has_confidence = !frame.confidence.empty(), has_intensity = !frame.intensity.empty();
   const bool has_normals = o.distance == DistanceModel::kPlane;

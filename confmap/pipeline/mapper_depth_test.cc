@@ -1,0 +1,58 @@
+// The Mapper's depth entry point: depth from any source goes through the same facade, with the
+// same effective options, as stereo does.
+#include "confmap/pipeline/mapper.h"
+
+#include <gtest/gtest.h>
+
+#include "confmap/core/error.h"
+#include "tests/support/scenes.h"
+
+namespace confmap {
+namespace {
+
+// Depth frames of a sphere fused through the Mapper give exactly the map the integrator alone
+// builds from them, and the mesh lies on the sphere.
+TEST(MapperDepth, IntegrateDepthBuildsTheIntegratorsMapOnTheAnalyticSphere) {
+  const double radius = 0.8;
+  const sim::Scene scene = testing::SphereScene(Eigen::Vector3d::Zero(), radius);
+  const PinholeCamera camera = testing::SmallCamera();
+  MapperOptions options;
+  options.tsdf = TsdfOptions();
+  options.tsdf.threads = 1;
+  options.mesh = MeshOptions();
+  Mapper mapper(options, camera);
+  TsdfLayer reference(GridGeometry(options.tsdf.voxel_size, options.tsdf.voxels_per_side));
+  const auto integrator = MakeTsdfIntegrator(options.tsdf);
+  for (const Transform& T : testing::SpherePoses()) {
+    const DepthFrame frame = testing::RenderFrame(scene, camera, T);
+    EXPECT_GT(mapper.IntegrateDepth(frame, T).voxels_updated, 0u);
+    integrator->Integrate(frame, reference);
+  }
+  ASSERT_EQ(mapper.tsdf().size(), reference.size());
+  const Mesh a = mapper.ExtractMesh(), b = ExtractMesh(reference, options.mesh);
+  ASSERT_EQ(a.vertices.size(), b.vertices.size());
+  ASSERT_GT(a.vertices.size(), 1000u);
+  double worst = 0;
+  for (std::size_t i = 0; i < a.vertices.size(); ++i) {
+    EXPECT_EQ(a.vertices[i], b.vertices[i]);
+    worst = std::max(worst, std::abs(a.vertices[i].cast<double>().norm() - radius));
+  }
+  EXPECT_LT(worst, options.tsdf.voxel_size);  // on the sphere to within a voxel
+}
+
+TEST(MapperDepth, ADepthMapperRefusesStereoAndTheEsdfRuleApplies) {
+  MapperOptions options;
+  options.esdf.enabled = true;
+  Mapper mapper(options, testing::SmallCamera());
+  EXPECT_TRUE(mapper.options().tsdf.allocate_free_space);  // the ESDF needs the free space
+  const cv::Mat image(120, 160, CV_8U, cv::Scalar(0));
+  try {
+    mapper.Integrate(image, image, Transform::Identity(), 0);
+    ADD_FAILURE() << "a depth mapper matched stereo";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("use IntegrateDepth"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace confmap
