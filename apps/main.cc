@@ -52,16 +52,13 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "confmap: error: %s (see --help)\n", e.what());
     return e.get_exit_code() != 0 ? e.get_exit_code() : 2;
-  } catch (const confmap::Error& e) {
+  } catch (const std::exception& e) {  // confmap::Error, and anything a library lets escape
     std::fprintf(stderr, "confmap: error: %s\n", e.what());
     return 1;
   }
   spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
   try {
     if (run) run();
-  } catch (const confmap::Error& e) {
-    std::fprintf(stderr, "confmap: error: %s\n", e.what());
-    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "confmap: error: %s\n", e.what());
     return 1;

@@ -19,7 +19,10 @@ std::string OptionsReader::Scalar(const YAML::Node& node, const std::string& whe
 
 void OptionsReader::Finish() const {
   for (const auto& entry : node_) {
-    const std::string key = entry.first.as<std::string>();
+    if (!entry.first.IsScalar())
+      Fail("{}: line {}: an option name must be a plain word, not a {}", path_, entry.first.Mark().line + 1,
+           entry.first.IsMap() ? "map" : entry.first.IsSequence() ? "list" : "null");
+    const std::string key = entry.first.Scalar();
     if (std::find(taken_.begin(), taken_.end(), key) == taken_.end())
       Fail("{}: unknown option '{}'", path_, key);
   }

@@ -4,6 +4,7 @@
 // that echoes the effective options into every output folder.
 #pragma once
 
+#include <filesystem>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -118,6 +119,7 @@ class OptionsWriter {
 template <typename Options>
 void LoadOptionsFile(const std::string& path, Options& options) {
   YAML::Node root;
+  if (std::filesystem::is_directory(path)) Fail("{}: cannot open the config file (it is a folder)", path);
   try {
     root = YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {

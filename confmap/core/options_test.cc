@@ -1,5 +1,7 @@
 #include "confmap/core/options.h"
 
+#include <filesystem>
+
 #include <gtest/gtest.h>
 
 namespace confmap {
@@ -78,6 +80,24 @@ TEST(Options, WrongTypeNamesKeyAndExpectation) {
   EXPECT_EQ(ErrorOf("inner: {count: 1.5}\n"), "cfg.yaml.inner.count: expected an integer, got '1.5'");
   EXPECT_EQ(ErrorOf("color: blue\n"), "cfg.yaml.color: 'blue' is not one of red|green");
   EXPECT_EQ(ErrorOf("inner: 3\n"), "cfg.yaml.inner: expected a map of options");
+}
+
+// A map or a list used as a key (also as fuzzing finds them, `? z: 2.5`) is an error naming the
+// file and line, not a yaml-cpp conversion exception; so is a folder given as the file.
+TEST(Options, NonScalarKeysAndFoldersAreErrorsNamingTheFile) {
+  EXPECT_EQ(ErrorOf("? [a]\n: 1\n"), "cfg.yaml: line 1: an option name must be a plain word, not a list");
+  EXPECT_EQ(ErrorOf("{a: 1}: 2\n"), "cfg.yaml: line 1: an option name must be a plain word, not a map");
+  EXPECT_EQ(ErrorOf("size: 0.5\n? z: 2.5\n"), "cfg.yaml: line 2: an option name must be a plain word, not a map");
+  EXPECT_EQ(ErrorOf("inner:\n  ? [count]\n  : 1\n"),
+            "cfg.yaml.inner: line 2: an option name must be a plain word, not a list");
+  Outer o;
+  const std::string dir = std::filesystem::temp_directory_path().string();
+  try {
+    LoadOptionsFile(dir, o);
+    ADD_FAILURE() << "a folder loaded as options";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), dir + ": cannot open the config file (it is a folder)");
+  }
 }
 
 TEST(Options, WrittenYamlLoadsBackToTheSameValues) {

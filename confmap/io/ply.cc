@@ -1,6 +1,9 @@
 #include "confmap/io/ply.h"
 
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -106,13 +109,17 @@ double ReadBinary(std::istream& in, const std::string& type) {
 
 Mesh ReadPlyMesh(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) Fail("{}: cannot open PLY file", path);
+  if (!in || std::filesystem::is_directory(path)) Fail("{}: cannot open PLY file", path);
+  const auto file_size = static_cast<std::size_t>(std::filesystem::file_size(path));
   std::string line;
   std::getline(in, line);
   if (line.rfind("ply", 0) != 0) Fail("{}: not a PLY file (no 'ply' magic)", path);
   std::string format;
   std::vector<PlyElement> elements;
-  while (std::getline(in, line)) {
+  bool header_ended = false;
+  int number = 1;
+  while (!header_ended && std::getline(in, line)) {
+    ++number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     std::istringstream words(line);
     std::string word;
@@ -121,42 +128,83 @@ Mesh ReadPlyMesh(const std::string& path) {
       words >> format;
     } else if (word == "element") {
       PlyElement e;
-      words >> e.name >> e.count;
+      std::string count;
+      words >> e.name >> count;
+      // Digits only: a negative or non-numeric count would wrap or parse as garbage.
+      if (count.empty() || count.size() > 18 || count.find_first_not_of("0123456789") != std::string::npos)
+        Fail("{}: line {}: element '{}' has no valid count ('{}')", path, number, e.name, count);
+      e.count = std::stoull(count);
       elements.push_back(e);
     } else if (word == "property") {
-      if (elements.empty()) Fail("{}: property before any element", path);
+      if (elements.empty()) Fail("{}: line {}: property before any element", path, number);
       PlyProperty p;
       words >> p.type;
       if (p.type == "list") {
         p.is_list = true;
         words >> p.count_type >> p.type;
+        TypeSize(path, p.count_type);
       }
+      TypeSize(path, p.type);  // rejects unknown types
       words >> p.name;
       elements.back().properties.push_back(p);
     } else if (word == "end_header") {
-      break;
+      header_ended = true;
     }
   }
+  if (!header_ended) Fail("{}: the header has no end_header line", path);
   if (format != "binary_little_endian" && format != "ascii")
     Fail("{}: PLY format '{}' is not supported (binary_little_endian or ascii)", path, format);
   const bool ascii = format == "ascii";
+
+  // Every row takes at least this many bytes (binary: its scalars and list counts; ASCII: a digit
+  // a value), so a count the file cannot hold is refused before anything is read.
+  const std::size_t header_bytes = static_cast<std::size_t>(in.tellg());
+  std::size_t needed = 0;
+  for (const auto& element : elements) {
+    std::size_t row = 0;
+    for (const auto& p : element.properties)
+      row += ascii ? 1 : TypeSize(path, p.is_list ? p.count_type : p.type);
+    if (row > 0 && element.count > (file_size - header_bytes) / row)
+      Fail("{}: element '{}' declares {} rows, more than the file's {} bytes can hold", path, element.name,
+           element.count, file_size);
+    needed += row * element.count;
+  }
+  if (needed > file_size - header_bytes)
+    Fail("{}: the elements need at least {} bytes after the header, the file has {}", path, needed,
+         file_size - header_bytes);
+
   auto read_value = [&](const std::string& type) {
     if (ascii) {
-      double v;
-      in >> v;
+      std::string token;
+      if (!(in >> token)) return 0.0;  // the caller reports where the file ended
+      char* end = nullptr;
+      const double v = std::strtod(token.c_str(), &end);
+      if (end == token.c_str() || *end != '\0') Fail("{}: '{}' is not a number", path, token);
       return v;
     }
     return ReadBinary(in, type);
   };
+  // A count or an index as an int: finite, integral and in range, or an error (a cast would be
+  // undefined behaviour).
+  auto read_int = [&](const std::string& type, const char* what, const std::string& element, std::size_t row) {
+    const double v = read_value(type);
+    if (!in) Fail("{}: file ends inside element '{}' ({} of its rows read)", path, element, row);
+    if (!(v >= 0 && v <= 2147483647.0) || v != std::floor(v))
+      Fail("{}: element '{}' row {}: {} {} is not a non-negative integer", path, element, row, what, v);
+    return static_cast<int>(v);
+  };
   Mesh mesh;
   for (const auto& element : elements) {
+    if (element.properties.empty()) continue;  // rows of nothing: nothing to read
     for (std::size_t i = 0; i < element.count; ++i) {
       Eigen::Vector3f v = Eigen::Vector3f::Zero();
       for (const auto& p : element.properties) {
         if (p.is_list) {
-          const int count = static_cast<int>(read_value(p.count_type));
+          const int count = read_int(p.count_type, "list length", element.name, i);
+          if (static_cast<std::size_t>(count) * (ascii ? 1 : TypeSize(path, p.type)) > file_size)
+            Fail("{}: element '{}' row {}: a list of {} entries is longer than the file", path, element.name, i, count);
           std::vector<int> ids(count);
-          for (int k = 0; k < count; ++k) ids[k] = static_cast<int>(read_value(p.type));
+          for (int k = 0; k < count; ++k) ids[k] = read_int(p.type, "index", element.name, i);
           if (element.name == "face")
             for (int k = 1; k + 1 < count; ++k) mesh.triangles.emplace_back(ids[0], ids[k], ids[k + 1]);
           continue;
@@ -169,7 +217,10 @@ Mesh ReadPlyMesh(const std::string& path) {
         }
       }
       if (!in) Fail("{}: file ends inside element '{}' ({} of {})", path, element.name, i, element.count);
-      if (element.name == "vertex") mesh.vertices.push_back(v);
+      if (element.name == "vertex") {
+        if (!v.allFinite()) Fail("{}: vertex {} is not finite ({}, {}, {})", path, i, v.x(), v.y(), v.z());
+        mesh.vertices.push_back(v);
+      }
     }
   }
   for (const auto& t : mesh.triangles)

@@ -54,5 +54,50 @@ TEST(Ply, TruncatedFileIsAnErrorNamingTheFile) {
   }
 }
 
+std::string PlyError(const std::string& name, const std::string& text) {
+  const std::string path = TempPath(name);
+  std::ofstream(path, std::ios::binary) << text;
+  try {
+    ReadPlyMesh(path);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// Headers and counts that would hang, allocate gigabytes or cast out of range are refused with
+// the file named, before the data is read.
+TEST(Ply, BadHeadersAndCountsAreRefusedNamingTheFile) {
+  const std::string head = "ply\nformat ascii 1.0\n";
+  EXPECT_NE(PlyError("a.ply", head + "element junk 18446744073709551615\nend_header\n").find("a.ply"), std::string::npos);
+  EXPECT_NE(PlyError("b.ply", head + "element vertex 5000000000\nproperty float x\nend_header\n1\n")
+                .find("b.ply: element 'vertex' declares 5000000000 rows, more than"),
+            std::string::npos);
+  EXPECT_NE(PlyError("c.ply", head + "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n")
+                .find("c.ply: the header has no end_header line"),
+            std::string::npos);
+  EXPECT_NE(PlyError("d.ply", head + "element vertex -3\nproperty float x\nend_header\n")
+                .find("d.ply: line 3: element 'vertex' has no valid count"),
+            std::string::npos);
+  EXPECT_NE(PlyError("e.ply", head + "element vertex 1\nproperty quad x\nend_header\n1\n")
+                .find("e.ply: unknown PLY property type 'quad'"),
+            std::string::npos);
+  const std::string vertices = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
+  EXPECT_NE(PlyError("f.ply", head + vertices + "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                                                 "0 0 0\n1 0 0\n0 1 0\n2000000000 0 1 2\n")
+                .find("f.ply: element 'face' row 0: a list of 2000000000 entries is longer than the file"),
+            std::string::npos);
+  EXPECT_NE(PlyError("g.ply", head + vertices + "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                                                 "0 0 0\n1 0 0\n0 1 0\n3 0 1 1e20\n")
+                .find("g.ply: element 'face' row 0: index 1e+20 is not a non-negative integer"),
+            std::string::npos);
+  EXPECT_NE(PlyError("h.ply", head + vertices + "end_header\n0 0 0\nnan 0 0\n0 1 0\n").find("h.ply: vertex 1 is not finite"),
+            std::string::npos);
+  // The control: the same file with good values reads.
+  EXPECT_EQ(PlyError("i.ply", head + vertices + "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                                                 "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
+            "no error");
+}
+
 }  // namespace
 }  // namespace confmap

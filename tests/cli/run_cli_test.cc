@@ -112,6 +112,9 @@ TEST(RunCli, BadInputNamesTheFileAndLeavesNoFinishedFolder) {
   // A config key that does not exist, and one of the wrong type.
   std::ofstream(copy + "/bad.yaml") << "mapper:\n  tsdf:\n    voxel_sise: 0.1\n";
   ExpectRunError("--dataset " + copy + " --config " + copy + "/bad.yaml", "bad.yaml.mapper.tsdf: unknown option 'voxel_sise'");
+  ExpectRunError("--dataset " + copy + " --config " + copy, "cannot open the config file (it is a folder)");
+  std::ofstream(copy + "/keys.yaml") << "? [a]\n: 1\n";
+  ExpectRunError("--dataset " + copy + " --config " + copy + "/keys.yaml", "keys.yaml: line 1: an option name must be");
   std::ofstream(copy + "/bad2.yaml") << "max_frames: many\n";
   ExpectRunError("--dataset " + copy + " --config " + copy + "/bad2.yaml", "bad2.yaml.max_frames: expected an integer");
 
