@@ -48,7 +48,7 @@ MapperFrameStats Mapper::Integrate(const cv::Mat& left, const cv::Mat& right, co
   if (left.channels() == 3) cv::cvtColor(left, left_grey, cv::COLOR_BGR2GRAY);
   if (right.channels() == 3) cv::cvtColor(right, right_grey, cv::COLOR_BGR2GRAY);
   last_ = stereo_->Compute(left_grey, right_grey, camera_.fx, baseline_);
-  stats.stereo_ms = last_.matcher_ms + last_.features_ms;
+  stats.stereo_ms = last_.matcher_ms;  // the matcher's time already includes the features
   stats.confidence_ms = last_.confidence_ms;
   stats.depth_ms = last_.depth_ms;
   stats.pixels = left.total();

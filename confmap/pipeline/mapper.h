@@ -51,7 +51,7 @@ void VisitFields(V& v, MapperOptions& o) {
 
 // What happened to one frame, for progress lines and metrics.
 struct MapperFrameStats {
-  double stereo_ms = 0;       // matcher incl. features
+  double stereo_ms = 0;       // the matcher's own time, features included (StereoMatch::matcher_ms)
   double confidence_ms = 0;
   double depth_ms = 0;
   double integration_ms = 0;
