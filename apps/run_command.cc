@@ -65,6 +65,12 @@ std::function<void()> SetupRun(CLI::App& app) {
     if (m.contains("map_confidence_auc"))  // absent when no voxel passes the mesh thresholds
       spdlog::info("map confidence AUC {:.4f} (optimal {:.4f}, random {:.4f})", m["map_confidence_auc"].get<double>(),
                    m["map_confidence_auc_optimal"].get<double>(), m["map_confidence_auc_random"].get<double>());
+    if (m.contains("map_confidence_auc_all"))
+      spdlog::info("before the mesh thresholds: accuracy {:.1f} mm mean, completeness {:.3f}; map confidence AUC {:.4f} "
+                   "(optimal {:.4f}, random {:.4f})",
+                   1e3 * m["accuracy_mean_m_unthresholded"].get<double>(), m["completeness_unthresholded"].get<double>(),
+                   m["map_confidence_auc_all"].get<double>(), m["map_confidence_auc_all_optimal"].get<double>(),
+                   m["map_confidence_auc_all_random"].get<double>());
     spdlog::info("wrote {0}/mesh.ply {0}/surface_voxels.ply {0}/top.png {0}/side.png {0}/config.yaml {0}/metrics.json", *out);
   };
 }

@@ -145,6 +145,13 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
   MeshOptions coloured = options.mapper.mesh;
   coloured.color = MeshColor::kConfidence;
   const PointCloud voxels = ExtractSurfaceVoxels(mapper.tsdf(), coloured);
+  // The mesh thresholds trade completeness for accuracy and keep only voxels the confidence already
+  // trusts, so the map is also scored without them: every observed voxel (the plain struct's
+  // min_weight, no confidence cut).
+  MeshOptions all = grey;
+  all.min_weight = MeshOptions().min_weight;
+  all.min_confidence = 0.0f;
+  const PointCloud all_voxels = ExtractSurfaceVoxels(mapper.tsdf(), all);
 
   const std::size_t n = std::max<std::size_t>(1, frames.size());
   nlohmann::json metrics = {
@@ -157,7 +164,8 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
        {{"pixels", pixels}, {"matched", matched}, {"kept_after_confidence_and_range", kept},
         {"matched_share", pixels ? double(matched) / pixels : 0.0}, {"kept_share", pixels ? double(kept) / pixels : 0.0}}},
       {"map", {{"blocks", mapper.tsdf().size()}, {"mesh_vertices", mesh.vertices.size()},
-               {"mesh_triangles", mesh.triangles.size()}, {"surface_voxels", voxels.points.size()}}},
+               {"mesh_triangles", mesh.triangles.size()}, {"surface_voxels", voxels.points.size()},
+               {"surface_voxels_all", all_voxels.points.size()}}},
       {"peak_rss_mb", PeakRssMb()}};
   double mean_confidence = 0;
   for (float c : voxels.properties[0].values) mean_confidence += c;
@@ -172,15 +180,24 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
     metrics["accuracy_p90_m"] = acc.p90;
     metrics["completeness"] = acc.completeness;
     metrics["completeness_tolerance_m"] = acc.tolerance;
-    if (!voxels.points.empty()) {
-      const MeshDistance to_truth(truth, 1.0, 0.1);
-      const Sparsification s = MapConfidenceQuality(voxels.points, voxels.properties[0].values, to_truth);
-      metrics["map_confidence_auc"] = s.auc;
-      metrics["map_confidence_auc_optimal"] = s.auc_optimal;
-      metrics["map_confidence_auc_random"] = s.auc_random;
-    } else {
+    const MeshAccuracy acc_all = EvaluateMesh(mapper.ExtractMesh(all), truth, options.evaluation.tolerance,
+                                              options.evaluation.sample_spacing);
+    metrics["accuracy_mean_m_unthresholded"] = acc_all.mean;
+    metrics["accuracy_rmse_m_unthresholded"] = acc_all.rmse;
+    metrics["accuracy_p90_m_unthresholded"] = acc_all.p90;
+    metrics["completeness_unthresholded"] = acc_all.completeness;
+    const MeshDistance to_truth(truth, 1.0, 0.1);
+    auto confidence_quality = [&](const PointCloud& cloud, const std::string& suffix) {
+      if (cloud.points.empty()) return false;
+      const Sparsification s = MapConfidenceQuality(cloud.points, cloud.properties[0].values, to_truth);
+      metrics["map_confidence_auc" + suffix] = s.auc;
+      metrics["map_confidence_auc" + suffix + "_optimal"] = s.auc_optimal;
+      metrics["map_confidence_auc" + suffix + "_random"] = s.auc_random;
+      return true;
+    };
+    if (!confidence_quality(voxels, ""))
       spdlog::warn("the map has no surface voxels above the mesh thresholds: no confidence quality to report");
-    }
+    confidence_quality(all_voxels, "_all");
   }
 
   EnsureDirectory(out_dir);

@@ -50,6 +50,14 @@ TEST(RunCli, MapsASimulatedLapAndReportsAccuracy) {
   for (const char* key : {"map_confidence_auc", "map_confidence_auc_optimal", "map_confidence_auc_random"})
     EXPECT_TRUE(m.contains(key)) << key;
   EXPECT_LE(m.at("map_confidence_auc_optimal").get<double>(), m.at("map_confidence_auc").get<double>());
+  // Without the mesh thresholds: every observed voxel, so at least as many and at least as complete.
+  for (const char* key : {"map_confidence_auc_all", "map_confidence_auc_all_optimal", "map_confidence_auc_all_random",
+                          "accuracy_mean_m_unthresholded", "accuracy_rmse_m_unthresholded",
+                          "accuracy_p90_m_unthresholded", "completeness_unthresholded"})
+    EXPECT_TRUE(m.contains(key)) << key;
+  EXPECT_LE(m.at("map_confidence_auc_all_optimal").get<double>(), m.at("map_confidence_auc_all").get<double>());
+  EXPECT_GE(m.at("map").at("surface_voxels_all").get<int>(), m.at("map").at("surface_voxels").get<int>());
+  EXPECT_GE(m.at("completeness_unthresholded").get<double>(), m.at("completeness").get<double>());
 
   // eval-mesh agrees with the run's own figures.
   const auto e = RunCommand(CONFMAP_CLI_PATH, "eval-mesh --mesh " + out + "/mesh.ply --gt " + Dataset() +
