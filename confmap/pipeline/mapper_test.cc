@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <map>
 
 #include "confmap/eval/mesh_metrics.h"
@@ -132,12 +134,13 @@ TEST(MapperTiming, StereoTimeCountsTheFeaturesOnce) {
   EXPECT_DOUBLE_EQ(lap.last.stereo_ms, lap.last_matcher_ms);
 }
 
-TEST(PaperFindings, InTurbidWaterConfidenceFallsWithDistance) {
-  sim::SimulatorOptions options = SmallTank(30);
-  options.image.turbidity = 0.3;
+// Mean stereo confidence of the pixels of every third of `frames` frames by ground-truth depth:
+// 1–2 m, 2–3 m, 3–5 m.
+std::array<double, 3> ConfidenceByDepth(double turbidity, int frames) {
+  sim::SimulatorOptions options = SmallTank(frames);
+  options.image.turbidity = turbidity;
   const sim::Simulation sim = sim::MakeSimulation(options);
   StereoDepth stereo(PaperMapper(WeightUpdate::kDecoupled).stereo);
-  // Mean stereo confidence of pixels by ground-truth depth: 1–2 m, 2–3 m, 3–5 m.
   double sum[3] = {0, 0, 0};
   std::size_t n[3] = {0, 0, 0};
   for (std::size_t k = 0; k < sim.poses.size(); k += 3) {
@@ -153,51 +156,109 @@ TEST(PaperFindings, InTurbidWaterConfidenceFallsWithDistance) {
         ++n[bin];
       }
   }
-  for (int b = 0; b < 3; ++b) ASSERT_GT(n[b], 1000u) << "bin " << b;
-  const double near = sum[0] / n[0], mid = sum[1] / n[1], far = sum[2] / n[2];
-  // Margin: each bin at least 0.02 below the nearer one.
-  EXPECT_GT(near, mid + 0.02) << near << " " << mid << " " << far;
-  EXPECT_GT(mid, far + 0.02) << near << " " << mid << " " << far;
+  for (int b = 0; b < 3; ++b) EXPECT_GT(n[b], 1000u) << "bin " << b;
+  return {sum[0] / std::max<std::size_t>(1, n[0]), sum[1] / std::max<std::size_t>(1, n[1]),
+          sum[2] / std::max<std::size_t>(1, n[2])};
 }
 
-TEST(PaperFindings, AveragedConfidenceIsStableOverRevisitsWhileAccumulatedWeightsGrow) {
+// The onboard light falls off with distance in any water, so the control is clear water: the
+// turbid lap's confidence must fall with distance, and fall by more than the clear lap's.
+TEST(PaperFindings, InTurbidWaterConfidenceFallsWithDistanceMoreThanInClearWater) {
+  const std::array<double, 3> turbid = ConfidenceByDepth(0.3, 30), clear = ConfidenceByDepth(0.0, 30);
+  // Margin: each bin at least 0.02 below the nearer one.
+  EXPECT_GT(turbid[0], turbid[1] + 0.02) << turbid[0] << " " << turbid[1] << " " << turbid[2];
+  EXPECT_GT(turbid[1], turbid[2] + 0.02) << turbid[0] << " " << turbid[1] << " " << turbid[2];
+  const double turbid_drop = turbid[0] - turbid[2], clear_drop = clear[0] - clear[2];
+  // Measured drops from 1–2 m to 3–5 m: 0.65 turbid (β = 0.3/m), 0.07 clear; margin 0.3.
+  EXPECT_GT(turbid_drop, clear_drop + 0.3) << "turbid " << turbid_drop << ", clear " << clear_drop;
+}
+
+using VoxelKey = std::pair<BlockIndex, int>;  // block, linear index in it
+
+// Weight of every observed surface voxel (|Φ| < μ/2).
+std::map<VoxelKey, float> SurfaceWeights(const TsdfLayer& layer) {
+  std::map<VoxelKey, float> out;
+  const GridGeometry& g = layer.geometry();
+  for (const BlockIndex& index : layer.SortedIndices())
+    for (int i = 0; i < g.voxels_per_block(); ++i) {
+      const TsdfVoxel& v = layer.Find(index)->voxel(i);
+      if (v.weight > 1e-4f && std::abs(v.distance) < 0.5f * g.voxel_size()) out[{index, i}] = v.weight;
+    }
+  return out;
+}
+
+// Median over `before`'s voxels of their weight in `layer` now over their weight then.
+double MedianWeightRatio(const std::map<VoxelKey, float>& before, const TsdfLayer& layer) {
+  std::vector<double> r;
+  for (const auto& [key, w] : before) r.push_back(layer.Find(key.first)->voxel(key.second).weight / w);
+  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+  return r[r.size() / 2];
+}
+
+// The second lap flies the first one's path again. The paper's average rule keeps a voxel's
+// confidence where one lap left it; Voxblox's accumulate rule adds the second lap's weights to the
+// first's, so a voxel seen as often again ends with twice the weight.
+TEST(PaperFindings, AveragedConfidenceIsStableOverRevisitsWhileAccumulatedWeightsDouble) {
   const sim::Simulation sim = sim::MakeSimulation(SmallTank(120, 2));
   const std::size_t lap = sim.poses.size() / 2;
-  double one[2], two[2];
+  double ratio[2];
   int i = 0;
   for (WeightUpdate update : {WeightUpdate::kAverage, WeightUpdate::kAccumulate}) {
     Mapper mapper(PaperMapper(update), sim.rig.camera, sim.rig.baseline);
-    auto mean_confidence = [&] {
-      const PointCloud v = mapper.SurfaceVoxels();
-      double sum = 0;
-      for (float c : v.properties[0].values) sum += c;
-      return sum / std::max<std::size_t>(1, v.points.size());
-    };
     Fuse(sim, mapper, 0, lap);
-    one[i] = mean_confidence();
+    const auto one = SurfaceWeights(mapper.tsdf());
+    ASSERT_GT(one.size(), 10000u);
     Fuse(sim, mapper, lap, sim.poses.size());
-    two[i] = mean_confidence();
-    ++i;
+    ratio[i++] = MedianWeightRatio(one, mapper.tsdf());
   }
-  // The paper's average rule: within 10 % after the second lap.
-  EXPECT_NEAR(two[0], one[0], 0.10 * one[0]) << one[0] << " → " << two[0];
-  // Voxblox's accumulate rule: reported confidence is the weight, and it grows with the revisit.
-  EXPECT_GT(two[1], 1.4 * one[1]) << one[1] << " → " << two[1];
+  // Measured medians 1.000 and 2.000; a rule that half-counted or double-counted the second lap
+  // would miss the tolerances (0.05 and 0.1) by far.
+  EXPECT_NEAR(ratio[0], 1.0, 0.05) << "average: " << ratio[0];
+  EXPECT_NEAR(ratio[1], 2.0, 0.10) << "accumulate: " << ratio[1];
 }
 
-TEST(PaperFindings, WallsSeenAtGrazingAnglesEndLessConfidentThanTheFloorSeenHeadOn) {
-  sim::SimulatorOptions options = SmallTank(60);
-  options.trajectory.tank.tilt_deg = 75;       // looking almost straight down at the floor
-  options.trajectory.tank.yaw_offset_deg = 0;  // along the path: the side walls pass at grazing angles
-  options.trajectory.tank.wall_distance = 1.0;
+// Mean stereo confidence of floor pixels at 1.3–1.7 m range whose angle between the viewing ray and
+// the floor's normal lies in [lo, hi] degrees, over `frames` frames of a lap at `height` metres
+// with the camera pitched down by `tilt_deg`.
+double FloorConfidence(double height, double tilt_deg, double lo, double hi, std::size_t* pixels) {
+  sim::SimulatorOptions options = SmallTank(30);
+  options.trajectory.tank.height = height;
+  options.trajectory.tank.tilt_deg = tilt_deg;
   const sim::Simulation sim = sim::MakeSimulation(options);
-  Mapper mapper(PaperMapper(WeightUpdate::kDecoupled), sim.rig.camera, sim.rig.baseline);
-  Fuse(sim, mapper, 0, sim.poses.size());
-  const RegionStats s = ByRegion(sim, mapper.SurfaceVoxels(), "confidence");
-  ASSERT_GT(s.count.count("wall") ? s.count.at("wall") : 0u, 100u);
-  ASSERT_GT(s.count.count("floor") ? s.count.at("floor") : 0u, 100u);
-  // Margin: 0.03 in confidence.
-  EXPECT_LT(s.mean.at("wall"), s.mean.at("floor") - 0.03) << s.mean.at("wall") << " vs " << s.mean.at("floor");
+  StereoDepth stereo(PaperMapper(WeightUpdate::kDecoupled).stereo);
+  const PinholeCamera& cam = sim.rig.camera;
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < sim.poses.size(); k += 3) {
+    const sim::StereoFrame f = sim.Render(k);
+    const StereoFrame s = stereo.Compute(f.left, f.right, cam.fx, sim.rig.baseline);
+    const Eigen::Matrix3d R = sim.poses[k].T_world_cam.linear();
+    for (int v = 0; v < f.depth.rows; ++v)
+      for (int u = 0; u < f.depth.cols; ++u) {
+        const float z = f.depth.at<float>(v, u), c = s.confidence.at<float>(v, u);
+        if (std::isnan(c) || z <= 0 || f.regions.at<uint8_t>(v, u) != static_cast<uint8_t>(sim::Region::kFloor)) continue;
+        const Eigen::Vector3d ray((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+        const double range = z * ray.norm();
+        const double angle = std::acos(std::abs((R * ray.normalized()).z())) * 180.0 / M_PI;  // the floor's normal is z
+        if (range < 1.3 || range > 1.7 || angle < lo || angle > hi) continue;
+        sum += c;
+        ++n;
+      }
+  }
+  *pixels = n;
+  return sum / std::max<std::size_t>(1, n);
+}
+
+// One material (the tank floor) at one range, seen head-on from 1.3 m up and at a grazing angle
+// from 0.45 m up: the grazing view's foreshortened texture and dimmer light make it less trusted.
+TEST(PaperFindings, OneSurfaceSeenAtAGrazingAngleIsLessConfidentThanSeenHeadOn) {
+  std::size_t head_on_pixels = 0, grazing_pixels = 0;
+  const double head_on = FloorConfidence(1.3, 75, 0, 35, &head_on_pixels);
+  const double grazing = FloorConfidence(0.45, 16, 65, 80, &grazing_pixels);
+  ASSERT_GT(head_on_pixels, 10000u);
+  ASSERT_GT(grazing_pixels, 10000u);
+  // Measured 0.89 grazing (65–80°) against 0.98 head-on (0–35°); margin 0.04.
+  EXPECT_LT(grazing, head_on - 0.04) << grazing << " vs " << head_on;
 }
 
 }  // namespace
