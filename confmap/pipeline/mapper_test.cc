@@ -69,58 +69,31 @@ TEST(PaperFindings, TextureRichSurfacesEndMoreConfidentThanTheDarkPatch) {
   EXPECT_LT(s.mean.at("texture_poor"), s.mean.at("floor") - 0.05);
 }
 
-// One half-resolution lap mapped with the Mapper's defaults, shared by the tests that score it.
-struct DefaultLap {
-  Mesh truth;         // the whole world's surface
-  Mesh seen;          // the part of it the lap's cameras saw within 6 m
-  Mesh mesh;          // the map's mesh under the Mapper's mesh thresholds
-  PointCloud voxels;  // every observed surface voxel, no thresholds
-  MapperFrameStats last;
-  double last_matcher_ms = 0, last_features_ms = 0;
-};
-
-const DefaultLap& MapDefaultLap() {
-  static const DefaultLap lap = [] {
-    DefaultLap out;
-    const sim::Simulation sim = sim::MakeSimulation(SmallTank(90));
-    MapperOptions options;  // the Mapper's defaults, at half resolution
-    options.stereo.sgbm.num_disparities = 64;
-    options.threads = 2;
-    Mapper mapper(options, sim.rig.camera, sim.rig.baseline);
-    out.truth = sim::WorldMesh(sim.world, 0.1);
-    sim::VisibilityMarker seen(out.truth);
-    for (std::size_t k = 0; k < sim.poses.size(); ++k) {
-      const sim::StereoFrame f = sim.Render(k);
-      out.last = mapper.Integrate(f.left, f.right, sim.poses[k].T_world_cam, sim.poses[k].stamp_ns * 1e-9);
-      seen.Add(f.depth, sim.rig.camera, sim.poses[k].T_world_cam, 6.0);
-    }
-    out.last_matcher_ms = mapper.last_stereo().matcher_ms;
-    out.last_features_ms = mapper.last_stereo().features_ms;
-    out.seen = seen.Seen();
-    out.mesh = mapper.ExtractMesh();
-    out.voxels = ExtractSurfaceVoxels(mapper.tsdf(), MeshOptions());
-    return out;
-  }();
-  return lap;
-}
-
-TEST(MapperAccuracy, ClassicalMatcherMapsATankLapCloseToTheTruth) {
-  const DefaultLap& lap = MapDefaultLap();
-  const MeshAccuracy acc = EvaluateMesh(lap.mesh, lap.seen, 0.05);
+// The map's confidence must also say where the map is wrong: ranked by it, the distances of every
+// observed surface voxel to the truth sparsify below a random ranking's flat curve (not only those
+// the mesh thresholds keep, which the confidence already trusts).
+TEST(MapperAccuracy, ClassicalMatcherMapsATankLapCloseToTheTruthWithAConfidenceThatRanksItsError) {
+  const sim::Simulation sim = sim::MakeSimulation(SmallTank(90));
+  MapperOptions options;  // the Mapper's defaults, at half resolution
+  options.stereo.sgbm.num_disparities = 64;
+  options.threads = 2;
+  Mapper mapper(options, sim.rig.camera, sim.rig.baseline);
+  const Mesh truth = sim::WorldMesh(sim.world, 0.1);
+  sim::VisibilityMarker seen(truth);
+  for (std::size_t k = 0; k < sim.poses.size(); ++k) {
+    const sim::StereoFrame f = sim.Render(k);
+    mapper.Integrate(f.left, f.right, sim.poses[k].T_world_cam, sim.poses[k].stamp_ns * 1e-9);
+    seen.Add(f.depth, sim.rig.camera, sim.poses[k].T_world_cam, 6.0);
+  }
+  const MeshAccuracy acc = EvaluateMesh(mapper.ExtractMesh(), seen.Seen(), 0.05);
   // Half the full resolution doubles stereo's depth noise: bounds twice the full-resolution lap's
   // 7 mm mean at 0.91 completeness, with margin.
   EXPECT_LT(acc.mean, 0.02) << acc.mean;
   EXPECT_GT(acc.completeness, 0.6) << acc.completeness;
-}
 
-// The map's confidence must say where the map is wrong: ranked by it, the surface voxels' distances
-// to the truth sparsify well below a random ranking's flat curve. Scored on every observed voxel,
-// as the mesh thresholds would keep only those the confidence already trusts.
-TEST(MapperAccuracy, MapConfidenceRanksTheErrorOfEveryObservedSurfaceVoxel) {
-  const DefaultLap& lap = MapDefaultLap();
-  ASSERT_GT(lap.voxels.points.size(), 10000u);
-  const MeshDistance to_truth(lap.truth, 1.0, 0.1);
-  const Sparsification s = MapConfidenceQuality(lap.voxels.points, lap.voxels.properties[0].values, to_truth);
+  const PointCloud voxels = ExtractSurfaceVoxels(mapper.tsdf(), MeshOptions());  // every observed voxel
+  ASSERT_GT(voxels.points.size(), 10000u);
+  const Sparsification s = MapConfidenceQuality(voxels.points, voxels.properties[0].values, MeshDistance(truth, 1.0, 0.1));
   // Measured 0.68 of random (the oracle's 0.61: a voxel centre lies up to μ/2 off the surface by
   // construction, an error no confidence can rank); bound 0.75.
   EXPECT_LT(s.auc, 0.75 * s.auc_random) << s.auc << " (optimal " << s.auc_optimal << ", random " << s.auc_random << ")";
@@ -129,9 +102,12 @@ TEST(MapperAccuracy, MapConfidenceRanksTheErrorOfEveryObservedSurfaceVoxel) {
 // The stage times add up: the matcher's time already holds the features', so the Mapper reports
 // it as the stereo time once.
 TEST(MapperTiming, StereoTimeCountsTheFeaturesOnce) {
-  const DefaultLap& lap = MapDefaultLap();
-  EXPECT_GT(lap.last_features_ms, 0.0);
-  EXPECT_DOUBLE_EQ(lap.last.stereo_ms, lap.last_matcher_ms);
+  const sim::Simulation sim = sim::MakeSimulation(SmallTank(1));
+  Mapper mapper(PaperMapper(WeightUpdate::kDecoupled), sim.rig.camera, sim.rig.baseline);
+  const sim::StereoFrame f = sim.Render(0);
+  const MapperFrameStats stats = mapper.Integrate(f.left, f.right, sim.poses[0].T_world_cam, 0.0);
+  EXPECT_GT(mapper.last_stereo().features_ms, 0.0);
+  EXPECT_DOUBLE_EQ(stats.stereo_ms, mapper.last_stereo().matcher_ms);
 }
 
 // Mean stereo confidence of the pixels of every third of `frames` frames by ground-truth depth:
