@@ -36,7 +36,8 @@ std::vector<double> Numbers(const YAML::Node& node, const std::string& path, con
   std::vector<double> out;
   for (const auto& v : node) {
     double x;
-    if (!YAML::convert<double>::decode(v, x)) Fail("{}: {}: '{}' is not a number", path, field, v.Scalar());
+    if (!YAML::convert<double>::decode(v, x) || !std::isfinite(x))
+      Fail("{}: {}: '{}' is not a finite number", path, field, v.Scalar());
     out.push_back(x);
   }
   return out;
@@ -49,10 +50,17 @@ struct Sensor {
 
 Sensor ReadSensor(const std::string& path) {
   const YAML::Node root = LoadSensorYaml(path);
+  if (!root.IsMap()) Fail("{}: expected a map of sensor fields (EuRoC sensor.yaml)", path);
   Sensor s;
   const auto k = Numbers(root["intrinsics"], path, "intrinsics", 4);
+  if (!(k[0] > 0 && k[1] > 0 && std::isfinite(k[0]) && std::isfinite(k[1]) && std::isfinite(k[2]) && std::isfinite(k[3])))
+    Fail("{}: intrinsics: expected positive focal lengths and a finite principal point, got [{}, {}, {}, {}]", path, k[0],
+         k[1], k[2], k[3]);
   s.calibration.K = cv::Matx33d(k[0], 0, k[2], 0, k[1], k[3], 0, 0, 1);
   const auto res = Numbers(root["resolution"], path, "resolution", 2);
+  for (double r : res)
+    if (!(r >= 1 && r <= 65536) || r != std::floor(r))
+      Fail("{}: resolution: expected two whole numbers of pixels in [1, 65536], got [{}, {}]", path, res[0], res[1]);
   s.calibration.size = cv::Size(static_cast<int>(res[0]), static_cast<int>(res[1]));
   if (root["distortion_coefficients"]) s.calibration.distortion = Numbers(root["distortion_coefficients"], path, "distortion_coefficients", 0);
   const std::string model = root["distortion_model"] ? root["distortion_model"].as<std::string>() : "radial-tangential";
@@ -75,6 +83,17 @@ Sensor ReadSensor(const std::string& path) {
   return s;
 }
 
+// A time stamp in nanoseconds: digits only (no sign, exponent or trailing text), so that every
+// later difference of two stamps fits in int64.
+int64_t ParseStamp(std::string text, const std::string& path, int line) {
+  text.erase(0, text.find_first_not_of(" \t"));
+  text.erase(text.find_last_not_of(" \t") + 1);
+  if (text.empty() || text.size() > 19 || text.find_first_not_of("0123456789") != std::string::npos ||
+      (text.size() == 19 && text > "9223372036854775807"))
+    Fail("{}:{}: timestamp is not a non-negative 64-bit integer in nanoseconds: '{}'", path, line, text);
+  return std::stoll(text);
+}
+
 // `#timestamp [ns],filename` lines.
 std::vector<std::pair<int64_t, std::string>> ReadCameraCsv(const std::string& path) {
   std::ifstream in(path);
@@ -88,15 +107,10 @@ std::vector<std::pair<int64_t, std::string>> ReadCameraCsv(const std::string& pa
     if (line.empty() || line[0] == '#') continue;
     const auto comma = line.find(',');
     if (comma == std::string::npos) Fail("{}:{}: expected 'timestamp,filename', got '{}'", path, number, line);
-    try {
-      std::size_t used = 0;
-      const int64_t stamp = std::stoll(line.substr(0, comma), &used);
-      std::string name = line.substr(comma + 1);
-      name.erase(0, name.find_first_not_of(" \t"));
-      rows.emplace_back(stamp, name);
-    } catch (const std::exception&) {
-      Fail("{}:{}: timestamp is not an integer in nanoseconds: '{}'", path, number, line);
-    }
+    const int64_t stamp = ParseStamp(line.substr(0, comma), path, number);
+    std::string name = line.substr(comma + 1);
+    name.erase(0, name.find_first_not_of(" \t"));
+    rows.emplace_back(stamp, name);
   }
   if (rows.empty()) Fail("{}: lists no frames", path);
   std::sort(rows.begin(), rows.end());
@@ -112,13 +126,20 @@ std::vector<StampedPose> ReadGroundTruthCsv(const std::string& path) {
   while (std::getline(in, line)) {
     ++number;
     if (line.empty() || line[0] == '#') continue;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     std::stringstream ss(line);
     std::string cell;
     std::vector<double> v;
     while (std::getline(ss, cell, ',')) {
+      if (v.empty()) {
+        v.push_back(static_cast<double>(ParseStamp(cell, path, number)));
+        continue;
+      }
       char* end = nullptr;
       v.push_back(std::strtod(cell.c_str(), &end));
-      if (end == cell.c_str()) Fail("{}:{}: '{}' is not a number", path, number, cell);
+      while (end && (*end == ' ' || *end == '\t')) ++end;
+      if (end == cell.c_str() || *end != '\0' || !std::isfinite(v.back()))
+        Fail("{}:{}: '{}' is not a finite number", path, number, cell);
     }
     if (v.size() < 8) Fail("{}:{}: expected timestamp, position (3) and quaternion w x y z", path, number);
     const Eigen::Quaterniond q(v[4], v[5], v[6], v[7]);
@@ -161,6 +182,7 @@ EurocDataset ReadEuroc(const std::string& dir) {
     data.calibration.T[r] = T_cam1_cam0.translation()[r];
   }
   data.calibration.source = (mav / "cam0" / "sensor.yaml").string();
+  ValidateStereoCalibration(data.calibration);
 
   const std::string csv0 = (mav / "cam0" / "data.csv").string(), csv1 = (mav / "cam1" / "data.csv").string();
   const auto left = ReadCameraCsv(csv0);

@@ -45,7 +45,9 @@ void CheckCamera(const CameraCalibration& cam, const std::string& what) {
     Fail("{}: radtan distortion needs 4, 5, 8, 12 or 14 coefficients, got {}", what, cam.distortion.size());
 }
 
-void CheckRig(const StereoCalibration& c) {
+}  // namespace
+
+void ValidateStereoCalibration(const StereoCalibration& c) {
   CheckCamera(c.cam0, c.source + ": cam0");
   CheckCamera(c.cam1, c.source + ": cam1");
   CheckRotation(c.R, c.source + ": R");
@@ -53,6 +55,8 @@ void CheckRig(const StereoCalibration& c) {
   const double baseline = cv::norm(c.T);
   if (!(baseline > 0) || !std::isfinite(baseline)) Fail("{}: T: the baseline must be non-zero and finite", c.source);
 }
+
+namespace {
 
 // ---- Kalibr camchain YAML --------------------------------------------------------------------
 
@@ -242,7 +246,7 @@ std::optional<YAML::Node> KalibrRoot(const std::string& path) {
 StereoCalibration LoadStereoCalibration(const std::string& path) {
   const std::optional<YAML::Node> kalibr = KalibrRoot(path);
   StereoCalibration c = kalibr ? LoadKalibr(path, *kalibr) : LoadOpenCv(path);
-  CheckRig(c);
+  ValidateStereoCalibration(c);
   return c;
 }
 

@@ -50,6 +50,11 @@ struct StereoCalibration {
 // |det R − 1| over 1e-4).
 StereoCalibration LoadStereoCalibration(const std::string& path);
 
+// Throws naming c.source and the camera or field: non-positive or non-finite intrinsics, a
+// distortion vector of the wrong length for its model, R not a rotation, a zero or non-finite
+// baseline, or cameras with different lens models.
+void ValidateStereoCalibration(const StereoCalibration& c);
+
 // Writes OpenCV's FileStorage format (K1 D1 K2 D2 R T, image_width/image_height, distortion_model).
 void SaveStereoCalibration(const std::string& path, const StereoCalibration& calibration);
 
