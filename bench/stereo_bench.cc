@@ -60,7 +60,8 @@ int main(int argc, char** argv) {
     options.sgbm.num_disparities = 128;
     options.threads = threads;
     options.confidence.mode = mode;
-    const SgbmMatcher matcher(options.sgbm, options.features, NeedsRightDisparity(mode), threads);
+    const SgbmMatcher matcher(options.sgbm, options.features, NeedsRightDisparity(mode), threads,
+                              NeedsFeatures(options.confidence));
     std::vector<double> matcher_ms, features_ms, confidence_ms, depth_ms;
     StereoMatch match;  // reused across frames, as a frame loop would
     for (int r = 0; r < repeats + 1; ++r) {

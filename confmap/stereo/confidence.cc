@@ -24,6 +24,11 @@ bool NeedsRightDisparity(ConfidenceMode mode) {
   return mode == ConfidenceMode::kCosineTimesLr || mode == ConfidenceMode::kLr || mode == ConfidenceMode::kCombined;
 }
 
+bool NeedsFeatures(const ConfidenceOptions& o) {
+  return o.mode == ConfidenceMode::kCosine || o.mode == ConfidenceMode::kCosineTimesLr ||
+         (o.mode == ConfidenceMode::kCombined && o.cosine_exponent > 0);
+}
+
 void ValidateConfidenceOptions(const ConfidenceOptions& o) {
   if (!(o.lr_scale > 0)) Fail("confidence.lr_scale: expected a positive number, got {}", o.lr_scale);
   if (!(o.agreement_tolerance > 0)) Fail("confidence.agreement_tolerance: expected a positive number, got {}", o.agreement_tolerance);

@@ -53,6 +53,9 @@ void VisitFields(V& v, ConfidenceOptions& o) {
 // Whether `mode` needs the right view's disparity from the matcher.
 bool NeedsRightDisparity(ConfidenceMode mode);
 
+// Whether the confidence compares feature vectors (the paper's cosine is part of it).
+bool NeedsFeatures(const ConfidenceOptions& options);
+
 // Throws confmap::Error naming the field of `options` that is out of range.
 void ValidateConfidenceOptions(const ConfidenceOptions& options);
 

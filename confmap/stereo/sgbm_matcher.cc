@@ -83,8 +83,10 @@ void ValidatePair(const cv::Mat& left, const cv::Mat& right) {
 
 }  // namespace
 
-SgbmMatcher::SgbmMatcher(const SgbmOptions& sgbm, const FeatureOptions& features, bool compute_right, int threads)
-    : sgbm_(sgbm), features_(features), compute_right_(compute_right), threads_(threads) {
+SgbmMatcher::SgbmMatcher(const SgbmOptions& sgbm, const FeatureOptions& features, bool compute_right, int threads,
+                         bool compute_features)
+    : sgbm_(sgbm), features_(features), compute_right_(compute_right), threads_(threads),
+      compute_features_(compute_features) {
   ValidateSgbm(sgbm_);
   ValidateFeatureOptions(features_);
 }
@@ -108,8 +110,12 @@ void SgbmMatcher::Match(const cv::Mat& left, const cv::Mat& right, StereoMatch& 
     match.disparity_right.release();
   }
   Timer feature_timer;
-  ComputeFeatures(left, features_, threads_, match.left_features);
-  ComputeFeatures(right, features_, threads_, match.right_features);
+  if (compute_features_) {
+    ComputeFeatures(left, features_, threads_, match.left_features);
+    ComputeFeatures(right, features_, threads_, match.right_features);
+  } else {
+    match.left_features = match.right_features = FeatureMap();
+  }
   match.features_ms = feature_timer.Seconds() * 1e3;
   match.matcher_ms = timer.Seconds() * 1e3;
 }

@@ -11,8 +11,11 @@ namespace confmap {
 class SgbmMatcher : public StereoMatcher {
  public:
   // compute_right: also match the mirrored pair to return disparity_right (doubles the time).
-  // OpenCV's own threads are whatever cv::setNumThreads last set; `threads` drives feature building.
-  SgbmMatcher(const SgbmOptions& sgbm, const FeatureOptions& features, bool compute_right, int threads);
+  // compute_features: build the feature maps (a third of the time at 720×540); a confidence without
+  // the cosine does not need them. OpenCV's own threads are whatever cv::setNumThreads last set;
+  // `threads` drives feature building.
+  SgbmMatcher(const SgbmOptions& sgbm, const FeatureOptions& features, bool compute_right, int threads,
+              bool compute_features = true);
 
   using StereoMatcher::Match;
   void Match(const cv::Mat& left, const cv::Mat& right, StereoMatch& out) const override;
@@ -26,6 +29,7 @@ class SgbmMatcher : public StereoMatcher {
   FeatureOptions features_;
   bool compute_right_;
   int threads_;
+  bool compute_features_;
 };
 
 }  // namespace confmap

@@ -41,6 +41,30 @@ TEST(SgbmMatcher, RecoversAConstantShiftOnEveryColumnWhenPadded) {
   EXPECT_EQ(match.left_features.Width(), 200);
 }
 
+// A confidence without the cosine needs no feature maps, so the matcher skips them; the disparity
+// is the same, and a mode that compares features still gets them.
+TEST(SgbmMatcher, BuildsFeaturesOnlyForConfidencesThatCompareThem) {
+  const auto [left, right] = ShiftedTexture(12);
+  StereoOptions options;
+  options.confidence.mode = ConfidenceMode::kAgreement;
+  ASSERT_FALSE(NeedsFeatures(options.confidence));
+  const StereoMatch plain = MakeStereoMatcher(options)->Match(left, right);
+  EXPECT_TRUE(plain.left_features.Empty());
+  EXPECT_TRUE(plain.right_features.Empty());
+  EXPECT_FALSE(ComputeConfidence(plain, options.confidence, 1).empty());
+  options.confidence.mode = ConfidenceMode::kCosine;
+  const StereoMatch featured = MakeStereoMatcher(options)->Match(left, right);
+  EXPECT_FALSE(featured.left_features.Empty());
+  cv::Mat a = plain.disparity.clone(), b = featured.disparity.clone();
+  cv::patchNaNs(a, -1);
+  cv::patchNaNs(b, -1);
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+  options.confidence.mode = ConfidenceMode::kCombined;
+  EXPECT_TRUE(NeedsFeatures(options.confidence));
+  options.confidence.cosine_exponent = 0;
+  EXPECT_FALSE(NeedsFeatures(options.confidence));
+}
+
 TEST(SgbmMatcher, RejectsMismatchedPairsAndBadOptions) {
   StereoOptions options;
   const auto matcher = MakeStereoMatcher(options);

@@ -15,7 +15,8 @@ std::unique_ptr<StereoMatcher> MakeStereoMatcher(const StereoOptions& options) {
   switch (options.matcher) {
     case MatcherKind::kSgbm:
       return std::make_unique<SgbmMatcher>(options.sgbm, options.features,
-                                           NeedsRightDisparity(options.confidence.mode), options.threads);
+                                           NeedsRightDisparity(options.confidence.mode), options.threads,
+                                           NeedsFeatures(options.confidence));
     case MatcherKind::kRaft:
       return MakeRaftMatcher(options.raft, NeedsRightDisparity(options.confidence.mode), options.threads);
   }
