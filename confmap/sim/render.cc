@@ -147,33 +147,36 @@ StereoFrame RenderStereo(const Scene& scene, const StereoRig& rig, const Transfo
   return frame;
 }
 
-cv::Mat AddDepthNoise(const cv::Mat& depth, double k, uint64_t seed) {
+namespace {
+
+// A copy of `depth` with every valid z replaced by perturb(z, n), n a deterministic standard
+// Gaussian draw per pixel.
+template <class Perturb>
+cv::Mat PerturbDepth(const cv::Mat& depth, uint64_t seed, Perturb perturb) {
   CV_Assert(depth.type() == CV_32F);
   cv::Mat noisy = depth.clone();
   for (int v = 0; v < noisy.rows; ++v) {
     float* row = noisy.ptr<float>(v);
     for (int u = 0; u < noisy.cols; ++u) {
       const double z = row[u];
-      if (!(z > 0)) continue;
-      row[u] = static_cast<float>(std::max(0.0, z + k * z * z * Gaussian(seed, static_cast<uint64_t>(v) * noisy.cols + u)));
+      if (z > 0) row[u] = perturb(z, Gaussian(seed, static_cast<uint64_t>(v) * noisy.cols + u));
     }
   }
   return noisy;
 }
 
+}  // namespace
+
+cv::Mat AddDepthNoise(const cv::Mat& depth, double k, uint64_t seed) {
+  return PerturbDepth(depth, seed,
+                      [k](double z, double n) { return static_cast<float>(std::max(0.0, z + k * z * z * n)); });
+}
+
 cv::Mat AddDisparityNoise(const cv::Mat& depth, double focal_times_baseline, double sigma_px, uint64_t seed) {
-  CV_Assert(depth.type() == CV_32F);
-  cv::Mat noisy = depth.clone();
-  for (int v = 0; v < noisy.rows; ++v) {
-    float* row = noisy.ptr<float>(v);
-    for (int u = 0; u < noisy.cols; ++u) {
-      const double z = row[u];
-      if (!(z > 0)) continue;
-      const double d = focal_times_baseline / z + sigma_px * Gaussian(seed, static_cast<uint64_t>(v) * noisy.cols + u);
-      row[u] = d > 0 ? static_cast<float>(focal_times_baseline / d) : 0.0f;
-    }
-  }
-  return noisy;
+  return PerturbDepth(depth, seed, [=](double z, double n) {
+    const double d = focal_times_baseline / z + sigma_px * n;
+    return d > 0 ? static_cast<float>(focal_times_baseline / d) : 0.0f;
+  });
 }
 
 }  // namespace confmap::sim

@@ -19,15 +19,7 @@ using testing::SpherePoses;
 constexpr float kVoxel = 0.05f;
 
 TsdfOptions Options(IntegratorKind kind, DistanceModel distance = DistanceModel::kPlane) {
-  TsdfOptions o;
-  o.voxel_size = kVoxel;
-  o.voxels_per_side = 8;
-  o.truncation = 4 * kVoxel;
-  o.integrator = kind;
-  o.distance = distance;
-  o.weighting = Weighting::kConstant;
-  o.weight_update = WeightUpdate::kAccumulate;
-  return o;
+  return testing::AnalyticTsdfOptions(kVoxel, kind, distance);
 }
 
 TsdfLayer Fuse(const sim::Scene& scene, const std::vector<Transform>& poses, const TsdfOptions& o,

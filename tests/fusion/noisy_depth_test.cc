@@ -27,15 +27,7 @@ struct NoiseModel {
 };
 
 TsdfOptions Options(IntegratorKind kind, DistanceModel distance = DistanceModel::kRay) {
-  TsdfOptions o;
-  o.voxel_size = kVoxel;
-  o.voxels_per_side = 8;
-  o.truncation = 4 * kVoxel;
-  o.integrator = kind;
-  o.distance = distance;
-  o.weighting = Weighting::kConstant;
-  o.weight_update = WeightUpdate::kAccumulate;
-  return o;
+  return testing::AnalyticTsdfOptions(kVoxel, kind, distance);
 }
 
 DepthFrame NoisyFrame(const sim::Scene& scene, const PinholeCamera& cam, const Transform& pose, const NoiseModel& noise,

@@ -65,4 +65,16 @@ sim::Scene GroundPlaneScene() {
   return scene;
 }
 
+TsdfOptions AnalyticTsdfOptions(float voxel, IntegratorKind kind, DistanceModel distance) {
+  TsdfOptions o;
+  o.voxel_size = voxel;
+  o.voxels_per_side = 8;
+  o.truncation = 4 * voxel;
+  o.integrator = kind;
+  o.distance = distance;
+  o.weighting = Weighting::kConstant;
+  o.weight_update = WeightUpdate::kAccumulate;
+  return o;
+}
+
 }  // namespace confmap::testing

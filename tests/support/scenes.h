@@ -28,4 +28,8 @@ std::vector<Transform> SpherePoses();
 // The plane z = 0 (free space above it).
 sim::Scene GroundPlaneScene();
 
+// TSDF options for analytic tests: `voxel` metres, 8 voxels a block, τ = 4 voxels, constant
+// weights accumulated, so a test's truth depends only on geometry.
+TsdfOptions AnalyticTsdfOptions(float voxel, IntegratorKind kind, DistanceModel distance);
+
 }  // namespace confmap::testing
