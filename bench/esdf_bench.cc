@@ -119,7 +119,7 @@ void BM_EsdfBatch(benchmark::State& state) {
 }
 
 BENCHMARK(BM_EsdfBatch)
-    ->ArgsProduct({{static_cast<int>(EsdfVariant::kExact), static_cast<int>(EsdfVariant::kQuasiEuclidean)}, {1, 2}})
+    ->ArgsProduct({{static_cast<int>(EsdfVariant::kSite), static_cast<int>(EsdfVariant::kQuasiEuclidean)}, {1, 2}})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3)
     ->UseRealTime();
@@ -161,7 +161,7 @@ void BM_EsdfIncremental(benchmark::State& state) {
 }
 
 BENCHMARK(BM_EsdfIncremental)
-    ->ArgsProduct({{static_cast<int>(EsdfVariant::kExact), static_cast<int>(EsdfVariant::kQuasiEuclidean)}, {1, 2}})
+    ->ArgsProduct({{static_cast<int>(EsdfVariant::kSite), static_cast<int>(EsdfVariant::kQuasiEuclidean)}, {1, 2}})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
     ->UseRealTime();

@@ -1,6 +1,7 @@
 # Fails when a file of a stage under SOURCE_DIR/confmap/ includes a confmap header of a stage that
 # the stage does not depend on (ALLOWED: the generated confmap_layering.cmake). Tests (*_test.cc)
-# are checked too: they test their stage from below the stages above it.
+# are checked too: they test their stage from below the stages above it. A stage's internal/ headers
+# are its own: no other stage may include them.
 cmake_minimum_required(VERSION 3.16)
 include(${ALLOWED})
 set(violations 0)
@@ -11,7 +12,12 @@ foreach(stage ${CONFMAP_STAGES})
     set(number 0)
     foreach(line IN LISTS lines)
       math(EXPR number "${number} + 1")
-      if(line MATCHES "^#include \"confmap/([a-z_]+)/")
+      if(line MATCHES "^#include \"confmap/([a-z_]+)/internal/")
+        if(NOT CMAKE_MATCH_1 STREQUAL stage)
+          message("${file}:${number}: stage '${stage}' includes an internal header of stage '${CMAKE_MATCH_1}'")
+          math(EXPR violations "${violations} + 1")
+        endif()
+      elseif(line MATCHES "^#include \"confmap/([a-z_]+)/")
         set(included ${CMAKE_MATCH_1})
         if(NOT included STREQUAL stage AND NOT included IN_LIST CONFMAP_ALLOWED_${stage})
           message("${file}:${number}: stage '${stage}' includes stage '${included}' (it may include: ${CONFMAP_ALLOWED_${stage}})")

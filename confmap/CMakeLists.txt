@@ -55,4 +55,10 @@ if(CONFMAP_BUILD_TESTS)
                    -DALLOWED=${allowed_file} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
   set_tests_properties(LayeringIncludes.AnUpwardIncludeIsReportedWithItsLine PROPERTIES
                        PASS_REGULAR_EXPRESSION "confmap/map/layer.h:4: stage 'map' includes stage 'pipeline'")
+  # Control: the same tree also reaches into another stage's internal/ folder.
+  add_test(NAME LayeringIncludes.AnotherStagesInternalHeaderIsReported
+           COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/tests/layering_violation
+                   -DALLOWED=${allowed_file} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
+  set_tests_properties(LayeringIncludes.AnotherStagesInternalHeaderIsReported PROPERTIES
+                       PASS_REGULAR_EXPRESSION "confmap/mesh/reach_in.h:5: stage 'mesh' includes an internal header of stage 'tsdf'")
 endif()

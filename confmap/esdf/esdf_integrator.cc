@@ -13,7 +13,7 @@ namespace confmap {
 
 const std::vector<std::pair<EsdfVariant, std::string>>& EnumNames<EsdfVariant>::Get() {
   static const std::vector<std::pair<EsdfVariant, std::string>> names{{EsdfVariant::kQuasiEuclidean, "quasi_euclidean"},
-                                                                      {EsdfVariant::kExact, "exact"}};
+                                                                      {EsdfVariant::kSite, "site"}};
   return names;
 }
 
@@ -30,7 +30,6 @@ void EsdfOptions::Validate(const std::string& context) const {
 
 namespace {
 
-using TsdfBlock = TsdfLayer::BlockType;
 using EsdfBlock = EsdfLayer::BlockType;
 
 constexpr int kSiteLimit = 127;  // int8 offsets
@@ -80,7 +79,7 @@ class Wavefront {
         g_(esdf.geometry()),
         n_(g_.voxels_per_side()),
         mu_(g_.voxel_size()),
-        exact_(options.variant == EsdfVariant::kExact) {
+        site_(options.variant == EsdfVariant::kSite) {
     slots_.reserve(esdf.size());
     const int reach = static_cast<int>(std::ceil(o_.max_distance / mu_ - 1e-4f));
     reach_blocks_ = (reach + n_ - 1) / n_;
@@ -214,7 +213,7 @@ class Wavefront {
       for (int dy = -1; dy <= 1 && !c.near_inside; ++dy)
         for (int dx = -1; dx <= 1 && !c.near_inside; ++dx) {
           const TsdfBlock* nb = tsdf_.Find({b.x + dx, b.y + dy, b.z + dz});
-          c.near_inside = nb && nb->holds_inside;
+          c.near_inside = nb && nb->summary.holds_inside;
         }
     if (c.near_inside && !shell_only) BuildCrossings(c);
     for (int z = 0; z < n_; ++z)
@@ -461,7 +460,7 @@ class Wavefront {
         ++stats_.voxels_lowered;
         const float du = std::abs(u.distance);
         const int ux = u.site[0], uy = u.site[1], uz = u.site[2];
-        const float base = exact_ ? du - mu * std::sqrt(static_cast<float>(ux * ux + uy * uy + uz * uz)) : du;
+        const float base = site_ ? du - mu * std::sqrt(static_cast<float>(ux * ux + uy * uy + uz * uz)) : du;
         const uint8_t sign = u.flags & EsdfVoxel::kInside;
         ForEachNeighbor(id, x, y, z, [&](int k, EsdfVoxel& w, Address wa) {
           const uint8_t f = w.flags;
@@ -469,7 +468,7 @@ class Wavefront {
           if ((f & EsdfVoxel::kInside) != sign) return;
           const int ox = ux - kDirections.dx[k], oy = uy - kDirections.dy[k], oz = uz - kDirections.dz[k];
           if (std::abs(ox) > kSiteLimit || std::abs(oy) > kSiteLimit || std::abs(oz) > kSiteLimit) return;
-          const float cand = exact_ ? base + mu * std::sqrt(static_cast<float>(ox * ox + oy * oy + oz * oz))
+          const float cand = site_ ? base + mu * std::sqrt(static_cast<float>(ox * ox + oy * oy + oz * oz))
                                     : base + mu * kDirections.length[k];
           if (cand > max_d || cand >= std::abs(w.distance) - 1e-6f) return;
           w.distance = sign ? -cand : cand;
@@ -490,7 +489,7 @@ class Wavefront {
   const GridGeometry& g_;
   const int n_;
   const float mu_;
-  const bool exact_;
+  const bool site_;
   int reach_blocks_ = 1;
   float bucket_width_;
   int current_ = 0;
@@ -518,13 +517,7 @@ EsdfIntegrator::EsdfIntegrator(const EsdfOptions& options) : options_(options) {
 EsdfStats EsdfIntegrator::Update(TsdfLayer& tsdf, EsdfLayer& esdf) const {
   CheckGeometry(tsdf, esdf, options_);
   EsdfStats stats;
-  std::vector<BlockIndex> changed;
-  for (const BlockIndex& index : tsdf.SortedIndices()) {
-    TsdfBlock* block = tsdf.Find(index);
-    if (!block->updated) continue;
-    block->updated = false;
-    changed.push_back(index);
-  }
+  const std::vector<BlockIndex> changed = tsdf.TakeChanged(ChangeConsumer::kEsdf);
   stats.tsdf_blocks = changed.size();
   // A changed block can make or unmake surface voxels on the faces of its neighbours.
   std::vector<BlockIndex> seeds;

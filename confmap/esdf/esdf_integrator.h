@@ -12,9 +12,11 @@
 //   quasi_euclidean (Voxblox): the length of the shortest 26-neighbour path (steps μ, √2μ, √3μ)
 //     to a surface voxel plus its Φ; overestimates the Euclidean distance by at most 8.3 %
 //     (the chamfer ratio √(4 − 2√2) of the (2,1,0)-like directions) plus the band's error.
-//   exact (FIESTA / voxfield): every voxel carries its surface voxel ("site") and its distance is
-//     |v − site|·μ + Φ(site), so the wave only decides which site wins, never adds up steps.
-// Incremental updates start from the TSDF blocks flagged `updated` (and clear the flags): surface
+//   site (FIESTA / voxfield): every voxel carries its surface voxel ("site") and its distance is
+//     |v − site|·μ + Φ(site), so the wave only decides which site wins, never adds up steps. Not
+//     the exact Euclidean distance: an upper bound of it (the surface lies within Φ(site) of the
+//     site), within a voxel of the analytic distance on the test scenes.
+// Incremental updates start from the TSDF blocks changed for ChangeConsumer::kEsdf: surface
 // voxels that vanish, move away or change sign invalidate every voxel whose distance came from them
 // (raise), which is then refilled from its valid neighbours and the new surface (lower).
 #pragma once
@@ -32,7 +34,7 @@ namespace confmap {
 
 enum class EsdfVariant {
   kQuasiEuclidean,  // Voxblox: 26-neighbour path lengths
-  kExact,           // nearest surface voxel carried along (FIESTA, voxfield)
+  kSite,            // nearest surface voxel carried along (FIESTA, voxfield)
 };
 template <>
 struct EnumNames<EsdfVariant> {
@@ -41,7 +43,7 @@ struct EnumNames<EsdfVariant> {
 
 struct EsdfOptions {
   bool enabled = false;        // pipelines: build the ESDF (and allocate free space in the TSDF for it)
-  EsdfVariant variant = EsdfVariant::kExact;
+  EsdfVariant variant = EsdfVariant::kSite;
   float max_distance = 2.0f;   // metres; farther observed voxels hold ±max_distance (at most 127 voxels)
   float min_weight = 1e-4f;    // TSDF voxels below this weight are unobserved (as for the mesh)
   float fixed_band = 1.0f;     // voxels; surface voxels lie closer than this to their zero crossing
@@ -80,13 +82,13 @@ class EsdfIntegrator {
   explicit EsdfIntegrator(const EsdfOptions& options);
   const EsdfOptions& options() const { return options_; }
 
-  // Brings `esdf` up to date with the TSDF blocks flagged `updated` and clears those flags (other
-  // consumers of the flags, e.g. an incremental mesher, must read them first). The ESDF must have
+  // Brings `esdf` up to date with the TSDF blocks changed since the last call (takes the kEsdf
+  // change bits; other consumers keep theirs). The ESDF must have
   // been built from this TSDF by earlier calls (or be empty while the TSDF is, too); TSDF blocks
   // removed since are not noticed (rebuild with UpdateAll then).
   EsdfStats Update(TsdfLayer& tsdf, EsdfLayer& esdf) const;
 
-  // Rebuilds `esdf` from the whole TSDF; leaves the `updated` flags alone.
+  // Rebuilds `esdf` from the whole TSDF; leaves the change bits alone.
   EsdfStats UpdateAll(const TsdfLayer& tsdf, EsdfLayer& esdf) const;
 
  private:

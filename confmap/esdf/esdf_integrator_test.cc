@@ -39,10 +39,7 @@ EsdfOptions Esdf(EsdfVariant variant) {
 }
 
 sim::Scene Room() {
-  sim::Scene s;
-  s.Add(std::make_shared<sim::Box>(Eigen::Vector3d(-1.5, -1.5, 0), Eigen::Vector3d(1.5, 1.5, 1.6), true));
-  s.Add(std::make_shared<sim::Sphere>(Eigen::Vector3d(0.7, -0.5, 0.7), 0.3));
-  return s;
+  return testing::RoomScene(Eigen::Vector3d(-1.5, -1.5, 0), Eigen::Vector3d(1.5, 1.5, 1.6), Eigen::Vector3d(0.7, -0.5, 0.7), 0.3);
 }
 
 std::vector<Transform> RoomPoses() {
@@ -114,14 +111,14 @@ void Print(const char* what, const ErrorStats& s) {
               s.count, s.max, s.mean(), s.max_relative_over);
 }
 
-TEST(EsdfIntegrator, ExactVariantWithinOneVoxelOfTheAnalyticDistance) {
+TEST(EsdfIntegrator, SiteVariantWithinOneVoxelOfTheAnalyticDistance) {
   const sim::Scene sphere = testing::SphereScene(Eigen::Vector3d::Zero(), 0.7);
   const sim::Scene room = Room();
   for (const auto& [name, scene, poses] :
        {std::tuple{"sphere", &sphere, SpherePoses()}, std::tuple{"room", &room, RoomPoses()}}) {
     const TsdfLayer tsdf = Fuse(*scene, poses);
     EsdfLayer esdf(tsdf.geometry());
-    EsdfIntegrator(Esdf(EsdfVariant::kExact)).UpdateAll(tsdf, esdf);
+    EsdfIntegrator(Esdf(EsdfVariant::kSite)).UpdateAll(tsdf, esdf);
     const ErrorStats s = CompareWithTruth(esdf, *scene, kMaxDistance);
     Print(name, s);
     EXPECT_GT(s.count, 50000u) << name;
@@ -132,7 +129,7 @@ TEST(EsdfIntegrator, ExactVariantWithinOneVoxelOfTheAnalyticDistance) {
 
 TEST(EsdfIntegrator, QuasiEuclideanWithinTheChamferBound) {
   // 26-neighbour paths overestimate a straight line by at most √(4 − 2√2) − 1 = 8.3 %; on top of
-  // that the band's own error (under a voxel, as the exact variant shows).
+  // that the band's own error (under a voxel, as the site variant shows).
   const sim::Scene room = Room();
   const TsdfLayer tsdf = Fuse(room, RoomPoses());
   EsdfLayer esdf(tsdf.geometry());
@@ -172,7 +169,7 @@ void ExpectSameField(const EsdfLayer& a, const EsdfLayer& b, double max_voxels, 
 TEST(EsdfIntegrator, IncrementalUpdatesEqualOneBatchUpdate) {
   const sim::Scene room = Room();
   const std::vector<Transform> poses = RoomPoses();
-  for (EsdfVariant variant : {EsdfVariant::kExact, EsdfVariant::kQuasiEuclidean}) {
+  for (EsdfVariant variant : {EsdfVariant::kSite, EsdfVariant::kQuasiEuclidean}) {
     EsdfOptions eo = Esdf(variant);
     eo.min_change = 0.0f;  // every change of a surface voxel starts its waves, as a batch sees it
     const EsdfIntegrator esdf_integrator(eo);
@@ -184,15 +181,21 @@ TEST(EsdfIntegrator, IncrementalUpdatesEqualOneBatchUpdate) {
       integrator->Integrate(RenderFrame(room, SmallCamera(), pose), tsdf);
       esdf_integrator.Update(tsdf, incremental);
     }
-    for (const BlockIndex& b : tsdf.SortedIndices()) EXPECT_FALSE(tsdf.Find(b)->updated);
+    // The ESDF took its own change bits and left the mesher's.
+    std::size_t mesh_pending = 0;
+    for (const BlockIndex& b : tsdf.SortedIndices()) {
+      EXPECT_FALSE(tsdf.Find(b)->ChangedFor(ChangeConsumer::kEsdf));
+      mesh_pending += tsdf.Find(b)->ChangedFor(ChangeConsumer::kMesh);
+    }
+    EXPECT_GT(mesh_pending, 0u);
     EsdfLayer batch(tsdf.geometry());
     esdf_integrator.UpdateAll(tsdf, batch);
-    // Quasi-Euclidean path lengths have one fixed point; the exact variant may settle a voxel on a
+    // Quasi-Euclidean path lengths have one fixed point; the site variant may settle a voxel on a
     // different one of two nearly equidistant sites, which moves it by a small fraction of a voxel.
     if (variant == EsdfVariant::kQuasiEuclidean) {
       ExpectSameField(incremental, batch, 1e-3, 1e-4, "quasi_euclidean incremental vs batch");
     } else {
-      ExpectSameField(incremental, batch, 0.2, 1e-3, "exact incremental vs batch");
+      ExpectSameField(incremental, batch, 0.2, 1e-3, "site incremental vs batch");
     }
   }
 }
@@ -200,7 +203,7 @@ TEST(EsdfIntegrator, IncrementalUpdatesEqualOneBatchUpdate) {
 TEST(EsdfIntegrator, ResultsDoNotDependOnThreadCount) {
   const sim::Scene sphere = testing::SphereScene(Eigen::Vector3d(0.1, 0, 0), 0.5);
   const TsdfLayer tsdf = Fuse(sphere, SpherePoses());
-  EsdfOptions o = Esdf(EsdfVariant::kExact);
+  EsdfOptions o = Esdf(EsdfVariant::kSite);
   o.threads = 1;
   EsdfLayer one(tsdf.geometry()), many(tsdf.geometry());
   EsdfIntegrator(o).UpdateAll(tsdf, one);
@@ -215,7 +218,7 @@ TEST(EsdfIntegrator, RemovingAnObjectRaisesTheDistancesWhereItWas) {
   const sim::Scene without_ball = testing::GroundPlaneScene();
   std::vector<Transform> poses = OrbitPoses(Eigen::Vector3d(0, 0, 0.4), 1.3, 1.0, 6);
   poses.push_back(LookAt(Eigen::Vector3d(0.1, 0.1, 1.9), Eigen::Vector3d(0, 0, 0)));
-  for (EsdfVariant variant : {EsdfVariant::kExact, EsdfVariant::kQuasiEuclidean}) {
+  for (EsdfVariant variant : {EsdfVariant::kSite, EsdfVariant::kQuasiEuclidean}) {
     const TsdfOptions to = TsdfForEsdf();
     TsdfLayer tsdf(GridGeometry(to.voxel_size, to.voxels_per_side));
     EsdfLayer esdf(tsdf.geometry());
@@ -257,7 +260,7 @@ TEST(EsdfIntegrator, InsideIsNegativeAndUnknownStaysUnknown) {
   // One view only: the far side and the space behind the sphere are never seen.
   const TsdfLayer tsdf = Fuse(sphere, {LookAt(Eigen::Vector3d(0, -2.2, 0.1), Eigen::Vector3d::Zero())});
   EsdfLayer esdf(tsdf.geometry());
-  EsdfIntegrator(Esdf(EsdfVariant::kExact)).UpdateAll(tsdf, esdf);
+  EsdfIntegrator(Esdf(EsdfVariant::kSite)).UpdateAll(tsdf, esdf);
   const GridGeometry& g = esdf.geometry();
   const EsdfVoxel* just_inside = esdf.FindVoxel(g.VoxelOf(Eigen::Vector3f(0.01f, -0.58f, 0.01f)));
   ASSERT_NE(just_inside, nullptr);

@@ -1,10 +1,13 @@
 // Sparse block storage for one kind of voxel. Owns: blocks of voxels_per_side³ voxels in a hash
-// map keyed by BlockIndex, allocated on demand; per-block "updated" flags for incremental
-// consumers (mesh, ESDF). Does not own: what goes into a voxel (integrators) or how it is read out.
+// map keyed by BlockIndex, allocated on demand, and per-consumer change bits, so the ESDF, the
+// mesher, a publisher and a map writer each see the blocks changed since they last looked.
+// Does not own: what goes into a voxel (integrators) or how it is read out; a layer may attach a
+// small per-block summary of its own (SummaryT) that its writers keep and its readers trust.
 // Blocks live behind unique_ptr so pointers stay valid while other blocks are allocated.
 #pragma once
 
 #include <algorithm>
+#include <cstdint>
 #include <memory>
 #include <new>
 #include <unordered_map>
@@ -34,7 +37,13 @@ class BlockArena {
   std::vector<void*> free_;
 };
 
-template <typename VoxelT>
+// Who consumes a layer's changes (Voxblox's update bits). A writer marks a block changed for all of
+// them at once; each consumer takes and clears only its own bit.
+enum class ChangeConsumer : std::uint8_t { kEsdf, kMesh, kPublisher, kWriter };
+
+struct NoBlockSummary {};
+
+template <typename VoxelT, typename SummaryT = NoBlockSummary>
 class Block {
  public:
   Block(BlockIndex index, int voxels_per_block, BlockArena& arena)
@@ -56,22 +65,26 @@ class Block {
   const VoxelT* begin() const { return voxels_; }
   const VoxelT* end() const { return voxels_ + count_; }
 
-  bool updated = false;  // set by integrators, cleared by whoever consumes the change
-  // TSDF layers: whether some observed voxel has Φ < 0. Only such blocks have anything for
-  // carving to revise, so integrators skip the others when they are not near a surface.
-  bool holds_inside = false;
+  // Called by whoever changes the block's voxels (from the thread that owns the block).
+  void MarkChanged() { changed_ = kAllConsumers; }
+  bool ChangedFor(ChangeConsumer c) const { return changed_ >> static_cast<int>(c) & 1; }
+  void ClearChanged(ChangeConsumer c) { changed_ &= static_cast<std::uint8_t>(~(1u << static_cast<int>(c))); }
+
+  SummaryT summary;
 
  private:
+  static constexpr std::uint8_t kAllConsumers = 0xFF;
+  std::uint8_t changed_ = 0;
   BlockIndex index_;
   int count_;
   BlockArena& arena_;
   VoxelT* voxels_;
 };
 
-template <typename VoxelT>
+template <typename VoxelT, typename SummaryT = NoBlockSummary>
 class Layer {
  public:
-  using BlockType = Block<VoxelT>;
+  using BlockType = Block<VoxelT, SummaryT>;
 
   explicit Layer(GridGeometry geometry)
       : geometry_(geometry), arena_(std::make_unique<BlockArena>(sizeof(VoxelT) * geometry.voxels_per_block())) {}
@@ -119,6 +132,19 @@ class Layer {
     std::vector<BlockIndex> out;
     out.reserve(blocks_.size());
     for (const auto& [index, block] : blocks_) out.push_back(index);
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+  // The blocks changed for `consumer` since its last call, sorted; clears its bit on them (other
+  // consumers' bits stay). Blocks removed meanwhile are not reported.
+  std::vector<BlockIndex> TakeChanged(ChangeConsumer consumer) {
+    std::vector<BlockIndex> out;
+    for (auto& [index, block] : blocks_)
+      if (block->ChangedFor(consumer)) {
+        block->ClearChanged(consumer);
+        out.push_back(index);
+      }
     std::sort(out.begin(), out.end());
     return out;
   }

@@ -32,5 +32,19 @@ TEST(Layer, SortedIndicesAreOrdered) {
   EXPECT_EQ(idx[2], (BlockIndex{3, 0, 0}));
 }
 
+TEST(Layer, EachConsumerTakesOnlyItsOwnChanges) {
+  Layer<TsdfVoxel> layer(GridGeometry(0.1f, 8));
+  layer.Allocate({0, 0, 0}).MarkChanged();
+  layer.Allocate({2, 0, 0});  // allocated but never written: not a change
+  layer.Allocate({1, 0, 0}).MarkChanged();
+  EXPECT_EQ(layer.TakeChanged(ChangeConsumer::kEsdf), (std::vector<BlockIndex>{{0, 0, 0}, {1, 0, 0}}));
+  EXPECT_TRUE(layer.TakeChanged(ChangeConsumer::kEsdf).empty());
+  // The mesher has not looked yet: it still sees both, and a block changed again since.
+  layer.Find({0, 0, 0})->MarkChanged();
+  EXPECT_EQ(layer.TakeChanged(ChangeConsumer::kMesh), (std::vector<BlockIndex>{{0, 0, 0}, {1, 0, 0}}));
+  EXPECT_EQ(layer.TakeChanged(ChangeConsumer::kEsdf), (std::vector<BlockIndex>{{0, 0, 0}}));
+  EXPECT_EQ(layer.TakeChanged(ChangeConsumer::kWriter).size(), 2u);
+}
+
 }  // namespace
 }  // namespace confmap

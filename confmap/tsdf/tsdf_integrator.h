@@ -1,7 +1,8 @@
 // Fuses one depth frame into a TsdfLayer. Owns: which voxels a frame touches (projective or
 // ray-cast), the signed distance ρ of each, allocation of blocks near measured surfaces (and, for an
-// ESDF, of the free space in front of them), carving of already-allocated free space, and applying a
-// Weighting and a WeightUpdate to every voxel.
+// ESDF, of the free space in front of them), carving of already-allocated free space, applying a
+// Weighting and a WeightUpdate to every voxel, and marking every block it changes as changed (with
+// its TsdfBlockSummary refreshed). The integrators' helpers live in internal/.
 // Does not own: where depth or confidence come from (stereo/), block storage (map/), meshing (mesh/).
 // Results are identical for any thread count: parallel work is split by block, and each block's
 // voxels are updated in a fixed order.
@@ -117,43 +118,5 @@ class TsdfIntegrator {
 };
 
 std::unique_ptr<TsdfIntegrator> MakeTsdfIntegrator(const TsdfOptions& options);
-
-// The stored signed distance of a voxel at p (camera or world frame, like q and normal) for the
-// measured point q that lies `along_ray` metres beyond it on the viewing ray: that ray distance
-// under kRay or where the normal is missing, the distance to the tangent plane at q under kPlane.
-// Either way the band is |along_ray| ≤ τ, so the plane is only trusted within τ of q, where a
-// curved surface's tangent plane still fits it.
-inline float StoredDistance(const Eigen::Vector3f& p, const Eigen::Vector3f& q, float along_ray, const float* normal,
-                            float truncation) {
-  if (!normal || (normal[0] == 0.0f && normal[1] == 0.0f && normal[2] == 0.0f)) return along_ray;
-  const float d = normal[0] * (p.x() - q.x()) + normal[1] * (p.y() - q.y()) + normal[2] * (p.z() - q.z());
-  return std::clamp(d, -truncation, truncation);
-}
-
-// Blocks within τ along the viewing ray of the frame's measured surface points (the set both
-// integrators allocate).
-std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options);
-
-// A never-observed voxel seen through becomes observed free space (see free_space_weight).
-inline void MarkFree(TsdfVoxel& v, const TsdfOptions& o) {
-  v.distance = o.truncation;
-  v.weight = o.free_space_weight;
-  v.confidence = 0.0f;
-  v.free_space = true;
-}
-
-// Whether a voxel holds nothing but a free-space mark.
-inline bool IsFreeSpaceMark(const TsdfVoxel& v) { return v.free_space; }
-
-// Blocks that the viewing rays cross between the camera (or free_space_distance in front of the
-// measured point) and the start of the band at q − τ: what allocate_free_space adds. Sorted.
-std::vector<BlockIndex> BlocksInFreeSpace(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options);
-
-// Marks the never-observed voxels of `blocks` that the frame sees more than τ in front of the
-// measured surface (within free_space_distance of it, when set) as observed free space: Φ = +τ
-// with free_space_weight and confidence 0. Flags the blocks it changes as updated.
-// Returns the number of voxels marked.
-std::size_t MarkFreeSpace(const DepthFrame& frame, const std::vector<TsdfLayer::BlockType*>& blocks, const GridGeometry& geometry,
-                          const TsdfOptions& options);
 
 }  // namespace confmap

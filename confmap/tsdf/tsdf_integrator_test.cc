@@ -233,11 +233,11 @@ TEST(TsdfIntegrator, FirstSurfaceMeasurementReplacesAFreeSpaceMark) {
         frame.confidence = cv::Mat(frame.depth.size(), CV_32F, cv::Scalar(0.6f));
         (scene == &floor ? first : second)->Integrate(frame, layer);
         if (scene == &floor) {
-          ASSERT_TRUE(IsFreeSpaceMark(*layer.FindVoxel(layer.geometry().VoxelOf(p)))) << EnumToString(kind);
+          ASSERT_TRUE(layer.FindVoxel(layer.geometry().VoxelOf(p))->free_space) << EnumToString(kind);
         }
       }
       const TsdfVoxel& v = *layer.FindVoxel(layer.geometry().VoxelOf(p));
-      EXPECT_FALSE(IsFreeSpaceMark(v)) << EnumToString(kind);
+      EXPECT_FALSE(v.free_space) << EnumToString(kind);
       EXPECT_NEAR(v.distance, 0.075f, 0.1f * kVoxel) << EnumToString(kind) << " " << second_weight;
       EXPECT_FLOAT_EQ(v.confidence, 0.6f) << EnumToString(kind) << " " << second_weight;
     }

@@ -7,6 +7,25 @@
 
 namespace confmap {
 
-using TsdfLayer = Layer<TsdfVoxel>;
+// Kept by the integrators for every block they change; read by them and by the ESDF.
+struct TsdfBlockSummary {
+  // Whether some observed voxel has Φ < 0. Only such blocks have anything for carving to revise
+  // and only near them can a zero crossing lie, so the others are skipped away from the surface.
+  bool holds_inside = false;
+};
+
+using TsdfLayer = Layer<TsdfVoxel, TsdfBlockSummary>;
+using TsdfBlock = TsdfLayer::BlockType;
+
+// Recomputes `block.summary` after its voxels changed and marks it changed for every consumer.
+inline void FinishBlockUpdate(TsdfBlock& block) {
+  block.MarkChanged();
+  block.summary.holds_inside = false;
+  for (const TsdfVoxel& v : block)
+    if (v.weight > 0.0f && v.distance < 0.0f) {
+      block.summary.holds_inside = true;
+      return;
+    }
+}
 
 }  // namespace confmap

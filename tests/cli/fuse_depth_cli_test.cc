@@ -24,12 +24,8 @@ namespace fs = std::filesystem;
 using testing::RunCommand;
 
 const sim::Scene& Room() {
-  static const sim::Scene scene = [] {
-    sim::Scene s;
-    s.Add(std::make_shared<sim::Box>(Eigen::Vector3d(-2, -2, 0), Eigen::Vector3d(2, 2, 2), true));
-    s.Add(std::make_shared<sim::Sphere>(Eigen::Vector3d(0.5, 0.3, 0.6), 0.4));
-    return s;
-  }();
+  static const sim::Scene scene =
+      testing::RoomScene(Eigen::Vector3d(-2, -2, 0), Eigen::Vector3d(2, 2, 2), Eigen::Vector3d(0.5, 0.3, 0.6), 0.4);
   return scene;
 }
 
@@ -112,7 +108,7 @@ TEST(FuseDepthCli, EsdfWritesDistancesSliceAndTiming) {
   const std::string out = testing::FreshTempDir("cli_esdf_out");
   const auto r = RunCommand(CONFMAP_CLI_PATH, "fuse-depth --tum " + seq + " " + Intrinsics() +
                                                   " --voxel-size 0.04 --truncation 0.16 --threads 2 --esdf"
-                                                  " --esdf-max-distance 1.0 --esdf-variant exact --esdf-slice-height 0.6"
+                                                  " --esdf-max-distance 1.0 --esdf-variant site --esdf-slice-height 0.6"
                                                   " --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto points = ReadEsdfPly(out + "/esdf.ply");

@@ -65,6 +65,13 @@ sim::Scene GroundPlaneScene() {
   return scene;
 }
 
+sim::Scene RoomScene(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& ball, double ball_radius) {
+  sim::Scene scene;
+  scene.Add(std::make_shared<sim::Box>(lo, hi, /*inside_out=*/true));
+  scene.Add(std::make_shared<sim::Sphere>(ball, ball_radius));
+  return scene;
+}
+
 TsdfOptions AnalyticTsdfOptions(float voxel, IntegratorKind kind, DistanceModel distance) {
   TsdfOptions o;
   o.voxel_size = voxel;

@@ -28,6 +28,9 @@ std::vector<Transform> SpherePoses();
 // The plane z = 0 (free space above it).
 sim::Scene GroundPlaneScene();
 
+// A closed room, the box [lo, hi] seen from inside, with one ball in it.
+sim::Scene RoomScene(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& ball, double ball_radius);
+
 // TSDF options for analytic tests: `voxel` metres, 8 voxels a block, τ = 4 voxels, constant
 // weights accumulated, so a test's truth depends only on geometry.
 TsdfOptions AnalyticTsdfOptions(float voxel, IntegratorKind kind, DistanceModel distance);

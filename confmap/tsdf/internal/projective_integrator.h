@@ -6,7 +6,7 @@
 
 #include "confmap/tsdf/tsdf_integrator.h"
 
-namespace confmap {
+namespace confmap::internal {
 
 class ProjectiveIntegrator : public TsdfIntegrator {
  public:
@@ -14,4 +14,4 @@ class ProjectiveIntegrator : public TsdfIntegrator {
   IntegrationStats Integrate(const DepthFrame& frame, TsdfLayer& layer) const override;
 };
 
-}  // namespace confmap
+}  // namespace confmap::internal

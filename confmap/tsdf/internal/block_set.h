@@ -8,7 +8,7 @@
 
 #include "confmap/map/index.h"
 
-namespace confmap {
+namespace confmap::internal {
 
 class BlockSet {
  public:
@@ -66,4 +66,4 @@ class BlockSet {
   uint64_t last_ = kEmpty;
 };
 
-}  // namespace confmap
+}  // namespace confmap::internal

@@ -8,7 +8,7 @@
 
 #include "confmap/core/camera.h"
 
-namespace confmap {
+namespace confmap::internal {
 
 class DepthNormals {
  public:
@@ -57,4 +57,4 @@ class DepthNormals {
   float lo_, hi_;
 };
 
-}  // namespace confmap
+}  // namespace confmap::internal

@@ -1,0 +1,108 @@
+// What one depth frame touches, shared by both integrators: the blocks near its surfaces and in the
+// free space in front of them, the stored distance of a voxel, and the walk over a block's voxels
+// projected into the image. Internal to the tsdf stage.
+#pragma once
+
+#include <algorithm>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "confmap/tsdf/tsdf_integrator.h"
+
+namespace confmap::internal {
+
+// The stored signed distance of a voxel at p (camera or world frame, like q and normal) for the
+// measured point q that lies `along_ray` metres beyond it on the viewing ray: that ray distance
+// under kRay or where the normal is missing, the distance to the tangent plane at q under kPlane.
+// Either way the band is |along_ray| ≤ τ, so the plane is only trusted within τ of q, where a
+// curved surface's tangent plane still fits it.
+inline float StoredDistance(const Eigen::Vector3f& p, const Eigen::Vector3f& q, float along_ray, const float* normal,
+                            float truncation) {
+  if (!normal || (normal[0] == 0.0f && normal[1] == 0.0f && normal[2] == 0.0f)) return along_ray;
+  const float d = normal[0] * (p.x() - q.x()) + normal[1] * (p.y() - q.y()) + normal[2] * (p.z() - q.z());
+  return std::clamp(d, -truncation, truncation);
+}
+
+// A never-observed voxel seen through becomes observed free space (see free_space_weight).
+inline void MarkFree(TsdfVoxel& v, const TsdfOptions& o) {
+  v.distance = o.truncation;
+  v.weight = o.free_space_weight;
+  v.confidence = 0.0f;
+  v.free_space = true;
+}
+
+// Blocks within τ along the viewing ray of the frame's measured surface points. Sorted.
+std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options);
+
+// Blocks that the viewing rays cross between the camera (or free_space_distance in front of the
+// measured point) and the start of the band at q − τ: what allocate_free_space adds. Sorted.
+std::vector<BlockIndex> BlocksInFreeSpace(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options);
+
+// The blocks a frame touches, allocated: those near its surfaces, and with allocate_free_space
+// the other blocks its rays cross in front of the band. Each list is sorted.
+struct TouchedBlocks {
+  std::vector<TsdfBlock*> near_surface;
+  std::vector<TsdfBlock*> free_space;
+  std::vector<BlockIndex> near_indices, free_indices;  // free_indices: every block in free space, near ones too
+  std::size_t allocated = 0;                            // blocks new to the layer
+};
+TouchedBlocks AllocateTouchedBlocks(const DepthFrame& frame, TsdfLayer& layer, const TsdfOptions& options);
+
+// Projects the voxel centres of a block into the frame's depth image (nearest pixel).
+class VoxelProjector {
+ public:
+  VoxelProjector(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options);
+
+  // Calls visit(voxel, p, inv_z, u, v, depth) for each voxel of `block` that `skip(voxel)` does not
+  // rule out, whose centre p (camera frame, inv_z = 1/p.z) lies in front of the camera and lands
+  // on pixel (u, v) with a depth in [min_depth, max_depth]. Voxels are visited in storage order.
+  template <class Skip, class Visit>
+  void ForEachProjectedVoxel(TsdfBlock& block, Skip&& skip, Visit&& visit) const {
+    const int n = geometry_.voxels_per_side();
+    const float mu = geometry_.voxel_size();
+    const Eigen::Vector3f origin = geometry_.BlockOrigin(block.index());
+    const Eigen::Vector3f dx = R_.col(0) * mu;
+    for (int z = 0; z < n; ++z)
+      for (int y = 0; y < n; ++y) {
+        const Eigen::Vector3f row_start = R_ * (origin + Eigen::Vector3f(0.5f * mu, (y + 0.5f) * mu, (z + 0.5f) * mu)) + t_;
+        TsdfVoxel* voxel = &block.voxel(n * (y + n * z));
+        for (int x = 0; x < n; ++x, ++voxel) {
+          if (skip(*voxel)) continue;
+          const Eigen::Vector3f p = row_start + dx * static_cast<float>(x);
+          if (p.z() <= 1e-3f) continue;
+          const float inv_z = 1.0f / p.z();
+          const float uf = fx_ * p.x() * inv_z + cx_, vf = fy_ * p.y() * inv_z + cy_;
+          if (!(uf >= -0.5f && vf >= -0.5f && uf < u_max_ && vf < v_max_)) continue;
+          const int u = static_cast<int>(uf + 0.5f), v = static_cast<int>(vf + 0.5f);
+          const float depth = reinterpret_cast<const float*>(depth_data_ + v * depth_step_)[u];
+          if (!(depth >= min_depth_ && depth <= max_depth_)) continue;
+          visit(*voxel, p, inv_z, u, v, depth);
+        }
+      }
+  }
+
+  const Eigen::Matrix3f& R_cam_world() const { return R_; }
+  const Eigen::Vector3f& t_cam_world() const { return t_; }
+  float fx() const { return fx_; }
+  float fy() const { return fy_; }
+  float cx() const { return cx_; }
+  float cy() const { return cy_; }
+
+ private:
+  GridGeometry geometry_;
+  Eigen::Matrix3f R_;
+  Eigen::Vector3f t_;
+  float fx_, fy_, cx_, cy_, u_max_, v_max_, min_depth_, max_depth_;
+  const uchar* depth_data_;
+  std::size_t depth_step_;
+};
+
+// Marks the never-observed voxels of `blocks` that the frame sees more than τ in front of the
+// measured surface (within free_space_distance of it, when set) as observed free space: Φ = +τ
+// with free_space_weight and confidence 0. Marks the blocks it changes as changed.
+// Returns the number of voxels marked.
+std::size_t MarkFreeSpace(const DepthFrame& frame, const std::vector<TsdfBlock*>& blocks, const GridGeometry& geometry,
+                          const TsdfOptions& options);
+
+}  // namespace confmap::internal

@@ -1,0 +1,159 @@
+#include "confmap/tsdf/internal/projective_integrator.h"
+
+#include <atomic>
+#include <cmath>
+
+#include "confmap/core/parallel.h"
+#include "confmap/tsdf/internal/frame_geometry.h"
+#include "confmap/tsdf/internal/surface_normal.h"
+
+namespace confmap::internal {
+namespace {
+
+// Whether a block's bounding sphere can reach the frustum between the camera and max_depth.
+bool BlockMayBeVisible(const Eigen::Vector3f& center_cam, float radius, const PinholeCamera& cam, float max_depth) {
+  const float z = center_cam.z();
+  if (z + radius <= 0.0f || z - radius > max_depth) return false;
+  if (z <= radius) return true;  // straddles the image plane: keep it, the voxel loop decides
+  const float u = static_cast<float>(cam.fx) * center_cam.x() / z + static_cast<float>(cam.cx);
+  const float v = static_cast<float>(cam.fy) * center_cam.y() / z + static_cast<float>(cam.cy);
+  // Radius in pixels, grown for the perspective of a sphere seen off-axis.
+  const float r_px = static_cast<float>(std::max(cam.fx, cam.fy)) * radius / (z - radius) * 1.5f;
+  return u > -r_px && v > -r_px && u < cam.width + r_px && v < cam.height + r_px;
+}
+
+struct Candidate {
+  TsdfBlock* block;
+  bool near_surface;  // else only its inside voxels (carving) and never-observed voxels (free space) can change
+  bool free_space;    // crossed by viewing rays in front of the band (allocate_free_space)
+};
+
+// The blocks near the surface, in free space, and (with carving) the other allocated blocks in the
+// view that hold inside voxels, in that order.
+std::vector<Candidate> SelectBlocks(const DepthFrame& frame, TsdfLayer& layer, const TsdfOptions& o, IntegrationStats& stats) {
+  const TouchedBlocks touched = AllocateTouchedBlocks(frame, layer, o);
+  stats.blocks_allocated = touched.allocated;
+  std::vector<Candidate> blocks;
+  for (TsdfBlock* block : touched.near_surface) blocks.push_back({block, true, false});
+  for (TsdfBlock* block : touched.free_space) blocks.push_back({block, false, true});
+  if (!o.carving) return blocks;
+  const GridGeometry& g = layer.geometry();
+  const Transform T_cam_world = frame.T_world_cam.inverse();
+  const Eigen::Matrix3f R = T_cam_world.rotation().cast<float>();
+  const Eigen::Vector3f t = T_cam_world.translation().cast<float>();
+  const float half = 0.5f * g.block_size();
+  const float radius = half * std::sqrt(3.0f);
+  auto listed = [](const std::vector<BlockIndex>& sorted, const BlockIndex& index) {
+    return std::binary_search(sorted.begin(), sorted.end(), index);
+  };
+  for (const BlockIndex& index : layer.SortedIndices()) {
+    TsdfBlock* block = layer.Find(index);
+    if (!block->summary.holds_inside || listed(touched.near_indices, index) || listed(touched.free_indices, index)) continue;
+    const Eigen::Vector3f center = g.BlockOrigin(index) + Eigen::Vector3f::Constant(half);
+    if (BlockMayBeVisible(R * center + t, radius, frame.camera, o.max_depth + o.truncation))
+      blocks.push_back({block, false, false});
+  }
+  return blocks;
+}
+
+// One frame's update of one projected voxel.
+class VoxelUpdater {
+ public:
+  VoxelUpdater(const DepthFrame& frame, const GridGeometry& g, const TsdfOptions& o, const VoxelProjector& projector)
+      : frame_(frame),
+        o_(o),
+        projector_(projector),
+        normals_(frame.depth, frame.camera, o.min_depth, o.max_depth),
+        mu_(g.voxel_size()),
+        plane_model_(o.distance == DistanceModel::kPlane),
+        has_confidence_(!frame.confidence.empty()),
+        has_intensity_(!frame.intensity.empty()) {}
+
+  // Whether the voxel changed: fused with the pixel's measurement inside the band, carved or
+  // marked free in front of it.
+  bool Update(TsdfVoxel& voxel, const Eigen::Vector3f& p, float inv_z, int u, int v, float depth) const {
+    const float tau = o_.truncation;
+    // ρ along the ray through the voxel is the depth difference times ‖p‖/z ≥ 1, so the depth
+    // difference alone settles the voxels behind the band and in front of it without a root.
+    const float dz = depth - p.z();
+    if (dz <= -tau) return false;
+    float along = dz;  // a lower bound of ρ in front of the surface
+    if (dz <= tau) {
+      along = dz * p.norm() * inv_z;
+      if (along <= -tau) return false;
+    }
+    float sdf = tau;
+    bool free_mark = false;
+    if (along > tau) {
+      // Free space in front of the band: only a voxel held as inside learns anything, and with
+      // allocate_free_space one never observed.
+      const bool carve = o_.carving && voxel.weight > 0.0f && voxel.distance < 0.0f;
+      bool mark_free = o_.allocate_free_space && voxel.weight <= 0.0f;
+      if (mark_free && o_.free_space_distance > 0.0f) mark_free = dz * p.norm() * inv_z <= o_.free_space_distance;
+      if (!carve && !mark_free) return false;
+      free_mark = !carve;
+    } else {
+      const float fx = projector_.fx(), fy = projector_.fy(), cx = projector_.cx(), cy = projector_.cy();
+      const Eigen::Vector3f q(depth * (u - cx) / fx, depth * (v - cy) / fy, depth);
+      float normal[3];
+      const bool has_normal = plane_model_ && normals_.At(u, v, normal);
+      sdf = StoredDistance(p, q, along, has_normal ? normal : nullptr, tau);
+    }
+    const float c = has_confidence_ ? frame_.confidence.ptr<float>(v)[u] : 1.0f;
+    if (!(c >= 0.0f)) return false;  // NaN: the pixel has no confidence
+    const WeightInputs in{sdf, tau, mu_, depth, c, c};
+    const float w = free_mark ? o_.free_space_weight : ComputeWeight(o_.weighting, in);  // > 0 either way
+    if (w <= 0.0f) return false;
+    if (free_mark) {
+      MarkFree(voxel, o_);
+      return true;
+    }
+    const float intensity = has_intensity_ ? frame_.intensity.ptr<uint8_t>(v)[u] : voxel.intensity;
+    if (voxel.free_space) voxel = TsdfVoxel{};
+    FuseVoxel(voxel, o_.weight_update, o_.max_weight, sdf, w, ConfidenceWeight(in), intensity);
+    return true;
+  }
+
+ private:
+  const DepthFrame& frame_;
+  const TsdfOptions& o_;
+  const VoxelProjector& projector_;
+  const DepthNormals normals_;
+  const float mu_;
+  const bool plane_model_, has_confidence_, has_intensity_;
+};
+
+}  // namespace
+
+IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLayer& layer) const {
+  frame.Validate();
+  const TsdfOptions& o = options_;
+  IntegrationStats stats;
+  const std::vector<Candidate> blocks = SelectBlocks(frame, layer, o, stats);
+  const VoxelProjector projector(frame, layer.geometry(), o);
+  const VoxelUpdater updater(frame, layer.geometry(), o, projector);
+  std::atomic<std::size_t> voxels_updated{0}, blocks_updated{0};
+  ParallelFor(blocks.size(), o.threads, [&](std::size_t bi) {
+    const Candidate& candidate = blocks[bi];
+    // Away from the surface only inside voxels (carving) and never-observed ones (free space) can change.
+    auto skip = [&](const TsdfVoxel& voxel) {
+      return !candidate.near_surface && !(voxel.weight > 0.0f && voxel.distance < 0.0f) &&
+             !(candidate.free_space && voxel.weight <= 0.0f);
+    };
+    std::size_t updated = 0;
+    projector.ForEachProjectedVoxel(*candidate.block, skip,
+                                    [&](TsdfVoxel& voxel, const Eigen::Vector3f& p, float inv_z, int u, int v, float depth) {
+                                      updated += updater.Update(voxel, p, inv_z, u, v, depth);
+                                    });
+    if (updated > 0) {
+      FinishBlockUpdate(*candidate.block);
+      voxels_updated += updated;
+      ++blocks_updated;
+    }
+  });
+  stats.voxels_updated = voxels_updated;
+  stats.blocks_updated = blocks_updated;
+  return stats;
+}
+
+}  // namespace confmap::internal
