@@ -1,6 +1,9 @@
 // The whole pipeline on a simulated 720×540 tank lap: ms per frame for each stage and frames/s,
-// with the Mapper's defaults on 2 threads (rendering excluded: frames are rendered first).
+// with the Mapper's defaults on 2 threads (rendering excluded: frames are rendered first). The mesh
+// is kept up to date after every frame as a live view would (changed blocks only, outside `total`)
+// and compared with one full re-mesh of the final map.
 //   build/bench/pipeline_bench [--frames N] [--threads T]
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -28,7 +31,7 @@ int main(int argc, char** argv) {
   MapperOptions options;
   options.threads = threads;
   Mapper mapper(options, sim.rig.camera, sim.rig.baseline);
-  double stereo = 0, confidence = 0, depth = 0, integration = 0;
+  double stereo = 0, confidence = 0, depth = 0, integration = 0, mesh_update = 0, mesh_update_max = 0, meshing = 0;
   Timer wall;
   for (int k = 0; k < frames; ++k) {
     const MapperFrameStats s = mapper.Integrate(pairs[k].left, pairs[k].right, sim.poses[k].T_world_cam, 0.0);
@@ -36,11 +39,21 @@ int main(int argc, char** argv) {
     confidence += s.confidence_ms;
     depth += s.depth_ms;
     integration += s.integration_ms;
+    Timer mesh_timer;
+    const double update_ms = mapper.UpdateMesh();
+    mesh_update += update_ms;
+    mesh_update_max = std::max(mesh_update_max, update_ms);
+    meshing += 1e3 * mesh_timer.Seconds();
   }
-  const double seconds = wall.Seconds();
+  const double seconds = wall.Seconds() - 1e-3 * meshing;
+  Timer join_timer;
+  const Mesh incremental = mapper.mesh();
+  const double join_ms = 1e3 * join_timer.Seconds();
   Timer mesh_timer;
   const Mesh mesh = mapper.ExtractMesh();
   const double mesh_ms = 1e3 * mesh_timer.Seconds();
+  bool same = incremental.vertices == mesh.vertices && incremental.triangles.size() == mesh.triangles.size();
+  for (std::size_t i = 0; same && i < mesh.triangles.size(); ++i) same = incremental.triangles[i] == mesh.triangles[i];
   const nlohmann::json out = {{"frames", frames},
                               {"threads", threads},
                               {"resolution", {sim.rig.camera.width, sim.rig.camera.height}},
@@ -51,7 +64,11 @@ int main(int argc, char** argv) {
                                 {"integration", integration / frames},
                                 {"total", 1e3 * seconds / frames}}},
                               {"fps", frames / seconds},
-                              {"mesh_ms", mesh_ms},
+                              {"mesh_update_ms_per_frame", mesh_update / frames},
+                              {"mesh_update_ms_max", mesh_update_max},
+                              {"mesh_join_ms", join_ms},
+                              {"full_remesh_ms", mesh_ms},
+                              {"incremental_mesh_identical", same},
                               {"blocks", mapper.tsdf().size()},
                               {"mesh_triangles", mesh.triangles.size()},
                               {"peak_rss_mb", PeakRssMb()}};

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <functional>
 #include <unordered_map>
 
 #include <Eigen/Geometry>  // cross products
@@ -101,13 +102,6 @@ uint64_t EdgeKey(const GlobalVoxelIndex& v, int axis) {
          (uint64_t(v.z + kBias) & kMask) << 2 | uint64_t(axis);
 }
 
-struct BlockMesh {
-  std::vector<uint64_t> keys;
-  std::vector<Eigen::Vector3f> vertices;
-  std::vector<float> confidence, intensity;
-  std::vector<Eigen::Vector3i> triangles;  // into this block's vertices
-};
-
 void MeshBlock(const TsdfLayer& layer, const TsdfLayer::BlockType& block, float min_weight, float min_confidence,
                BlockMesh& out) {
   const GridGeometry& g = layer.geometry();
@@ -156,15 +150,11 @@ void MeshBlock(const TsdfLayer& layer, const TsdfLayer::BlockType& block, float 
       }
 }
 
-}  // namespace
 
-Mesh ExtractMesh(const TsdfLayer& layer, const MeshOptions& options) {
-  const std::vector<BlockIndex> indices = layer.SortedIndices();
-  std::vector<BlockMesh> parts(indices.size());
-  ParallelFor(indices.size(), options.threads,
-              [&](std::size_t i) { MeshBlock(layer, *layer.Find(indices[i]), options.min_weight, options.min_confidence, parts[i]); });
-
-  // Merge in block order; a vertex on a block border was made by both blocks and is kept once.
+// Joins parts given in block order; a vertex on a block border was made by both blocks and is
+// kept once.
+template <class Parts>
+Mesh JoinParts(const Parts& parts, const MeshOptions& options) {
   Mesh mesh;
   std::unordered_map<uint64_t, int> global;
   std::vector<float> intensity;
@@ -204,6 +194,53 @@ Mesh ExtractMesh(const TsdfLayer& layer, const MeshOptions& options) {
     }
   }
   return mesh;
+}
+
+// Meshes the blocks at `indices` in parallel, one part each.
+std::vector<BlockMesh> MeshBlocks(const TsdfLayer& layer, const std::vector<BlockIndex>& indices, const MeshOptions& options) {
+  std::vector<BlockMesh> parts(indices.size());
+  ParallelFor(indices.size(), options.threads, [&](std::size_t i) {
+    MeshBlock(layer, *layer.Find(indices[i]), options.min_weight, options.min_confidence, parts[i]);
+  });
+  return parts;
+}
+
+}  // namespace
+
+Mesh ExtractMesh(const TsdfLayer& layer, const MeshOptions& options) {
+  return JoinParts(MeshBlocks(layer, layer.SortedIndices(), options), options);
+}
+
+IncrementalMesher::UpdateStats IncrementalMesher::Update(TsdfLayer& layer) {
+  UpdateStats stats;
+  const std::vector<BlockIndex> changed = layer.TakeChanged(ChangeConsumer::kMesh);
+  stats.blocks_changed = changed.size();
+  // A block's cubes reach one voxel into its +x, +y and +z neighbours, so a change reaches the
+  // cubes of the blocks at −1 on any of those axes.
+  std::vector<BlockIndex> dirty;
+  for (const BlockIndex& c : changed)
+    for (int d = 0; d < 8; ++d) {
+      const BlockIndex b{c.x - (d & 1), c.y - (d >> 1 & 1), c.z - (d >> 2 & 1)};
+      if (layer.Find(b)) dirty.push_back(b);
+    }
+  std::sort(dirty.begin(), dirty.end());
+  dirty.erase(std::unique(dirty.begin(), dirty.end()), dirty.end());
+  std::vector<BlockMesh> fresh = MeshBlocks(layer, dirty, options_);
+  for (std::size_t i = 0; i < dirty.size(); ++i) {
+    if (fresh[i].triangles.empty()) parts_.erase(dirty[i]);
+    else parts_[dirty[i]] = std::move(fresh[i]);
+  }
+  // Blocks removed from the layer take their part with them.
+  for (auto it = parts_.begin(); it != parts_.end();) it = layer.Find(it->first) ? std::next(it) : parts_.erase(it);
+  stats.blocks_meshed = dirty.size();
+  return stats;
+}
+
+Mesh IncrementalMesher::Assemble() const {
+  std::vector<std::reference_wrapper<const BlockMesh>> ordered;
+  ordered.reserve(parts_.size());
+  for (const auto& [index, part] : parts_) ordered.push_back(part);
+  return JoinParts(ordered, options_);
 }
 
 PointCloud ExtractSurfaceVoxels(const TsdfLayer& layer, const MeshOptions& options) {

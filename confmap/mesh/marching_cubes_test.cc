@@ -117,5 +117,59 @@ TEST(MarchingCubes, VoxelsUnderMinimumWeightMakeNoSurface) {
   EXPECT_TRUE(ExtractMesh(layer, options).triangles.empty());
 }
 
+bool SameMesh(const Mesh& a, const Mesh& b) {
+  if (a.vertices.size() != b.vertices.size() || a.triangles.size() != b.triangles.size()) return false;
+  for (std::size_t i = 0; i < a.vertices.size(); ++i)
+    if (a.vertices[i] != b.vertices[i] || a.confidence[i] != b.confidence[i] || a.colors[i] != b.colors[i] ||
+        !(a.normals[i] == b.normals[i]))
+      return false;
+  for (std::size_t i = 0; i < a.triangles.size(); ++i)
+    if (a.triangles[i] != b.triangles[i]) return false;
+  return true;
+}
+
+TEST(IncrementalMesher, EveryFrameMatchesAFullRemeshOnNoisyDepthWithCarving) {
+  // A ball in a room seen on an orbit, noisy depth with a per-pixel confidence, free space and
+  // carving: blocks away from the surface change too, and block borders are crossed everywhere.
+  const sim::Scene scene = testing::RoomScene(Eigen::Vector3d(-1.2, -1.2, -0.6), Eigen::Vector3d(1.2, 1.2, 1.2),
+                                              Eigen::Vector3d(0.1, -0.05, 0.1), 0.45);
+  for (IntegratorKind kind : {IntegratorKind::kProjective, IntegratorKind::kRaycast}) {
+    TsdfOptions o = testing::AnalyticTsdfOptions(kVoxel, kind, DistanceModel::kRay);
+    o.weighting = Weighting::kConfidence;
+    o.weight_update = WeightUpdate::kDecoupled;
+    o.allocate_free_space = true;
+    TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+    const auto integrator = MakeTsdfIntegrator(o);
+    MeshOptions mo;
+    mo.min_confidence = 0.3f;  // part of what decides a cube, so it must match too
+    mo.color = MeshColor::kConfidence;
+    IncrementalMesher mesher(mo);
+    cv::RNG rng(7);
+    std::size_t partial_updates = 0;
+    for (const Transform& pose : testing::OrbitPoses(Eigen::Vector3d(0.1, -0.05, 0.1), 1.0, 0.3, 8)) {
+      DepthFrame frame = testing::RenderFrame(scene, testing::SmallCamera(), pose);
+      cv::Mat noise(frame.depth.size(), CV_32F);
+      rng.fill(noise, cv::RNG::NORMAL, 0.0, 0.01);
+      frame.depth = frame.depth + noise.mul(frame.depth);
+      frame.confidence = cv::Mat(frame.depth.size(), CV_32F);
+      rng.fill(frame.confidence, cv::RNG::UNIFORM, 0.0, 1.0);
+      integrator->Integrate(frame, layer);
+      const IncrementalMesher::UpdateStats stats = mesher.Update(layer);
+      partial_updates += stats.blocks_meshed < layer.size();
+      const Mesh full = ExtractMesh(layer, mo);
+      ASSERT_GT(full.triangles.size(), 100u);
+      ASSERT_TRUE(SameMesh(mesher.Assemble(), full)) << EnumToString(kind) << ": incremental mesh differs from a full re-mesh";
+    }
+    EXPECT_GT(partial_updates, 4u) << EnumToString(kind) << ": later frames re-mesh only part of the map";
+    // Control: a frame the mesher has not seen leaves it stale, and the comparison notices.
+    integrator->Integrate(testing::RenderFrame(scene, testing::SmallCamera(),
+                                               testing::LookAt(Eigen::Vector3d(0.9, 0.9, 0.9), Eigen::Vector3d(0, 0, -0.6))),
+                          layer);
+    EXPECT_FALSE(SameMesh(mesher.Assemble(), ExtractMesh(layer, mo))) << EnumToString(kind);
+    mesher.Update(layer);
+    EXPECT_TRUE(SameMesh(mesher.Assemble(), ExtractMesh(layer, mo))) << EnumToString(kind);
+  }
+}
+
 }  // namespace
 }  // namespace confmap

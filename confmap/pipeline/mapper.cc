@@ -25,7 +25,8 @@ Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera)
       baseline_(0),
       integrator_(MakeTsdfIntegrator(options_.tsdf)),
       layer_(GridGeometry(options_.tsdf.voxel_size, options_.tsdf.voxels_per_side)),
-      esdf_(layer_.geometry()) {
+      esdf_(layer_.geometry()),
+      mesher_(options_.mesh) {
   if (options_.esdf.enabled) options_.esdf.Validate("mapper.esdf");
   camera_.Validate("camera");
 }
@@ -92,6 +93,12 @@ double Mapper::RebuildEsdf() {
   if (!options_.esdf.enabled) Fail("mapper.esdf.enabled: the ESDF is off; enable it to build one");
   Timer timer;
   EsdfIntegrator(options_.esdf).UpdateAll(layer_, esdf_);
+  return 1e3 * timer.Seconds();
+}
+
+double Mapper::UpdateMesh() {
+  Timer timer;
+  mesher_.Update(layer_);
   return 1e3 * timer.Seconds();
 }
 

@@ -84,6 +84,13 @@ class Mapper {
   double RebuildEsdf();
   const EsdfLayer& esdf() const { return esdf_; }
 
+  // Re-meshes the blocks changed since the last call (incremental, for live views); returns the
+  // milliseconds it took. mesh() is then identical to ExtractMesh().
+  double UpdateMesh();
+  const IncrementalMesher& mesher() const { return mesher_; }
+  Mesh mesh() const { return mesher_.Assemble(); }
+
+  // The whole map meshed in one batch.
   Mesh ExtractMesh() const;
   Mesh ExtractMesh(const MeshOptions& options) const;
   PointCloud SurfaceVoxels() const;
@@ -101,6 +108,7 @@ class Mapper {
   std::unique_ptr<TsdfIntegrator> integrator_;
   TsdfLayer layer_;
   EsdfLayer esdf_;
+  IncrementalMesher mesher_;
   StereoFrame last_;
 };
 

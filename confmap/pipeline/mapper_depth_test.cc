@@ -27,9 +27,13 @@ TEST(MapperDepth, IntegrateDepthBuildsTheIntegratorsMapOnTheAnalyticSphere) {
     const DepthFrame frame = testing::RenderFrame(scene, camera, T);
     EXPECT_GT(mapper.IntegrateDepth(frame, T).voxels_updated, 0u);
     integrator->Integrate(frame, reference);
+    mapper.UpdateMesh();  // the live mesh, changed blocks only
   }
   ASSERT_EQ(mapper.tsdf().size(), reference.size());
   const Mesh a = mapper.ExtractMesh(), b = ExtractMesh(reference, options.mesh);
+  const Mesh live = mapper.mesh();
+  ASSERT_EQ(live.vertices.size(), b.vertices.size());
+  for (std::size_t i = 0; i < live.vertices.size(); ++i) ASSERT_EQ(live.vertices[i], b.vertices[i]);
   ASSERT_EQ(a.vertices.size(), b.vertices.size());
   ASSERT_GT(a.vertices.size(), 1000u);
   double worst = 0;
