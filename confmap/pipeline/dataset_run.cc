@@ -50,6 +50,157 @@ cv::Mat ReadGrey(const std::string& path, const cv::Size& size, const std::strin
   return image;
 }
 
+// Every n-th frame, at most max_frames of them.
+std::vector<const EurocFrame*> SelectFrames(const EurocDataset& data, const RunOptions& options) {
+  std::vector<const EurocFrame*> frames;
+  for (std::size_t i = 0; i < data.frames.size(); i += options.frame_step) {
+    if (options.max_frames > 0 && static_cast<int>(frames.size()) >= options.max_frames) break;
+    frames.push_back(&data.frames[i]);
+  }
+  return frames;
+}
+
+// T_world_cam0 of every frame, all checked before anything is written. EuRoC's ground truth is the
+// body (IMU) pose: T_world_cam0 = T_world_body · T_cam0_imu⁻¹.
+std::vector<Transform> Cam0Poses(const EurocDataset& data, const StereoCalibration& calibration, const RunOptions& options,
+                                 const std::vector<const EurocFrame*>& frames) {
+  std::vector<StampedPose> trajectory;
+  std::string pose_source = data.root + "/mav0/state_groundtruth_estimate0/data.csv";
+  if (!options.poses.empty()) {
+    trajectory = ReadTumTrajectory(options.poses);
+    pose_source = options.poses;
+  } else if (data.ground_truth_body.empty()) {
+    Fail("{}: no ground truth (mav0/state_groundtruth_estimate0/data.csv); give a trajectory with --poses", data.root);
+  } else if (!calibration.T_cam0_imu) {
+    Fail("{}: gives no camera-to-IMU transform (T_cam_imu), which the body-frame ground truth of {} needs; add it "
+         "or give cam0 poses with --poses",
+         calibration.source, data.root);
+  } else {
+    const Transform T_imu_cam0 = calibration.T_cam0_imu->inverse();
+    for (const StampedPose& p : data.ground_truth_body) trajectory.push_back({p.time, p.T_world_cam * T_imu_cam0});
+  }
+  std::vector<Transform> poses;
+  for (const EurocFrame* f : frames) poses.push_back(InterpolatePose(trajectory, f->stamp_ns * 1e-9, pose_source, 1e-3));
+  return poses;
+}
+
+// The rectified pair the Mapper sees, built once; poses move to the rectified left camera.
+struct RectifiedRig {
+  cv::Size size;                                // raw image size
+  std::unique_ptr<StereoRectifier> rectifier;   // null when the rig is already rectified
+  PinholeCamera camera;
+  double baseline = 0;
+  Transform T_cam0_rect = Transform::Identity();
+};
+
+RectifiedRig MakeRig(const StereoCalibration& calibration, const EurocFrame& first, const RunOptions& options) {
+  RectifiedRig rig;
+  rig.size = calibration.cam0.size.empty() ? ReadGrey(first.left_path).size() : calibration.cam0.size;
+  if (AlreadyRectified(calibration)) {
+    const cv::Matx33d& K = calibration.cam0.K;
+    rig.camera = PinholeCamera{K(0, 0), K(1, 1), K(0, 2), K(1, 2), rig.size.width, rig.size.height};
+    rig.baseline = -calibration.T[0];
+  } else {
+    rig.rectifier = std::make_unique<StereoRectifier>(calibration, rig.size, options.rectify);
+    rig.camera = rig.rectifier->camera();
+    rig.baseline = rig.rectifier->baseline();
+    rig.T_cam0_rect = rig.rectifier->T_cam0_rect();
+  }
+  return rig;
+}
+
+// Stage times and pixel counts summed over the frames.
+struct LoopTotals {
+  double rectify_ms = 0, stereo_ms = 0, confidence_ms = 0, depth_ms = 0, integration_ms = 0;
+  std::size_t pixels = 0, matched = 0, kept = 0;
+  double loop_s = 0;
+};
+
+LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const std::vector<const EurocFrame*>& frames,
+                      const std::vector<Transform>& poses, const std::string& calibration_source) {
+  LoopTotals totals;
+  ProgressLine progress("run", frames.size());
+  Timer wall;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    cv::Mat left = ReadGrey(frames[i]->left_path, rig.size, calibration_source),
+            right = ReadGrey(frames[i]->right_path, rig.size, calibration_source);
+    Timer rect_timer;
+    if (rig.rectifier) std::tie(left, right) = rig.rectifier->Rectify(left, right);
+    totals.rectify_ms += 1e3 * rect_timer.Seconds();
+    const MapperFrameStats s = mapper.Integrate(left, right, poses[i] * rig.T_cam0_rect, frames[i]->stamp_ns * 1e-9);
+    totals.stereo_ms += s.stereo_ms;
+    totals.confidence_ms += s.confidence_ms;
+    totals.depth_ms += s.depth_ms;
+    totals.integration_ms += s.integration_ms;
+    totals.pixels += s.pixels;
+    totals.matched += s.matched;
+    totals.kept += s.kept;
+    progress.Update(i + 1, fmt::format("stereo {:.0f} ms, confidence {:.0f} ms, integration {:.0f} ms", s.stereo_ms,
+                                       s.confidence_ms, s.integration_ms));
+  }
+  progress.Finish();
+  totals.loop_s = wall.Seconds();
+  return totals;
+}
+
+// What the map is scored and written as: the thresholded mesh and voxels, and every observed voxel.
+struct MapOutputs {
+  Mesh mesh;                // grey, the mesh options' thresholds
+  double mesh_ms = 0;
+  PointCloud voxels;        // confidence-coloured, the same thresholds
+  MeshOptions all;          // every observed voxel (the plain struct's min_weight, no confidence cut)
+  PointCloud all_voxels;
+};
+
+MapOutputs ExtractOutputs(const Mapper& mapper, const MeshOptions& mesh_options) {
+  MapOutputs out;
+  Timer mesh_timer;
+  MeshOptions grey = mesh_options;
+  grey.color = MeshColor::kGrey;
+  out.mesh = mapper.ExtractMesh(grey);
+  out.mesh_ms = 1e3 * mesh_timer.Seconds();
+  MeshOptions coloured = mesh_options;
+  coloured.color = MeshColor::kConfidence;
+  out.voxels = ExtractSurfaceVoxels(mapper.tsdf(), coloured);
+  // The mesh thresholds trade completeness for accuracy and keep only voxels the confidence already
+  // trusts, so the map is also scored without them.
+  out.all = grey;
+  out.all.min_weight = MeshOptions().min_weight;
+  out.all.min_confidence = 0.0f;
+  out.all_voxels = ExtractSurfaceVoxels(mapper.tsdf(), out.all);
+  return out;
+}
+
+// Accuracy, completeness and confidence quality against the data set's ground-truth mesh.
+void ScoreAgainstTruth(const Mapper& mapper, const MapOutputs& map, const std::string& truth_path,
+                       const EvaluationOptions& evaluation, nlohmann::json& metrics) {
+  const Mesh truth = ReadPlyMesh(truth_path);
+  const MeshAccuracy acc = EvaluateMesh(map.mesh, truth, evaluation.tolerance, evaluation.sample_spacing);
+  metrics["ground_truth_mesh"] = truth_path;
+  metrics["accuracy_mean_m"] = acc.mean;
+  metrics["accuracy_rmse_m"] = acc.rmse;
+  metrics["accuracy_p90_m"] = acc.p90;
+  metrics["completeness"] = acc.completeness;
+  metrics["completeness_tolerance_m"] = acc.tolerance;
+  const MeshAccuracy acc_all = EvaluateMesh(mapper.ExtractMesh(map.all), truth, evaluation.tolerance, evaluation.sample_spacing);
+  metrics["accuracy_mean_m_unthresholded"] = acc_all.mean;
+  metrics["accuracy_rmse_m_unthresholded"] = acc_all.rmse;
+  metrics["accuracy_p90_m_unthresholded"] = acc_all.p90;
+  metrics["completeness_unthresholded"] = acc_all.completeness;
+  const MeshDistance to_truth(truth, 1.0, 0.1);
+  auto confidence_quality = [&](const PointCloud& cloud, const std::string& suffix) {
+    if (cloud.points.empty()) return false;
+    const Sparsification s = MapConfidenceQuality(cloud.points, cloud.properties[0].values, to_truth);
+    metrics["map_confidence_auc" + suffix] = s.auc;
+    metrics["map_confidence_auc" + suffix + "_optimal"] = s.auc_optimal;
+    metrics["map_confidence_auc" + suffix + "_random"] = s.auc_random;
+    return true;
+  };
+  if (!confidence_quality(map.voxels, ""))
+    spdlog::warn("the map has no surface voxels above the mesh thresholds: no confidence quality to report");
+  confidence_quality(map.all_voxels, "_all");
+}
+
 }  // namespace
 
 void RunOptions::Validate() const {
@@ -66,148 +217,44 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
   options.Validate();
   const EurocDataset data = ReadEuroc(options.dataset);
   const StereoCalibration calibration = options.calib.empty() ? data.calibration : LoadStereoCalibration(options.calib);
+  const std::vector<const EurocFrame*> frames = SelectFrames(data, options);
+  const std::vector<Transform> poses = Cam0Poses(data, calibration, options, frames);
+  const RectifiedRig rig = MakeRig(calibration, *frames.front(), options);
 
-  // Every frame's pose is checked before anything is written. EuRoC's ground truth is the body
-  // (IMU) pose: T_world_cam0 = T_world_body · T_cam0_imu⁻¹.
-  std::vector<StampedPose> trajectory;
-  std::string pose_source = data.root + "/mav0/state_groundtruth_estimate0/data.csv";
-  if (!options.poses.empty()) {
-    trajectory = ReadTumTrajectory(options.poses);
-    pose_source = options.poses;
-  } else if (data.ground_truth_body.empty()) {
-    Fail("{}: no ground truth (mav0/state_groundtruth_estimate0/data.csv); give a trajectory with --poses", data.root);
-  } else if (!calibration.T_cam0_imu) {
-    Fail("{}: gives no camera-to-IMU transform (T_cam_imu), which the body-frame ground truth of {} needs; add it "
-         "or give cam0 poses with --poses",
-         calibration.source, data.root);
-  } else {
-    const Transform T_imu_cam0 = calibration.T_cam0_imu->inverse();
-    for (const StampedPose& p : data.ground_truth_body) trajectory.push_back({p.time, p.T_world_cam * T_imu_cam0});
-  }
-  std::vector<const EurocFrame*> frames;
-  for (std::size_t i = 0; i < data.frames.size(); i += options.frame_step) {
-    if (options.max_frames > 0 && static_cast<int>(frames.size()) >= options.max_frames) break;
-    frames.push_back(&data.frames[i]);
-  }
-  std::vector<Transform> poses;
-  for (const EurocFrame* f : frames) poses.push_back(InterpolatePose(trajectory, f->stamp_ns * 1e-9, pose_source, 1e-3));
-
-  // Rectification: built once; poses move to the rectified left camera.
-  const cv::Size size = calibration.cam0.size.empty() ? ReadGrey(frames.front()->left_path).size() : calibration.cam0.size;
-  std::unique_ptr<StereoRectifier> rectifier;
-  PinholeCamera camera;
-  double baseline = 0;
-  Transform T_cam0_rect = Transform::Identity();
-  if (AlreadyRectified(calibration)) {
-    const cv::Matx33d& K = calibration.cam0.K;
-    camera = PinholeCamera{K(0, 0), K(1, 1), K(0, 2), K(1, 2), size.width, size.height};
-    baseline = -calibration.T[0];
-  } else {
-    rectifier = std::make_unique<StereoRectifier>(calibration, size, options.rectify);
-    camera = rectifier->camera();
-    baseline = rectifier->baseline();
-    T_cam0_rect = rectifier->T_cam0_rect();
-  }
-
-  Mapper mapper(options.mapper, camera, baseline);
-  ProgressLine progress("run", frames.size());
-  double rectify_ms = 0, stereo_ms = 0, confidence_ms = 0, depth_ms = 0, integration_ms = 0;
-  std::size_t pixels = 0, matched = 0, kept = 0;
-  Timer wall;
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    cv::Mat left = ReadGrey(frames[i]->left_path, size, calibration.source),
-            right = ReadGrey(frames[i]->right_path, size, calibration.source);
-    Timer rect_timer;
-    if (rectifier) std::tie(left, right) = rectifier->Rectify(left, right);
-    rectify_ms += 1e3 * rect_timer.Seconds();
-    const MapperFrameStats s = mapper.Integrate(left, right, poses[i] * T_cam0_rect, frames[i]->stamp_ns * 1e-9);
-    stereo_ms += s.stereo_ms;
-    confidence_ms += s.confidence_ms;
-    depth_ms += s.depth_ms;
-    integration_ms += s.integration_ms;
-    pixels += s.pixels;
-    matched += s.matched;
-    kept += s.kept;
-    progress.Update(i + 1, fmt::format("stereo {:.0f} ms, confidence {:.0f} ms, integration {:.0f} ms", s.stereo_ms,
-                                       s.confidence_ms, s.integration_ms));
-  }
-  progress.Finish();
-  const double loop_s = wall.Seconds();
-
+  Mapper mapper(options.mapper, rig.camera, rig.baseline);
+  const LoopTotals t = FuseFrames(mapper, rig, frames, poses, calibration.source);
   double esdf_ms = 0;
   if (options.mapper.esdf.enabled) esdf_ms = mapper.UpdateEsdf();
-
-  Timer mesh_timer;
-  MeshOptions grey = options.mapper.mesh;
-  grey.color = MeshColor::kGrey;
-  const Mesh mesh = mapper.ExtractMesh(grey);
-  const double mesh_ms = 1e3 * mesh_timer.Seconds();
-  MeshOptions coloured = options.mapper.mesh;
-  coloured.color = MeshColor::kConfidence;
-  const PointCloud voxels = ExtractSurfaceVoxels(mapper.tsdf(), coloured);
-  // The mesh thresholds trade completeness for accuracy and keep only voxels the confidence already
-  // trusts, so the map is also scored without them: every observed voxel (the plain struct's
-  // min_weight, no confidence cut).
-  MeshOptions all = grey;
-  all.min_weight = MeshOptions().min_weight;
-  all.min_confidence = 0.0f;
-  const PointCloud all_voxels = ExtractSurfaceVoxels(mapper.tsdf(), all);
+  const MapOutputs map = ExtractOutputs(mapper, options.mapper.mesh);
 
   const std::size_t n = std::max<std::size_t>(1, frames.size());
   nlohmann::json metrics = {
       {"frames", frames.size()},
-      {"fps", frames.size() / std::max(loop_s, 1e-9)},
+      {"fps", frames.size() / std::max(t.loop_s, 1e-9)},
       {"stage_ms",
-       {{"rectify", rectify_ms / n}, {"stereo", stereo_ms / n}, {"confidence", confidence_ms / n}, {"depth", depth_ms / n},
-        {"integration", integration_ms / n}, {"mesh", mesh_ms}, {"esdf", esdf_ms}}},
+       {{"rectify", t.rectify_ms / n}, {"stereo", t.stereo_ms / n}, {"confidence", t.confidence_ms / n},
+        {"depth", t.depth_ms / n}, {"integration", t.integration_ms / n}, {"mesh", map.mesh_ms}, {"esdf", esdf_ms}}},
       {"filtering",
-       {{"pixels", pixels}, {"matched", matched}, {"kept_after_confidence_and_range", kept},
-        {"matched_share", pixels ? double(matched) / pixels : 0.0}, {"kept_share", pixels ? double(kept) / pixels : 0.0}}},
-      {"map", {{"blocks", mapper.tsdf().size()}, {"mesh_vertices", mesh.vertices.size()},
-               {"mesh_triangles", mesh.triangles.size()}, {"surface_voxels", voxels.points.size()},
-               {"surface_voxels_all", all_voxels.points.size()}}},
+       {{"pixels", t.pixels}, {"matched", t.matched}, {"kept_after_confidence_and_range", t.kept},
+        {"matched_share", t.pixels ? double(t.matched) / t.pixels : 0.0},
+        {"kept_share", t.pixels ? double(t.kept) / t.pixels : 0.0}}},
+      {"map", {{"blocks", mapper.tsdf().size()}, {"mesh_vertices", map.mesh.vertices.size()},
+               {"mesh_triangles", map.mesh.triangles.size()}, {"surface_voxels", map.voxels.points.size()},
+               {"surface_voxels_all", map.all_voxels.points.size()}}},
       {"peak_rss_mb", PeakRssMb()}};
   double mean_confidence = 0;
-  for (float c : voxels.properties[0].values) mean_confidence += c;
-  metrics["mean_voxel_confidence"] = voxels.points.empty() ? 0.0 : mean_confidence / voxels.points.size();
-
-  if (!data.ground_truth_mesh.empty()) {
-    const Mesh truth = ReadPlyMesh(data.ground_truth_mesh);
-    const MeshAccuracy acc = EvaluateMesh(mesh, truth, options.evaluation.tolerance, options.evaluation.sample_spacing);
-    metrics["ground_truth_mesh"] = data.ground_truth_mesh;
-    metrics["accuracy_mean_m"] = acc.mean;
-    metrics["accuracy_rmse_m"] = acc.rmse;
-    metrics["accuracy_p90_m"] = acc.p90;
-    metrics["completeness"] = acc.completeness;
-    metrics["completeness_tolerance_m"] = acc.tolerance;
-    const MeshAccuracy acc_all = EvaluateMesh(mapper.ExtractMesh(all), truth, options.evaluation.tolerance,
-                                              options.evaluation.sample_spacing);
-    metrics["accuracy_mean_m_unthresholded"] = acc_all.mean;
-    metrics["accuracy_rmse_m_unthresholded"] = acc_all.rmse;
-    metrics["accuracy_p90_m_unthresholded"] = acc_all.p90;
-    metrics["completeness_unthresholded"] = acc_all.completeness;
-    const MeshDistance to_truth(truth, 1.0, 0.1);
-    auto confidence_quality = [&](const PointCloud& cloud, const std::string& suffix) {
-      if (cloud.points.empty()) return false;
-      const Sparsification s = MapConfidenceQuality(cloud.points, cloud.properties[0].values, to_truth);
-      metrics["map_confidence_auc" + suffix] = s.auc;
-      metrics["map_confidence_auc" + suffix + "_optimal"] = s.auc_optimal;
-      metrics["map_confidence_auc" + suffix + "_random"] = s.auc_random;
-      return true;
-    };
-    if (!confidence_quality(voxels, ""))
-      spdlog::warn("the map has no surface voxels above the mesh thresholds: no confidence quality to report");
-    confidence_quality(all_voxels, "_all");
-  }
+  for (float c : map.voxels.properties[0].values) mean_confidence += c;
+  metrics["mean_voxel_confidence"] = map.voxels.points.empty() ? 0.0 : mean_confidence / map.voxels.points.size();
+  if (!data.ground_truth_mesh.empty()) ScoreAgainstTruth(mapper, map, data.ground_truth_mesh, options.evaluation, metrics);
 
   EnsureDirectory(out_dir);
-  WritePly(out_dir + "/mesh.ply", mesh);
-  WritePly(out_dir + "/surface_voxels.ply", voxels);
+  WritePly(out_dir + "/mesh.ply", map.mesh);
+  WritePly(out_dir + "/surface_voxels.ply", map.voxels);
   MapRenderOptions render;
   render.width = options.render_width;
   render.voxel_size = options.mapper.tsdf.voxel_size;
-  WritePng(out_dir + "/top.png", RenderMapView(mesh, voxels, MapView::kTop, render));
-  WritePng(out_dir + "/side.png", RenderMapView(mesh, voxels, MapView::kSide, render));
+  WritePng(out_dir + "/top.png", RenderMapView(map.mesh, map.voxels, MapView::kTop, render));
+  WritePng(out_dir + "/side.png", RenderMapView(map.mesh, map.voxels, MapView::kSide, render));
   if (options.mapper.esdf.enabled) {
     const PointCloud esdf_cloud = ExtractEsdfCloud(mapper.esdf());
     metrics["esdf_s"] = 1e-3 * esdf_ms;
@@ -220,7 +267,7 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
   effective.mapper.tsdf.allocate_free_space = mapper.options().tsdf.allocate_free_space;
   WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(effective));
   WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
-  if (surface_voxels) *surface_voxels = voxels;
+  if (surface_voxels) *surface_voxels = map.voxels;
   return metrics;
 }
 
