@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "confmap/sim/worlds.h"
+
 namespace confmap::bench {
 
 int BenchFrames(int fallback) {
@@ -12,12 +14,7 @@ int BenchFrames(int fallback) {
 
 TankSequence MakeTankSequence(int frames, int width, int height) {
   TankSequence seq;
-  const Eigen::Vector3d lo(0, 0, 0), hi(40.0, 6.45, 1.5);
-  seq.scene.Add(std::make_shared<sim::Box>(lo, hi, /*inside_out=*/true));
-  seq.scene.Add(std::make_shared<sim::Sphere>(Eigen::Vector3d(8, 1.2, 0.4), 0.4));
-  seq.scene.Add(std::make_shared<sim::Box>(Eigen::Vector3d(15, 0.6, 0), Eigen::Vector3d(16.2, 1.6, 0.7)));
-  seq.scene.Add(std::make_shared<sim::Sphere>(Eigen::Vector3d(27, 5.2, 0.5), 0.5));
-  seq.scene.Add(std::make_shared<sim::Box>(Eigen::Vector3d(33, 4.6, 0), Eigen::Vector3d(34, 5.9, 0.5)));
+  seq.scene = sim::MakeTank(sim::TankOptions{}, /*seed=*/1).scene;
   seq.camera = PinholeCamera{width / 2.0, width / 2.0, width / 2.0 - 0.5, height / 2.0 - 0.5, width, height};  // 90° HFOV
   const double tilt = 16.0 * M_PI / 180.0;
   for (int i = 0; i < frames; ++i) {

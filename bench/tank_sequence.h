@@ -1,6 +1,7 @@
-// The benchmarks' input: a 40 × 6.45 × 1.5 m test tank with a few objects, seen at 720×540 by a
-// camera gliding along it, tilted 16° down, looking at a long wall and the floor. Depth frames
-// are rendered from the analytic scene, which also gives the exact error of every mesh vertex.
+// The benchmarks' input: the simulator's tank (sim::MakeTank, 40 × 6.45 × 1.5 m with its pipes,
+// boxes and spheres), seen at 720×540 by a camera gliding along it, tilted 16° down, looking at a
+// long wall and the floor. Depth frames are rendered from the analytic scene, which also gives the
+// exact error of every mesh vertex.
 #pragma once
 
 #include <vector>
