@@ -21,12 +21,7 @@ constexpr float kVoxel = 0.05f;
 constexpr float kMaxDistance = 1.0f;
 
 TsdfOptions TsdfForEsdf() {
-  TsdfOptions o;
-  o.voxel_size = kVoxel;
-  o.voxels_per_side = 8;
-  o.truncation = 4 * kVoxel;
-  o.weighting = Weighting::kConstant;
-  o.weight_update = WeightUpdate::kAccumulate;
+  TsdfOptions o = testing::AnalyticTsdfOptions(kVoxel, IntegratorKind::kProjective, DistanceModel::kPlane);
   o.allocate_free_space = true;
   return o;
 }

@@ -26,10 +26,7 @@ struct Maps {
 
 // A sphere seen all round, fused with a confidence of 0.6 on its upper half and 0.9 below.
 Maps SphereMaps() {
-  TsdfOptions o;
-  o.voxel_size = kVoxel;
-  o.voxels_per_side = 8;
-  o.truncation = 4 * kVoxel;
+  TsdfOptions o = testing::AnalyticTsdfOptions(kVoxel, IntegratorKind::kProjective, DistanceModel::kPlane);
   o.weighting = Weighting::kConfidence;
   o.weight_update = WeightUpdate::kAverage;
   o.allocate_free_space = true;
