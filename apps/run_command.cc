@@ -1,10 +1,13 @@
-// confmap run: map an EuRoC-layout stereo data set with confidence.
+// confmap run: map an EuRoC-layout stereo data set or a ROS 1 bag with confidence.
 #include <memory>
 
 #include <spdlog/spdlog.h>
 
 #include "apps/command.h"
 #include "confmap/pipeline/dataset_run.h"
+#ifdef CONFMAP_WITH_ROS
+#include "ros/bag_run.h"
+#endif
 
 namespace confmap::cli {
 
@@ -44,6 +47,23 @@ std::function<void()> SetupRun(CLI::App& app) {
   auto out = std::make_shared<std::string>();
   AddConfigOption(app, *o);
   app.add_option("--dataset", o->dataset, "EuRoC/ASL data set folder (holding mav0/)");
+  app.add_option("--bag", o->bag.path, "ROS 1 bag to map instead of --dataset (no master needed)");
+  app.add_option("--left-topic", o->bag.left_topic, "Bag: left images (sensor_msgs/Image or CompressedImage)");
+  app.add_option("--right-topic", o->bag.right_topic, "Bag: right images");
+  app.add_option("--pose-topic", o->bag.pose_topic,
+                 "Bag: poses (nav_msgs/Odometry, geometry_msgs/PoseStamped or TransformStamped)");
+  app.add_option_function<std::vector<std::string>>(
+         "--tf-frames",
+         [o](const std::vector<std::string>& frames) {
+           o->bag.tf_parent = frames[0];
+           o->bag.tf_child = frames[1];
+         },
+         "Bag: poses as the TF chain PARENT CHILD from /tf and /tf_static")
+      ->expected(2);
+  app.add_option("--max-pair-dt", o->bag.max_pair_dt, "Bag: pair left and right images this close, seconds")
+      ->capture_default_str();
+  app.add_option("--ground-truth", o->bag.ground_truth_mesh,
+                 "Bag: ground-truth mesh (PLY) to score against; default ground_truth_mesh_visible.ply (or ground_truth_mesh.ply) beside the bag");
   app.add_option("--calib", o->calib,
                  "Stereo calibration instead of the sensor.yaml files: Kalibr camchain (pinhole-radtan or "
                  "pinhole-equi, T_cn_cnm1, T_cam_imu) or OpenCV stereo YAML/XML (K1 D1 K2 D2 R T)");
@@ -55,7 +75,13 @@ std::function<void()> SetupRun(CLI::App& app) {
   AddMapperOptions(app, o->mapper);
   app.add_option("--out", *out, "Output folder")->required();
   return [o, out] {
+    if (!o->bag.path.empty() && !o->dataset.empty()) Fail("--bag and --dataset: give one input, not both");
+#ifdef CONFMAP_WITH_ROS
+    const auto m = o->bag.path.empty() ? RunDataset(*o, *out) : ros1::RunBag(*o, *out);
+#else
+    if (!o->bag.path.empty()) Fail("--bag: this build has no ROS 1 support (build with -DCONFMAP_WITH_ROS=ON)");
     const auto m = RunDataset(*o, *out);
+#endif
     spdlog::info("{} frames at {:.2f} frames/s; {} surface voxels, mean confidence {:.3f}", m["frames"].get<int>(),
                  m["fps"].get<double>(), m["map"]["surface_voxels"].get<int>(), m["mean_voxel_confidence"].get<double>());
     if (m.contains("accuracy_mean_m"))
@@ -77,6 +103,7 @@ std::function<void()> SetupRun(CLI::App& app) {
 
 }  // namespace
 
-CONFMAP_REGISTER_COMMAND(run, "run", "Map an EuRoC-layout stereo data set with per-voxel confidence", SetupRun);
+CONFMAP_REGISTER_COMMAND(run, "run", "Map an EuRoC-layout stereo data set or a ROS bag with per-voxel confidence",
+                         SetupRun);
 
 }  // namespace confmap::cli

@@ -1,5 +1,5 @@
 // confmap simulate: render an underwater stereo sequence with ground truth (depth, poses, mesh)
-// into an EuRoC/ASL or TUM RGB-D folder.
+// into an EuRoC/ASL or TUM RGB-D folder, or a ROS 1 bag.
 #include <memory>
 
 #include <spdlog/spdlog.h>
@@ -7,6 +7,9 @@
 #include "apps/command.h"
 #include "confmap/core/timer.h"
 #include "confmap/sim/dataset.h"
+#ifdef CONFMAP_WITH_ROS
+#include "ros/bag_run.h"
+#endif
 
 namespace confmap::cli {
 namespace {
@@ -43,13 +46,20 @@ std::function<void()> SetupSimulate(CLI::App& app) {
     spdlog::info("simulate: {} scene, {}x{} stereo, turbidity {}/m, seed {}, writing {} to {}", scene, o->camera.width,
                  o->camera.height, o->image.turbidity, o->seed, EnumToString(o->format), *out);
     double last = -1e9;
-    const sim::DatasetPaths paths = sim::WriteDataset(*o, *out, [&](std::size_t done, std::size_t total) {
+    const sim::Progress progress = [&](std::size_t done, std::size_t total) {
       const double now = timer.Seconds();
       if (done == total || now - last >= 2.0) {
         spdlog::info("simulate: frame {}/{} ({:.1f} frames/s)", done, total, done / std::max(now, 1e-9));
         last = now;
       }
-    });
+    };
+#ifdef CONFMAP_WITH_ROS
+    const sim::DatasetPaths paths = o->format == sim::DatasetFormat::kRosbag
+                                        ? ros1::WriteSimulationBag(sim::MakeSimulation(*o), *o, *out, progress)
+                                        : sim::WriteDataset(*o, *out, progress);
+#else
+    const sim::DatasetPaths paths = sim::WriteDataset(*o, *out, progress);
+#endif
     spdlog::info("simulate: wrote {} frames, {} and {} in {:.1f} s", paths.frames, paths.mesh, paths.visible_mesh,
                  timer.Seconds());
   };
@@ -58,7 +68,7 @@ std::function<void()> SetupSimulate(CLI::App& app) {
 }  // namespace
 
 CONFMAP_REGISTER_COMMAND(simulate, "simulate",
-                         "Render an underwater stereo sequence with ground truth (EuRoC or TUM RGB-D layout)",
+                         "Render an underwater stereo sequence with ground truth (EuRoC or TUM RGB-D layout, or a ROS bag)",
                          SetupSimulate);
 
 }  // namespace confmap::cli

@@ -15,6 +15,10 @@ packages=(
   libbenchmark-dev
   libopenblas0-pthread  # an optimised libblas.so.3 for libtorch (Debian links it to the reference BLAS otherwise)
   libtorch-dev  # RAFT-Stereo matcher (optional for the build: -DCONFMAP_WITH_TORCH=OFF)
+  # ROS 1 (optional for the build: -DCONFMAP_WITH_ROS=OFF): bags, the live node, their tests
+  libroscpp-dev librosbag-storage-dev libcv-bridge-dev libtf2-dev libtf2-ros-dev libtf2-msgs-dev
+  libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libvisualization-msgs-dev libstd-srvs-dev
+  libmessage-filters-dev python3-rosmaster python3-rosbag python3-sensor-msgs python3-geometry-msgs
 )
 
 missing=()

@@ -93,9 +93,9 @@ struct RectifiedRig {
   Transform T_cam0_rect = Transform::Identity();
 };
 
-RectifiedRig MakeRig(const StereoCalibration& calibration, const EurocFrame& first, const RunOptions& options) {
+RectifiedRig MakeRig(const StereoCalibration& calibration, const cv::Size& size, const RunOptions& options) {
   RectifiedRig rig;
-  rig.size = calibration.cam0.size.empty() ? ReadGrey(first.left_path).size() : calibration.cam0.size;
+  rig.size = size;
   if (AlreadyRectified(calibration)) {
     const cv::Matx33d& K = calibration.cam0.K;
     rig.camera = PinholeCamera{K(0, 0), K(1, 1), K(0, 2), K(1, 2), rig.size.width, rig.size.height};
@@ -116,18 +116,18 @@ struct LoopTotals {
   double loop_s = 0;
 };
 
-LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const std::vector<const EurocFrame*>& frames,
-                      const std::vector<Transform>& poses, const std::string& calibration_source) {
+LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const StereoSequence& sequence) {
   LoopTotals totals;
-  ProgressLine progress("run", frames.size());
+  const std::size_t n = sequence.T_world_cam0.size();
+  ProgressLine progress("run", n);
   Timer wall;
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    cv::Mat left = ReadGrey(frames[i]->left_path, rig.size, calibration_source),
-            right = ReadGrey(frames[i]->right_path, rig.size, calibration_source);
+  for (std::size_t i = 0; i < n; ++i) {
+    cv::Mat left, right;
+    sequence.read(i, left, right);
     Timer rect_timer;
     if (rig.rectifier) std::tie(left, right) = rig.rectifier->Rectify(left, right);
     totals.rectify_ms += 1e3 * rect_timer.Seconds();
-    const MapperFrameStats s = mapper.Integrate(left, right, poses[i] * rig.T_cam0_rect, frames[i]->stamp_ns * 1e-9);
+    const MapperFrameStats s = mapper.Integrate(left, right, sequence.T_world_cam0[i] * rig.T_cam0_rect, sequence.times[i]);
     totals.stereo_ms += s.stereo_ms;
     totals.confidence_ms += s.confidence_ms;
     totals.depth_ms += s.depth_ms;
@@ -204,7 +204,6 @@ void ScoreAgainstTruth(const Mapper& mapper, const MapOutputs& map, const std::s
 }  // namespace
 
 void RunOptions::Validate() const {
-  if (dataset.empty()) Fail("--dataset: an EuRoC/ASL folder is required");
   if (max_frames < 0) Fail("max_frames: must be 0 (all) or positive, got {}", max_frames);
   if (frame_step < 1) Fail("frame_step: must be at least 1, got {}", frame_step);
   if (render_width < 64 || render_width > 16384) Fail("render_width: must be in [64, 16384], got {}", render_width);
@@ -214,23 +213,42 @@ void RunOptions::Validate() const {
 }
 
 nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir, PointCloud* surface_voxels) {
+  if (options.dataset.empty()) Fail("--dataset: an EuRoC/ASL folder is required");
   options.Validate();
   const EurocDataset data = ReadEuroc(options.dataset);
-  const StereoCalibration calibration = options.calib.empty() ? data.calibration : LoadStereoCalibration(options.calib);
+  StereoSequence sequence;
+  sequence.calibration = options.calib.empty() ? data.calibration : LoadStereoCalibration(options.calib);
   const std::vector<const EurocFrame*> frames = SelectFrames(data, options);
-  const std::vector<Transform> poses = Cam0Poses(data, calibration, options, frames);
-  const RectifiedRig rig = MakeRig(calibration, *frames.front(), options);
+  sequence.T_world_cam0 = Cam0Poses(data, sequence.calibration, options, frames);
+  for (const EurocFrame* f : frames) sequence.times.push_back(f->stamp_ns * 1e-9);
+  sequence.size = sequence.calibration.cam0.size.empty() ? ReadGrey(frames.front()->left_path).size()
+                                                         : sequence.calibration.cam0.size;
+  const std::string source = sequence.calibration.source;
+  const cv::Size size = sequence.size;
+  sequence.read = [frames, source, size](std::size_t i, cv::Mat& left, cv::Mat& right) {
+    left = ReadGrey(frames[i]->left_path, size, source);
+    right = ReadGrey(frames[i]->right_path, size, source);
+  };
+  sequence.ground_truth_mesh = data.ground_truth_mesh;
+  return MapSequence(sequence, options, out_dir, nlohmann::json::object(), surface_voxels);
+}
 
+nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& options, const std::string& out_dir,
+                           nlohmann::json metrics, PointCloud* surface_voxels) {
+  options.Validate();
+  if (sequence.T_world_cam0.empty()) Fail("run: no frames to map");
+  const RectifiedRig rig = MakeRig(sequence.calibration, sequence.size, options);
   Mapper mapper(options.mapper, rig.camera, rig.baseline);
-  const LoopTotals t = FuseFrames(mapper, rig, frames, poses, calibration.source);
+  const LoopTotals t = FuseFrames(mapper, rig, sequence);
   double esdf_ms = 0;
   if (options.mapper.esdf.enabled) esdf_ms = mapper.UpdateEsdf();
   const MapOutputs map = ExtractOutputs(mapper, options.mapper.mesh);
 
-  const std::size_t n = std::max<std::size_t>(1, frames.size());
-  nlohmann::json metrics = {
-      {"frames", frames.size()},
-      {"fps", frames.size() / std::max(t.loop_s, 1e-9)},
+  const std::size_t frames = sequence.T_world_cam0.size();
+  const std::size_t n = std::max<std::size_t>(1, frames);
+  metrics.update({
+      {"frames", frames},
+      {"fps", frames / std::max(t.loop_s, 1e-9)},
       {"stage_ms",
        {{"rectify", t.rectify_ms / n}, {"stereo", t.stereo_ms / n}, {"confidence", t.confidence_ms / n},
         {"depth", t.depth_ms / n}, {"integration", t.integration_ms / n}, {"mesh", map.mesh_ms}, {"esdf", esdf_ms}}},
@@ -241,11 +259,12 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
       {"map", {{"blocks", mapper.tsdf().size()}, {"mesh_vertices", map.mesh.vertices.size()},
                {"mesh_triangles", map.mesh.triangles.size()}, {"surface_voxels", map.voxels.points.size()},
                {"surface_voxels_all", map.all_voxels.points.size()}}},
-      {"peak_rss_mb", PeakRssMb()}};
+      {"peak_rss_mb", PeakRssMb()}});
   double mean_confidence = 0;
   for (float c : map.voxels.properties[0].values) mean_confidence += c;
   metrics["mean_voxel_confidence"] = map.voxels.points.empty() ? 0.0 : mean_confidence / map.voxels.points.size();
-  if (!data.ground_truth_mesh.empty()) ScoreAgainstTruth(mapper, map, data.ground_truth_mesh, options.evaluation, metrics);
+  if (!sequence.ground_truth_mesh.empty())
+    ScoreAgainstTruth(mapper, map, sequence.ground_truth_mesh, options.evaluation, metrics);
 
   EnsureDirectory(out_dir);
   WritePly(out_dir + "/mesh.ply", map.mesh);

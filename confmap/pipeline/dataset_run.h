@@ -1,10 +1,13 @@
-// The main job behind `confmap run`: an EuRoC-layout stereo data set and poses in; a mesh,
-// confidence-coloured surface voxels, pictures, the effective config and metrics out. Owns: the
-// frame loop around the Mapper (read, rectify, fuse), the output folder and every figure in
-// metrics.json, including accuracy and confidence quality where the data set has ground truth.
+// The main job behind `confmap run`: a stereo sequence and poses in (an EuRoC-layout folder here,
+// a ROS bag through ros/); a mesh, confidence-coloured surface voxels, pictures, the effective
+// config and metrics out. Owns: the frame loop around the Mapper (read, rectify, fuse), the output
+// folder and every figure in metrics.json, including accuracy and confidence quality where the
+// sequence has a ground-truth mesh.
 #pragma once
 
+#include <functional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -24,8 +27,35 @@ void VisitFields(V& v, EvaluationOptions& o) {
   v("sample_spacing", o.sample_spacing);
 }
 
+// A ROS 1 bag as the input of a run (read by ros/; the options live here so that one config.yaml
+// describes a run whatever its input).
+struct BagOptions {
+  std::string path;                     // the .bag file; empty = the run reads `dataset`
+  std::string left_topic, right_topic;  // sensor_msgs/Image or sensor_msgs/CompressedImage
+  // Poses: a nav_msgs/Odometry, geometry_msgs/PoseStamped or geometry_msgs/TransformStamped topic,
+  // or else the chain tf_parent → tf_child from /tf and /tf_static.
+  std::string pose_topic;
+  std::string tf_parent, tf_child;
+  double max_pair_dt = 1e-3;            // seconds: a left and a right image pair when this close
+  // PLY to score against; empty = ground_truth_mesh_visible.ply or else ground_truth_mesh.ply beside the bag, if any
+  std::string ground_truth_mesh;
+};
+
+template <class V>
+void VisitFields(V& v, BagOptions& o) {
+  v("path", o.path);
+  v("left_topic", o.left_topic);
+  v("right_topic", o.right_topic);
+  v("pose_topic", o.pose_topic);
+  v("tf_parent", o.tf_parent);
+  v("tf_child", o.tf_child);
+  v("max_pair_dt", o.max_pair_dt);
+  v("ground_truth_mesh", o.ground_truth_mesh);
+}
+
 struct RunOptions {
   std::string dataset;         // EuRoC/ASL folder (holding mav0/)
+  BagOptions bag;              // or a ROS bag
   std::string calib;           // Kalibr camchain or OpenCV stereo YAML/XML; empty = the sensor.yaml files
   std::string poses;           // TUM trajectory of cam0; empty = the data set's ground truth
   int max_frames = 0;          // 0 = all
@@ -35,12 +65,14 @@ struct RunOptions {
   MapperOptions mapper;
   EvaluationOptions evaluation;
 
+  // Checks everything but the input (dataset or bag), which its reader checks.
   void Validate() const;
 };
 
 template <class V>
 void VisitFields(V& v, RunOptions& o) {
   v("dataset", o.dataset);
+  v("bag", o.bag);
   v("calib", o.calib);
   v("poses", o.poses);
   v("max_frames", o.max_frames);
@@ -57,5 +89,21 @@ void VisitFields(V& v, RunOptions& o) {
 // composed with the calibration's T_cam0_imu; docs/frames.md spells out the frames. Returns the metrics; the surface voxels
 // (with their `confidence` property) go to `surface_voxels` if given.
 nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir, PointCloud* surface_voxels = nullptr);
+
+// A stereo sequence from any source, as a run maps it.
+struct StereoSequence {
+  StereoCalibration calibration;        // the raw rig: rectified here unless it already is
+  cv::Size size;                        // raw image size
+  std::vector<Transform> T_world_cam0;  // one per frame
+  std::vector<double> times;            // seconds, one per frame
+  // Reads frame i's raw pair as 8-bit grey; called for i = 0, 1, … in order, once each.
+  std::function<void(std::size_t i, cv::Mat& left, cv::Mat& right)> read;
+  std::string ground_truth_mesh;        // empty: no accuracy figures
+};
+
+// The run's frame loop and outputs (as RunDataset) over any sequence; `metrics` holds what the
+// source already reports (its topics, counts) and comes back completed.
+nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& options, const std::string& out_dir,
+                           nlohmann::json metrics = nlohmann::json::object(), PointCloud* surface_voxels = nullptr);
 
 }  // namespace confmap

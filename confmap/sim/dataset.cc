@@ -70,35 +70,27 @@ double RateHz(const Simulation& sim) {
   return 1e9 * (sim.poses.size() - 1) / static_cast<double>(sim.poses.back().stamp_ns - sim.poses.front().stamp_ns);
 }
 
-// The ground-truth mesh goes first (a bad scene fails before any frame is rendered); the part of
-// it that the frames see is collected while they are written.
-class GroundTruthWriter {
- public:
-  GroundTruthWriter(const Simulation& sim, const SimulatorOptions& options, const std::string& out_dir)
-      : sim_(sim), range_(options.visible_range), out_dir_(out_dir), mesh_(WorldMesh(sim.world, options.mesh_resolution)),
-        seen_(mesh_) {
-    EnsureDirectory(out_dir);
-    WritePly(Join(out_dir, "ground_truth_mesh.ply"), mesh_);
-  }
-  void Add(std::size_t k, const cv::Mat& depth) { seen_.Add(depth, sim_.rig.camera, sim_.poses[k].T_world_cam, range_); }
-  DatasetPaths Finish(const SimulatorOptions& options) {
-    DatasetPaths paths{out_dir_, Join(out_dir_, "ground_truth_mesh.ply"), Join(out_dir_, "ground_truth_mesh_visible.ply"),
-                       sim_.poses.size()};
-    WritePly(paths.visible_mesh, seen_.Seen());
-    SimulatorOptions echoed = options;
-    WriteTextFileAtomically(Join(out_dir_, "simulation.yaml"), OptionsToYaml(echoed));
-    return paths;
-  }
-
- private:
-  const Simulation& sim_;
-  double range_;
-  std::string out_dir_;
-  Mesh mesh_;
-  VisibilityMarker seen_;
-};
-
 }  // namespace
+
+GroundTruthWriter::GroundTruthWriter(const Simulation& sim, const SimulatorOptions& options, const std::string& out_dir)
+    : sim_(sim), range_(options.visible_range), out_dir_(out_dir), mesh_(WorldMesh(sim.world, options.mesh_resolution)),
+      seen_(mesh_) {
+  EnsureDirectory(out_dir);
+  WritePly(Join(out_dir, "ground_truth_mesh.ply"), mesh_);
+}
+
+void GroundTruthWriter::Add(std::size_t k, const cv::Mat& depth) {
+  seen_.Add(depth, sim_.rig.camera, sim_.poses[k].T_world_cam, range_);
+}
+
+DatasetPaths GroundTruthWriter::Finish(const SimulatorOptions& options) {
+  DatasetPaths paths{out_dir_, Join(out_dir_, "ground_truth_mesh.ply"), Join(out_dir_, "ground_truth_mesh_visible.ply"),
+                     sim_.poses.size()};
+  WritePly(paths.visible_mesh, seen_.Seen());
+  SimulatorOptions echoed = options;
+  WriteTextFileAtomically(Join(out_dir_, "simulation.yaml"), OptionsToYaml(echoed));
+  return paths;
+}
 
 std::string TumStamp(int64_t stamp_ns) {
   return fmt::format("{}.{:06d}", stamp_ns / 1000000000, static_cast<int>((stamp_ns % 1000000000) / 1000));
@@ -201,8 +193,15 @@ DatasetPaths WriteTum(const Simulation& sim, const SimulatorOptions& options, co
 DatasetPaths WriteDataset(const SimulatorOptions& options, const std::string& out_dir, const Progress& progress) {
   if (out_dir.empty()) Fail("--out: an output folder is required");
   const Simulation sim = MakeSimulation(options);
-  return options.format == DatasetFormat::kEuroc ? WriteEuroc(sim, options, out_dir, progress)
-                                                 : WriteTum(sim, options, out_dir, progress);
+  switch (options.format) {
+    case DatasetFormat::kEuroc:
+      return WriteEuroc(sim, options, out_dir, progress);
+    case DatasetFormat::kTum:
+      return WriteTum(sim, options, out_dir, progress);
+    case DatasetFormat::kRosbag:
+      break;
+  }
+  Fail("format: rosbag is written by the ROS support (ros/), which this build lacks (-DCONFMAP_WITH_ROS=ON)");
 }
 
 }  // namespace confmap::sim

@@ -24,6 +24,7 @@
 #include <string>
 
 #include "confmap/sim/simulator.h"
+#include "confmap/sim/visibility.h"
 
 namespace confmap::sim {
 
@@ -35,6 +36,23 @@ struct DatasetPaths {
   std::string mesh;          // OUT/ground_truth_mesh.ply
   std::string visible_mesh;  // OUT/ground_truth_mesh_visible.ply
   std::size_t frames = 0;
+};
+
+// The ground truth every layout carries: OUT/ground_truth_mesh.ply at once (a bad scene fails
+// before any frame is rendered), the part of it the left frames see (Add each frame's true depth),
+// and simulation.yaml (Finish, before the layout's own index files).
+class GroundTruthWriter {
+ public:
+  GroundTruthWriter(const Simulation& sim, const SimulatorOptions& options, const std::string& out_dir);
+  void Add(std::size_t k, const cv::Mat& depth);
+  DatasetPaths Finish(const SimulatorOptions& options);
+
+ private:
+  const Simulation& sim_;
+  double range_;
+  std::string out_dir_;
+  Mesh mesh_;
+  VisibilityMarker seen_;
 };
 
 // `options` are those `sim` was made from: they give the mesh resolution and visible range, and

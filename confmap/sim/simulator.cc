@@ -10,7 +10,8 @@ const std::vector<std::pair<sim::SceneKind, std::string>>& EnumNames<sim::SceneK
 }
 const std::vector<std::pair<sim::DatasetFormat, std::string>>& EnumNames<sim::DatasetFormat>::Get() {
   static const std::vector<std::pair<sim::DatasetFormat, std::string>> names{{sim::DatasetFormat::kEuroc, "euroc"},
-                                                                             {sim::DatasetFormat::kTum, "tum"}};
+                                                                             {sim::DatasetFormat::kTum, "tum"},
+                                                                             {sim::DatasetFormat::kRosbag, "rosbag"}};
   return names;
 }
 }  // namespace confmap

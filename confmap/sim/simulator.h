@@ -16,7 +16,7 @@
 namespace confmap::sim {
 
 enum class SceneKind { kTank, kFjord };
-enum class DatasetFormat { kEuroc, kTum };
+enum class DatasetFormat { kEuroc, kTum, kRosbag };
 
 }  // namespace confmap::sim
 
@@ -36,7 +36,7 @@ namespace confmap::sim {
 struct SimulatorOptions {
   SceneKind scene = SceneKind::kTank;            // tank | fjord
   int64_t seed = 1;                              // textures, rocks and sensor noise; same seed, same files
-  DatasetFormat format = DatasetFormat::kEuroc;  // euroc | tum: the layout `confmap simulate` writes
+  DatasetFormat format = DatasetFormat::kEuroc;  // euroc | tum | rosbag (ROS builds): the layout `confmap simulate` writes
   double mesh_resolution = 0.1;                  // metres: edge length of the ground-truth mesh's flat faces
   double visible_range = 6.0;                    // metres: faces seen nearer than this make the visible mesh
   TankOptions tank;

@@ -1,0 +1,27 @@
+# ROS 1 shells over the pipeline: bag input and output (confmap_ros, linked by the CLI) and the
+# live mapping node. Debian installs ROS under /usr, so headers and libraries are found directly,
+# without catkin.
+set(confmap_ros_include_dirs)
+foreach(dir pluginlib class_loader ament_index_cpp rcpputils rcutils xmlrpcpp)
+  if(IS_DIRECTORY /usr/include/${dir})
+    list(APPEND confmap_ros_include_dirs /usr/include/${dir})
+  endif()
+endforeach()
+set(confmap_ros_libraries)
+foreach(lib rosbag_storage roscpp_serialization rostime cpp_common class_loader console_bridge cv_bridge tf2)
+  find_library(confmap_ros_lib_${lib} ${lib} REQUIRED)
+  list(APPEND confmap_ros_libraries ${confmap_ros_lib_${lib}})
+endforeach()
+
+add_library(confmap_ros STATIC messages.cc bag_run.cc)
+target_include_directories(confmap_ros SYSTEM PUBLIC ${confmap_ros_include_dirs})
+target_link_libraries(confmap_ros PUBLIC confmap ${confmap_ros_libraries})
+target_compile_definitions(confmap_ros PUBLIC CONFMAP_WITH_ROS=1)
+
+confmap_add_test(ros_test bag_run_test.cc)
+if(TARGET ros_test)
+  target_link_libraries(ros_test PRIVATE confmap_ros)
+  target_compile_definitions(ros_test PRIVATE CONFMAP_ROS_PYTHON="/usr/bin/python3"
+                             CONFMAP_ROS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/testdata")
+endif()
+

@@ -1,0 +1,422 @@
+#include "ros/bag_run.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+
+#include <cv_bridge/cv_bridge.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <spdlog/spdlog.h>
+#include <tf2/buffer_core.h>
+#include <tf2/exceptions.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include "confmap/core/error.h"
+#include "confmap/io/euroc.h"
+#include "ros/messages.h"
+
+namespace confmap::ros1 {
+namespace {
+
+namespace fs = std::filesystem;
+using TopicTypes = std::map<std::string, std::string>;  // topic → message type
+
+constexpr const char* kImage = "sensor_msgs/Image";
+constexpr const char* kCompressed = "sensor_msgs/CompressedImage";
+constexpr const char* kCameraInfo = "sensor_msgs/CameraInfo";
+constexpr const char* kOdometry = "nav_msgs/Odometry";
+constexpr const char* kPoseStamped = "geometry_msgs/PoseStamped";
+constexpr const char* kTransformStamped = "geometry_msgs/TransformStamped";
+constexpr const char* kTf = "tf2_msgs/TFMessage";
+
+// Opens the bag for reading; a missing, truncated or corrupt file gets one line naming it.
+std::unique_ptr<rosbag::Bag> OpenBag(const std::string& path) {
+  if (!fs::is_regular_file(path)) Fail("{}: no such bag file", path);
+  try {
+    return std::make_unique<rosbag::Bag>(path, rosbag::bagmode::Read);
+  } catch (const rosbag::BagException& e) {
+    Fail("{}: not a readable ROS 1 bag ({})", path, e.what());
+  }
+}
+
+TopicTypes Topics(const rosbag::Bag& bag) {
+  rosbag::View view(bag);
+  TopicTypes out;
+  for (const rosbag::ConnectionInfo* c : view.getConnections()) out[c->topic] = c->datatype;
+  return out;
+}
+
+std::string Listing(const TopicTypes& topics) {
+  std::string out;
+  for (const auto& [topic, type] : topics) out += (out.empty() ? "" : ", ") + topic + " (" + type + ")";
+  return out.empty() ? "no topics" : out;
+}
+
+// Throws unless `topic` is in the bag with one of `types`; returns its type.
+std::string RequireTopic(const TopicTypes& topics, const std::string& bag, const std::string& topic,
+                         const std::vector<std::string>& types) {
+  const auto it = topics.find(topic);
+  if (it == topics.end()) Fail("{}: no topic {} (the bag has: {})", bag, topic, Listing(topics));
+  if (std::find(types.begin(), types.end(), it->second) == types.end()) {
+    std::string expected;
+    for (const std::string& t : types) expected += (expected.empty() ? "" : " or ") + t;
+    Fail("{}: topic {} holds {}, expected {}", bag, topic, it->second, expected);
+  }
+  return it->second;
+}
+
+// `/a/left/image_raw` → `/a/left/camera_info` (the camera's namespace).
+std::string CameraInfoTopic(const std::string& image_topic) {
+  const std::size_t slash = image_topic.rfind('/');
+  return (slash == std::string::npos ? std::string() : image_topic.substr(0, slash)) + "/camera_info";
+}
+
+bool ImageHeader(const rosbag::MessageInstance& m, std_msgs::Header& header) {
+  if (const auto image = m.instantiate<sensor_msgs::Image>()) {
+    header = image->header;
+    return true;
+  }
+  if (const auto image = m.instantiate<sensor_msgs::CompressedImage>()) {
+    header = image->header;
+    return true;
+  }
+  return false;
+}
+
+cv::Mat DecodeImage(const rosbag::MessageInstance& m, const std::string& what) {
+  if (const auto image = m.instantiate<sensor_msgs::Image>()) return ToGrey(*image, what);
+  if (const auto image = m.instantiate<sensor_msgs::CompressedImage>()) return ToGrey(*image, what);
+  Fail("{}: not an image message", what);
+}
+
+struct ImageIndex {
+  std::vector<uint64_t> left, right;  // header stamps, ns, sorted
+  std::string left_frame;             // frame_id of the left images
+  cv::Size size;                      // of the first left image
+};
+
+ImageIndex IndexImages(const rosbag::Bag& bag, const BagOptions& o) {
+  ImageIndex index;
+  rosbag::View view(bag, rosbag::TopicQuery(std::vector<std::string>{o.left_topic, o.right_topic}));
+  for (const rosbag::MessageInstance& m : view) {
+    std_msgs::Header header;
+    if (!ImageHeader(m, header)) continue;
+    const bool left = m.getTopic() == o.left_topic;
+    (left ? index.left : index.right).push_back(header.stamp.toNSec());
+    if (left && index.size.empty()) {
+      index.left_frame = header.frame_id;
+      index.size = DecodeImage(m, o.path + ": " + o.left_topic).size();
+    }
+  }
+  for (auto* stamps : {&index.left, &index.right}) {
+    std::sort(stamps->begin(), stamps->end());
+    stamps->erase(std::unique(stamps->begin(), stamps->end()), stamps->end());
+  }
+  return index;
+}
+
+// Each left stamp with the nearest unused right stamp within max_dt.
+std::vector<std::pair<uint64_t, uint64_t>> PairStamps(const ImageIndex& index, double max_dt) {
+  const auto max_ns = static_cast<int64_t>(std::llround(max_dt * 1e9));
+  std::vector<std::pair<uint64_t, uint64_t>> pairs;
+  std::set<uint64_t> used;
+  for (uint64_t l : index.left) {
+    auto it = std::lower_bound(index.right.begin(), index.right.end(), l);
+    int64_t best = -1;
+    for (auto c : {it, it == index.right.begin() ? it : std::prev(it)}) {
+      if (c == index.right.end() || used.count(*c)) continue;
+      const int64_t d = std::llabs(static_cast<int64_t>(*c) - static_cast<int64_t>(l));
+      if (d <= max_ns && (best < 0 || d < std::llabs(best - static_cast<int64_t>(l)))) best = static_cast<int64_t>(*c);
+    }
+    if (best < 0) continue;
+    used.insert(static_cast<uint64_t>(best));
+    pairs.emplace_back(l, static_cast<uint64_t>(best));
+  }
+  return pairs;
+}
+
+StereoCalibration BagCalibration(const rosbag::Bag& bag, const TopicTypes& topics, const RunOptions& o) {
+  if (!o.calib.empty()) return LoadStereoCalibration(o.calib);
+  const std::string left_info = CameraInfoTopic(o.bag.left_topic), right_info = CameraInfoTopic(o.bag.right_topic);
+  for (const std::string& topic : {left_info, right_info})
+    if (!topics.count(topic))
+      Fail("{}: no topic {} for the camera (the bag has: {}); give a calibration with --calib", o.bag.path, topic,
+           Listing(topics));
+  RequireTopic(topics, o.bag.path, left_info, {kCameraInfo});
+  RequireTopic(topics, o.bag.path, right_info, {kCameraInfo});
+  sensor_msgs::CameraInfo::ConstPtr left, right;
+  rosbag::View view(bag, rosbag::TopicQuery(std::vector<std::string>{left_info, right_info}));
+  for (const rosbag::MessageInstance& m : view) {
+    auto& slot = m.getTopic() == left_info ? left : right;
+    if (!slot) slot = m.instantiate<sensor_msgs::CameraInfo>();
+    if (left && right) break;
+  }
+  if (!left || !right) Fail("{}: {} or {} holds no message", o.bag.path, left_info, right_info);
+  return CalibrationFromCameraInfo(*left, *right, o.bag.path + ": " + left_info + " + " + right_info);
+}
+
+// T_world_child at image stamps, from a pose topic or the TF tree; nullopt outside its coverage.
+class PoseLookup {
+ public:
+  PoseLookup(const rosbag::Bag& bag, const TopicTypes& topics, const BagOptions& o) : o_(o) {
+    if (!o.pose_topic.empty()) {
+      ReadPoseTopic(bag, topics);
+    } else if (!o.tf_parent.empty() && !o.tf_child.empty()) {
+      ReadTf(bag, topics);
+    } else {
+      Fail("{}: give poses with --pose-topic or --tf-frames PARENT CHILD", o.path);
+    }
+  }
+
+  std::optional<Transform> At(uint64_t stamp_ns) const {
+    ::ros::Time stamp;
+    stamp.fromNSec(stamp_ns);
+    const double t = stamp.toSec();  // as the pose stamps were converted
+    if (tf_) {
+      try {
+        return FromTransform(tf_->lookupTransform(o_.tf_parent, o_.tf_child, stamp).transform);
+      } catch (const tf2::ExtrapolationException&) {
+        return std::nullopt;
+      } catch (const tf2::TransformException& e) {
+        Fail("{}: no TF chain from {} to {} ({})", o_.path, o_.tf_parent, o_.tf_child, e.what());
+      }
+    }
+    if (poses_.empty() || t < poses_.front().time || t > poses_.back().time) return std::nullopt;
+    return InterpolatePose(poses_, t, o_.path + ": " + o_.pose_topic);
+  }
+  const std::string& child_frame() const { return child_frame_; }
+  std::string source() const { return tf_ ? "tf " + o_.tf_parent + " -> " + o_.tf_child : o_.pose_topic; }
+
+ private:
+  void ReadPoseTopic(const rosbag::Bag& bag, const TopicTypes& topics) {
+    RequireTopic(topics, o_.path, o_.pose_topic, {kOdometry, kPoseStamped, kTransformStamped});
+    rosbag::View view(bag, rosbag::TopicQuery(o_.pose_topic));
+    for (const rosbag::MessageInstance& m : view) {
+      if (const auto odom = m.instantiate<nav_msgs::Odometry>()) {
+        Add(odom->header.stamp, odom->child_frame_id, FromPose(odom->pose.pose));
+      } else if (const auto pose = m.instantiate<geometry_msgs::PoseStamped>()) {
+        Add(pose->header.stamp, "", FromPose(pose->pose));
+      } else if (const auto tf = m.instantiate<geometry_msgs::TransformStamped>()) {
+        Add(tf->header.stamp, tf->child_frame_id, FromTransform(tf->transform));
+      }
+    }
+    std::sort(poses_.begin(), poses_.end(), [](const StampedPose& a, const StampedPose& b) { return a.time < b.time; });
+    if (poses_.empty()) Fail("{}: topic {} holds no message", o_.path, o_.pose_topic);
+  }
+  void Add(const ::ros::Time& stamp, const std::string& child, const Transform& T) {
+    poses_.push_back({stamp.toSec(), T});
+    if (child_frame_.empty()) child_frame_ = child;
+  }
+
+  void ReadTf(const rosbag::Bag& bag, const TopicTypes& topics) {
+    std::vector<std::string> tf_topics;
+    for (const char* topic : {"/tf", "/tf_static"})
+      if (topics.count(topic)) {
+        RequireTopic(topics, o_.path, topic, {kTf});
+        tf_topics.push_back(topic);
+      }
+    if (tf_topics.empty()) Fail("{}: no topic /tf or /tf_static for --tf-frames (the bag has: {})", o_.path, Listing(topics));
+    rosbag::View view(bag, rosbag::TopicQuery(tf_topics));
+    const double span = (view.getEndTime() - view.getBeginTime()).toSec();
+    tf_ = std::make_unique<tf2::BufferCore>(::ros::Duration(span + 60.0));
+    for (const rosbag::MessageInstance& m : view) {
+      const auto msg = m.instantiate<tf2_msgs::TFMessage>();
+      if (!msg) continue;
+      const bool is_static = m.getTopic() == "/tf_static";
+      for (const auto& t : msg->transforms) tf_->setTransform(t, "bag", is_static);
+    }
+    child_frame_ = o_.tf_child;
+  }
+
+  const BagOptions& o_;
+  std::vector<StampedPose> poses_;
+  std::unique_ptr<tf2::BufferCore> tf_;
+  std::string child_frame_;
+};
+
+// Reads the selected pairs in order in one pass over the image topics, decoding only those.
+class PairReader {
+ public:
+  PairReader(const BagOptions& o, std::vector<std::pair<uint64_t, uint64_t>> pairs, cv::Size size)
+      : o_(o), pairs_(std::move(pairs)), size_(size), bag_(OpenBag(o.path)) {
+    for (const auto& [l, r] : pairs_) wanted_left_.insert(l), wanted_right_.insert(r);
+    view_ = std::make_unique<rosbag::View>(*bag_, rosbag::TopicQuery(std::vector<std::string>{o.left_topic, o.right_topic}));
+    it_ = view_->begin();
+  }
+
+  void Read(std::size_t i, cv::Mat& left, cv::Mat& right) {
+    const auto [l, r] = pairs_[i];
+    try {
+      while (!(cache_left_.count(l) && cache_right_.count(r))) {
+        if (it_ == view_->end()) Fail("{}: the images at {} s ended early", o_.path, l * 1e-9);
+        const rosbag::MessageInstance& m = *it_;
+        std_msgs::Header header;
+        if (ImageHeader(m, header)) {
+          const bool is_left = m.getTopic() == o_.left_topic;
+          const uint64_t stamp = header.stamp.toNSec();
+          if ((is_left ? wanted_left_ : wanted_right_).count(stamp))
+            (is_left ? cache_left_ : cache_right_)[stamp] = DecodeImage(m, o_.path + ": " + m.getTopic());
+        }
+        ++it_;
+      }
+    } catch (const rosbag::BagException& e) {
+      Fail("{}: cannot read the images ({})", o_.path, e.what());
+    }
+    left = Take(cache_left_, l, o_.left_topic);
+    right = Take(cache_right_, r, o_.right_topic);
+  }
+
+ private:
+  cv::Mat Take(std::map<uint64_t, cv::Mat>& cache, uint64_t stamp, const std::string& topic) {
+    cv::Mat image = cache[stamp];
+    cache.erase(stamp);
+    if (image.size() != size_)
+      Fail("{}: {} at {} s is {}x{}, the camera {}x{}", o_.path, topic, stamp * 1e-9, image.cols, image.rows, size_.width,
+           size_.height);
+    return image;
+  }
+
+  BagOptions o_;
+  std::vector<std::pair<uint64_t, uint64_t>> pairs_;
+  cv::Size size_;
+  std::unique_ptr<rosbag::Bag> bag_;
+  std::unique_ptr<rosbag::View> view_;
+  rosbag::View::iterator it_;
+  std::set<uint64_t> wanted_left_, wanted_right_;
+  std::map<uint64_t, cv::Mat> cache_left_, cache_right_;
+};
+
+}  // namespace
+
+StereoSequence ReadBagSequence(const RunOptions& options, nlohmann::json& report) {
+  const BagOptions& o = options.bag;
+  if (o.left_topic.empty() || o.right_topic.empty()) Fail("{}: --left-topic and --right-topic are required", o.path);
+  if (!(o.max_pair_dt >= 0)) Fail("bag.max_pair_dt: must be 0 or more seconds, got {}", o.max_pair_dt);
+  options.Validate();
+  StereoSequence sequence;
+  std::vector<std::pair<uint64_t, uint64_t>> selected;
+  try {
+    const std::unique_ptr<rosbag::Bag> bag = OpenBag(o.path);
+    const TopicTypes topics = Topics(*bag);
+    RequireTopic(topics, o.path, o.left_topic, {kImage, kCompressed});
+    RequireTopic(topics, o.path, o.right_topic, {kImage, kCompressed});
+    sequence.calibration = BagCalibration(*bag, topics, options);
+    const PoseLookup poses(*bag, topics, o);
+    const ImageIndex index = IndexImages(*bag, o);
+    sequence.size = sequence.calibration.cam0.size.empty() ? index.size : sequence.calibration.cam0.size;
+    const std::vector<std::pair<uint64_t, uint64_t>> pairs = PairStamps(index, o.max_pair_dt);
+
+    // Poses of a body frame (not the images' frame) compose with the rig's T_cam0_imu.
+    std::optional<Transform> T_imu_cam0;
+    const bool body_poses = !poses.child_frame().empty() && poses.child_frame() != index.left_frame;
+    if (body_poses && sequence.calibration.T_cam0_imu) T_imu_cam0 = sequence.calibration.T_cam0_imu->inverse();
+    else if (body_poses)
+      spdlog::warn("{}: poses are of frame '{}', the images of '{}'; without a T_cam_imu (--calib) they are taken as the "
+                   "left camera's",
+                   o.path, poses.child_frame(), index.left_frame);
+    std::size_t outside = 0;
+    for (std::size_t i = 0; i < pairs.size(); i += options.frame_step) {
+      if (options.max_frames > 0 && static_cast<int>(selected.size()) >= options.max_frames) break;
+      const std::optional<Transform> T = poses.At(pairs[i].first);
+      if (!T) {
+        ++outside;
+        continue;
+      }
+      selected.push_back(pairs[i]);
+      sequence.T_world_cam0.push_back(T_imu_cam0 ? *T * *T_imu_cam0 : *T);
+      sequence.times.push_back(pairs[i].first * 1e-9);
+    }
+    nlohmann::json topic_types = nlohmann::json::object();
+    for (const auto& [topic, type] : topics) topic_types[topic] = type;
+    report["bag"] = {{"path", o.path},
+                     {"topics", topic_types},
+                     {"left_topic", o.left_topic},
+                     {"right_topic", o.right_topic},
+                     {"pose_source", poses.source()},
+                     {"camera", options.calib.empty() ? "camera_info" : options.calib},
+                     {"left_images", index.left.size()},
+                     {"right_images", index.right.size()},
+                     {"pairs", pairs.size()},
+                     {"unpaired_left", index.left.size() - pairs.size()},
+                     {"frames_outside_poses", outside},
+                     {"frames_mapped", selected.size()}};
+    if (selected.empty()) {
+      if (pairs.empty())
+        Fail("{}: no left image of {} has a right image of {} within {} s", o.path, o.left_topic, o.right_topic, o.max_pair_dt);
+      Fail("{}: none of the {} image pairs lies within the poses of {}", o.path, pairs.size(), poses.source());
+    }
+    if (outside > 0) spdlog::warn("{}: {} image pairs lie outside the poses of {} and are skipped", o.path, outside, poses.source());
+  } catch (const rosbag::BagException& e) {
+    Fail("{}: cannot read the bag ({})", o.path, e.what());
+  }
+  auto reader = std::make_shared<PairReader>(o, selected, sequence.size);
+  sequence.read = [reader](std::size_t i, cv::Mat& left, cv::Mat& right) { reader->Read(i, left, right); };
+  sequence.ground_truth_mesh = o.ground_truth_mesh;
+  // As for an EuRoC folder: the part of the truth the sequence saw, else all of it.
+  for (const char* name : {"ground_truth_mesh_visible.ply", "ground_truth_mesh.ply"}) {
+    const fs::path beside = fs::path(o.path).parent_path() / name;
+    if (sequence.ground_truth_mesh.empty() && fs::is_regular_file(beside)) sequence.ground_truth_mesh = beside.string();
+  }
+  return sequence;
+}
+
+nlohmann::json RunBag(const RunOptions& options, const std::string& out_dir) {
+  nlohmann::json report = nlohmann::json::object();
+  const StereoSequence sequence = ReadBagSequence(options, report);
+  return MapSequence(sequence, options, out_dir, report);
+}
+
+sim::DatasetPaths WriteSimulationBag(const sim::Simulation& sim, const sim::SimulatorOptions& options,
+                                     const std::string& out_dir, const sim::Progress& progress) {
+  using T = SimulatedBagTopics;
+  sim::GroundTruthWriter truth(sim, options, out_dir);
+  const std::string path = out_dir + "/sequence.bag", partial = path + ".partial";
+  try {
+    rosbag::Bag bag(partial, rosbag::bagmode::Write);
+    for (std::size_t k = 0; k < sim.poses.size(); ++k) {
+      const sim::StereoFrame frame = sim.Render(k);
+      ::ros::Time stamp;
+      stamp.fromNSec(static_cast<uint64_t>(sim.poses[k].stamp_ns));
+      std_msgs::Header header;
+      header.stamp = stamp;
+      header.seq = static_cast<uint32_t>(k);
+      for (const bool right : {false, true}) {
+        header.frame_id = right ? T::kRightFrame : T::kLeftFrame;
+        const sensor_msgs::ImagePtr image = cv_bridge::CvImage(header, "mono8", right ? frame.right : frame.left).toImageMsg();
+        bag.write(right ? T::kRightImage : T::kLeftImage, stamp, *image);
+        sensor_msgs::CameraInfo info = RectifiedCameraInfo(sim.rig.camera, sim.rig.baseline, right, header.frame_id);
+        info.header = header;
+        bag.write(right ? T::kRightInfo : T::kLeftInfo, stamp, info);
+      }
+      nav_msgs::Odometry odom;
+      odom.header = header;
+      odom.header.frame_id = T::kWorldFrame;
+      odom.child_frame_id = T::kLeftFrame;
+      odom.pose.pose = ToPose(sim.poses[k].T_world_cam);
+      bag.write(T::kOdometry, stamp, odom);
+      tf2_msgs::TFMessage tf;
+      geometry_msgs::TransformStamped t;
+      t.header = odom.header;
+      t.child_frame_id = T::kLeftFrame;
+      t.transform = ToTransform(sim.poses[k].T_world_cam);
+      tf.transforms.push_back(t);
+      bag.write("/tf", stamp, tf);
+      truth.Add(k, frame.depth);
+      if (progress) progress(k + 1, sim.poses.size());
+    }
+    bag.close();
+  } catch (const rosbag::BagException& e) {
+    std::error_code ignored;
+    fs::remove(partial, ignored);
+    Fail("{}: cannot write the bag ({})", path, e.what());
+  }
+  sim::DatasetPaths paths = truth.Finish(options);
+  fs::rename(partial, path);
+  paths.root = path;
+  return paths;
+}
+
+}  // namespace confmap::ros1
