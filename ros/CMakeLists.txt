@@ -25,3 +25,19 @@ if(TARGET ros_test)
                              CONFMAP_ROS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/testdata")
 endif()
 
+# The live node: roscpp, message_filters and tf2_ros on top of the bag library's libraries.
+set(confmap_node_libraries)
+foreach(lib roscpp rosconsole xmlrpcpp message_filters tf2_ros boost_system)
+  find_library(confmap_ros_lib_${lib} ${lib} REQUIRED)
+  list(APPEND confmap_node_libraries ${confmap_ros_lib_${lib}})
+endforeach()
+add_executable(confmap_node confmap_node.cc)
+target_link_libraries(confmap_node PRIVATE confmap_ros ${confmap_node_libraries})
+
+confmap_add_test(ros_node_test confmap_node_test.cc)
+if(TARGET ros_node_test)
+  target_link_libraries(ros_node_test PRIVATE confmap_ros ${confmap_node_libraries})
+  target_compile_definitions(ros_node_test PRIVATE CONFMAP_NODE_BINARY="$<TARGET_FILE:confmap_node>"
+                             CONFMAP_ROSMASTER="/usr/bin/rosmaster")
+  add_dependencies(ros_node_test confmap_node)
+endif()

@@ -1,0 +1,210 @@
+// confmap_node end to end: a private rosmaster on a free loopback port, the node, and a short
+// simulated tank sequence published with TF poses, as a driver and a VIO would. The mesh, surface
+// voxels, ESDF slice and depth must arrive with sane content; everything is stopped afterwards,
+// failure or not.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include <cv_bridge/cv_bridge.h>
+#include <ros/ros.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include "confmap/sim/simulator.h"
+#include "ros/messages.h"
+#include "tests/support/cli.h"
+
+namespace confmap::ros1 {
+namespace {
+
+int FreeLoopbackPort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  address.sin_port = 0;
+  bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address));
+  socklen_t length = sizeof(address);
+  getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
+  close(fd);
+  return ntohs(address.sin_port);
+}
+
+// A child process, interrupted (then killed) when this goes out of scope.
+class Child {
+ public:
+  Child(std::vector<std::string> argv, const std::string& log) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      freopen(log.c_str(), "w", stdout);
+      dup2(fileno(stdout), fileno(stderr));
+      std::vector<char*> args;
+      for (auto& a : argv) args.push_back(a.data());
+      args.push_back(nullptr);
+      execv(args[0], args.data());
+      _exit(127);
+    }
+  }
+  ~Child() { Stop(); }
+  void Stop() {
+    if (pid_ <= 0) return;
+    kill(pid_, SIGINT);
+    for (int i = 0; i < 50; ++i) {
+      if (waitpid(pid_, nullptr, WNOHANG) == pid_) {
+        pid_ = -1;
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+    pid_ = -1;
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+template <class Done>
+bool WaitFor(Done done, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return done();
+}
+
+TEST(ConfmapNode, PublishesMeshVoxelsEsdfSliceAndDepthFromASimulatedSequence) {
+  const std::string dir = testing::FreshTempDir("node");
+  const int port = FreeLoopbackPort();
+  setenv("ROS_MASTER_URI", ("http://127.0.0.1:" + std::to_string(port)).c_str(), 1);
+  setenv("ROS_IP", "127.0.0.1", 1);
+  setenv("ROS_HOME", dir.c_str(), 1);
+  setenv("ROS_LOG_DIR", dir.c_str(), 1);
+  Child master({CONFMAP_ROSMASTER, "--core", "-p", std::to_string(port)}, dir + "/master.log");
+
+  int argc = 1;
+  char name[] = "confmap_node_test";
+  char* argv[] = {name, nullptr};
+  ::ros::init(argc, argv, "confmap_node_test", ::ros::init_options::NoSigintHandler | ::ros::init_options::AnonymousName);
+  ASSERT_TRUE(WaitFor([] { return ::ros::master::check(); }, 20.0)) << testing::ReadFile(dir + "/master.log");
+  ::ros::AsyncSpinner spinner(2);
+  spinner.start();
+  ::ros::NodeHandle nh;
+  ::ros::param::set("/confmap_node/publish_period", 0.5);
+  ::ros::param::set("/confmap_node/mapper/threads", 2);
+  ::ros::param::set("/confmap_node/mapper/esdf/enabled", true);
+
+  std::mutex mutex;
+  visualization_msgs::Marker mesh;
+  sensor_msgs::PointCloud2 voxels, slice;
+  sensor_msgs::Image depth;
+  auto keep = [&mutex](auto& slot) {
+    return [&mutex, &slot](const auto& message) {
+      std::lock_guard<std::mutex> lock(mutex);
+      slot = *message;
+    };
+  };
+  const auto mesh_sub = nh.subscribe<visualization_msgs::Marker>("/confmap_node/mesh", 1, keep(mesh));
+  const auto voxels_sub = nh.subscribe<sensor_msgs::PointCloud2>("/confmap_node/surface_voxels", 1, keep(voxels));
+  const auto slice_sub = nh.subscribe<sensor_msgs::PointCloud2>("/confmap_node/esdf_slice", 1, keep(slice));
+  const auto depth_sub = nh.subscribe<sensor_msgs::Image>("/confmap_node/depth", 1, keep(depth));
+  auto left_pub = nh.advertise<sensor_msgs::Image>("/left/image_raw", 4);
+  auto right_pub = nh.advertise<sensor_msgs::Image>("/right/image_raw", 4);
+  auto left_info_pub = nh.advertise<sensor_msgs::CameraInfo>("/left/camera_info", 4, true);
+  auto right_info_pub = nh.advertise<sensor_msgs::CameraInfo>("/right/camera_info", 4, true);
+  auto tf_pub = nh.advertise<tf2_msgs::TFMessage>("/tf", 16);
+
+  Child node({CONFMAP_NODE_BINARY}, dir + "/node.log");
+  ASSERT_TRUE(WaitFor([&] { return left_pub.getNumSubscribers() > 0 && right_pub.getNumSubscribers() > 0; }, 30.0))
+      << testing::ReadFile(dir + "/node.log");
+
+  sim::SimulatorOptions so;
+  so.camera.width = 320;
+  so.camera.height = 240;
+  so.trajectory.frames = 150;
+  const sim::Simulation sim = sim::MakeSimulation(so);
+  constexpr int kFrames = 12;
+  for (int k = 0; k < kFrames; ++k) {
+    const sim::StereoFrame frame = sim.Render(k);
+    std_msgs::Header header;
+    header.stamp = ::ros::Time::now();
+    header.frame_id = "left_camera_optical";
+    tf2_msgs::TFMessage tf;
+    geometry_msgs::TransformStamped t;
+    t.header = header;
+    t.header.frame_id = "world";
+    t.child_frame_id = "left_camera_optical";
+    t.transform = ToTransform(sim.poses[k].T_world_cam);
+    tf.transforms.push_back(t);
+    tf_pub.publish(tf);
+    for (bool right : {false, true}) {
+      sensor_msgs::CameraInfo info = RectifiedCameraInfo(sim.rig.camera, sim.rig.baseline, right, header.frame_id);
+      info.header.stamp = header.stamp;
+      (right ? right_info_pub : left_info_pub).publish(info);
+    }
+    left_pub.publish(cv_bridge::CvImage(header, "mono8", frame.left).toImageMsg());
+    right_pub.publish(cv_bridge::CvImage(header, "mono8", frame.right).toImageMsg());
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  const bool arrived = WaitFor(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        return mesh.points.size() > 3 * 500 && voxels.width > 200 && slice.width > 50 && depth.width > 0;
+      },
+      30.0);
+  node.Stop();
+  const std::string log = testing::ReadFile(dir + "/node.log");
+  ASSERT_TRUE(arrived) << "mesh points " << mesh.points.size() << ", voxels " << voxels.width << ", slice " << slice.width
+                       << ", depth " << depth.width << "\n" << log;
+  std::lock_guard<std::mutex> lock(mutex);
+
+  EXPECT_EQ(mesh.type, visualization_msgs::Marker::TRIANGLE_LIST);
+  EXPECT_EQ(mesh.header.frame_id, "world");
+  EXPECT_EQ(mesh.points.size() % 3, 0u);
+  EXPECT_EQ(mesh.colors.size(), mesh.points.size());
+  // The tank is 40 × 6.45 × 1.5 m with its floor at z = 0: the mesh lies inside it.
+  for (const auto& p : mesh.points) {
+    ASSERT_GT(p.z, -0.2);
+    ASSERT_LT(p.z, 1.7);
+    ASSERT_GT(p.y, -0.2);
+    ASSERT_LT(p.y, 6.65);
+  }
+  std::size_t confident = 0;
+  for (sensor_msgs::PointCloud2ConstIterator<float> c(voxels, "confidence"); c != c.end(); ++c) {
+    ASSERT_GE(*c, 0.0f);
+    ASSERT_LE(*c, 1.0f);
+    confident += *c > 0.5f;
+  }
+  EXPECT_GT(confident, 0u);
+  // The slice (z = the ESDF slice height) crosses the tank wall: distances from a voxel near it up
+  // into the open water, all within ±max_distance.
+  float nearest = 1e9f, farthest = 0.0f;
+  for (sensor_msgs::PointCloud2ConstIterator<float> d(slice, "distance"); d != d.end(); ++d) {
+    ASSERT_TRUE(std::isfinite(*d));
+    ASSERT_LE(std::abs(*d), 2.0f + 1e-3f);
+    nearest = std::min(nearest, std::abs(*d));
+    farthest = std::max(farthest, *d);
+  }
+  EXPECT_LT(nearest, 0.1f);
+  EXPECT_GT(farthest, 0.3f);
+  EXPECT_EQ(depth.encoding, "32FC1");
+  EXPECT_EQ(depth.width, 320u);
+  EXPECT_NE(log.find("frames fused, "), std::string::npos) << "the closing figures\n" << log;
+  spinner.stop();
+  ::ros::shutdown();
+}
+
+}  // namespace
+}  // namespace confmap::ros1
