@@ -59,6 +59,18 @@ option(CONFMAP_WITH_ROS "Build ROS 1 support: bags in run and simulate, the conf
 if(CONFMAP_WITH_ROS AND NOT confmap_ros_found)
   message(FATAL_ERROR "CONFMAP_WITH_ROS is ON but ROS 1 was not found (run scripts/install-deps.sh)")
 endif()
+# Python bindings (python/, Debian pybind11-dev): on when pybind11 is found. The stage libraries
+# are then built position-independent so the extension module can link them.
+if(NOT DEFINED CONFMAP_WITH_PYTHON OR CONFMAP_WITH_PYTHON)
+  include(cmake/python.cmake)
+endif()
+option(CONFMAP_WITH_PYTHON "Build the Python module (pybind11)" ${pybind11_FOUND})
+if(CONFMAP_WITH_PYTHON AND NOT pybind11_FOUND)
+  message(FATAL_ERROR "CONFMAP_WITH_PYTHON is ON but pybind11 was not found (install pybind11-dev python3-dev)")
+endif()
+if(CONFMAP_WITH_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 set(CONFMAP_REAL_DATA_DIR ${PROJECT_SOURCE_DIR}/../shared/real CACHE PATH
     "Real recordings (EuRoC frames, stereo pairs with ground truth, Kalibr files); tests on them skip when absent")
 set(CONFMAP_RAFT_REFERENCE_DIR ${PROJECT_SOURCE_DIR}/../shared/raft_stereo CACHE PATH
@@ -87,6 +99,9 @@ if(CONFMAP_WITH_ROS)
   add_subdirectory(ros)
 endif()
 add_subdirectory(apps)
+if(CONFMAP_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 if(CONFMAP_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)

@@ -1,0 +1,26 @@
+# Finds the Python the bindings are built for and pybind11 (sets pybind11_FOUND).
+# Without an explicit -DPython_EXECUTABLE the first python3 that can import numpy wins: the one on
+# PATH, else the system's, so a PATH interpreter without numpy does not hide Debian's.
+if(NOT Python_EXECUTABLE)
+  find_program(CONFMAP_PATH_PYTHON NAMES python3)
+  foreach(candidate ${CONFMAP_PATH_PYTHON} /usr/bin/python3)
+    if(EXISTS ${candidate})
+      execute_process(COMMAND ${candidate} -c "import numpy" RESULT_VARIABLE numpy_missing
+                      OUTPUT_QUIET ERROR_QUIET)
+      if(numpy_missing EQUAL 0)
+        set(Python_EXECUTABLE ${candidate} CACHE FILEPATH "Python interpreter of the bindings")
+        break()
+      endif()
+    endif()
+  endforeach()
+endif()
+find_package(Python 3.8 QUIET COMPONENTS Interpreter Development.Module)
+if(Python_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(pybind11_FOUND)
+  message(STATUS "Python bindings: pybind11 ${pybind11_VERSION}, ${Python_EXECUTABLE} (${Python_VERSION})")
+else()
+  set(pybind11_FOUND FALSE)
+  message(STATUS "Python bindings: off (needs python3-dev and pybind11-dev)")
+endif()

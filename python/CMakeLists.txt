@@ -1,0 +1,22 @@
+# The `confmap` Python package: the compiled `_confmap` extension (two translation units over the
+# Mapper and the stages beneath it) and the pure-Python package around it, assembled in
+# build/python/confmap so that PYTHONPATH=build/python imports it.
+pybind11_add_module(_confmap MODULE NO_EXTRAS src/module.cc src/eval_sim.cc)
+target_link_libraries(_confmap PRIVATE confmap)
+set(CONFMAP_PYTHON_DIR ${CMAKE_CURRENT_BINARY_DIR})
+set_target_properties(_confmap PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CONFMAP_PYTHON_DIR}/confmap)
+
+file(GLOB CONFMAP_PYTHON_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/confmap/*.py
+     ${CMAKE_CURRENT_SOURCE_DIR}/confmap/*.pyi ${CMAKE_CURRENT_SOURCE_DIR}/confmap/py.typed)
+foreach(file ${CONFMAP_PYTHON_FILES})
+  get_filename_component(name ${file} NAME)
+  configure_file(${file} ${CONFMAP_PYTHON_DIR}/confmap/${name} COPYONLY)
+endforeach()
+
+if(CONFMAP_BUILD_TESTS)
+  # The pytest suite, one CTest test; the CLI binary is the reference the tests compare against.
+  add_test(NAME Python.Pytest
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  set_tests_properties(Python.Pytest PROPERTIES TIMEOUT 600 ENVIRONMENT
+                       "PYTHONPATH=${CONFMAP_PYTHON_DIR};CONFMAP_CLI=$<TARGET_FILE:confmap_cli>;PYTHONDONTWRITEBYTECODE=1")
+endif()

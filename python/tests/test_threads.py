@@ -1,0 +1,83 @@
+"""Several Python threads mapping at once: no crash, and every map equals the one-thread map."""
+
+import threading
+
+import numpy as np
+
+import confmap
+
+
+def map_frames(frames, camera, baseline, mapper=None):
+    mapper = mapper or confmap.Mapper(None, camera, baseline)
+    for f in frames:
+        mapper.integrate(f["left"], f["right"], f["T_world_cam"])
+    return mapper.mesh()
+
+
+def test_threads_on_separate_mappers_give_the_sequential_mesh(sim_frames):
+    frames, camera, baseline = sim_frames
+    frames = frames[:4]
+    reference = map_frames(frames, camera, baseline)
+    results, errors = [None] * 3, []
+
+    def work(i):
+        try:
+            results[i] = map_frames(frames, camera, baseline)
+        except Exception as e:  # noqa: BLE001 - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(len(results))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    for mesh in results:
+        for key in ("vertices", "triangles", "colors", "confidence", "normals"):
+            np.testing.assert_array_equal(mesh[key], reference[key])
+
+
+def test_threads_sharing_one_mapper_are_serialised(sim_frames):
+    frames, camera, baseline = sim_frames
+    mapper = confmap.Mapper(None, camera, baseline)
+    errors = []
+
+    def work(part):
+        try:
+            for f in part:
+                mapper.integrate(f["left"], f["right"], f["T_world_cam"])
+                mapper.surface_voxels()
+        except Exception as e:  # noqa: BLE001 - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=work, args=(frames[i::2][:2],)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    assert mapper.frames == 4 and len(mapper.history) == 4
+    assert len(mapper.mesh()["vertices"]) > 0
+
+
+def test_the_gil_is_released_while_mapping(sim_frames):
+    """A Python thread keeps running while another integrates."""
+    frames, camera, baseline = sim_frames
+    mapper = confmap.Mapper(None, camera, baseline)
+    ticks, done = [0], threading.Event()
+
+    def count():
+        while not done.is_set():
+            ticks[0] += 1
+
+    counter = threading.Thread(target=count)
+    counter.start()
+    before = ticks[0]
+    try:
+        for f in frames[:2]:
+            mapper.integrate(f["left"], f["right"], f["T_world_cam"])
+        during = ticks[0] - before
+    finally:
+        done.set()
+        counter.join()
+    assert during > 1000
