@@ -19,4 +19,16 @@ if(CONFMAP_BUILD_TESTS)
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(Python.Pytest PROPERTIES TIMEOUT 600 ENVIRONMENT
                        "PYTHONPATH=${CONFMAP_PYTHON_DIR};CONFMAP_CLI=$<TARGET_FILE:confmap_cli>;PYTHONDONTWRITEBYTECODE=1")
+
+  # The examples, each on a few small frames, so that they keep running as the API moves.
+  set(example_dir ${PROJECT_SOURCE_DIR}/examples/python)
+  set(example_out ${CMAKE_CURRENT_BINARY_DIR}/example_out)
+  set(small --frames 8 --width 240 --height 180)
+  add_test(NAME Python.Example.MapSimulatedLap
+           COMMAND ${Python_EXECUTABLE} ${example_dir}/map_simulated_lap.py ${small} --out ${example_out}/lap)
+  add_test(NAME Python.Example.FuseNetworkDepth COMMAND ${Python_EXECUTABLE} ${example_dir}/fuse_network_depth.py ${small})
+  add_test(NAME Python.Example.EsdfPath
+           COMMAND ${Python_EXECUTABLE} ${example_dir}/esdf_path.py ${small} --plot ${example_out}/esdf_path.png)
+  set_tests_properties(Python.Example.MapSimulatedLap Python.Example.FuseNetworkDepth Python.Example.EsdfPath
+                       PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONPATH=${CONFMAP_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
 endif()
