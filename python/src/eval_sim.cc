@@ -62,7 +62,7 @@ py::dict StereoMetricsDict(const StereoMetrics& m) {
   return d;
 }
 
-std::string PathOf(const py::handle& object, const char* name) {
+std::string PathOf(const py::object& object, const char* name) {
   if (!(py::isinstance<py::str>(object) || py::hasattr(object, "__fspath__")))
     ArgumentError(name, "expected a file path, got " + Describe(object));
   return py::str(py::module_::import("os").attr("fspath")(object)).cast<std::string>();
@@ -71,7 +71,7 @@ std::string PathOf(const py::handle& object, const char* name) {
 // The simulator as a Python sequence of frames.
 class PySimulation {
  public:
-  explicit PySimulation(const py::handle& options) {
+  explicit PySimulation(const py::object& options) {
     ReadOptions(options, "options", options_);
     py::gil_scoped_release release;
     sim_ = sim::MakeSimulation(options_);
@@ -131,7 +131,7 @@ void BindEvalAndSimulation(py::module_& m) {
 
   ev.def(
       "sparsification",
-      [](const py::handle& error, const py::handle& confidence, int steps) {
+      [](const py::object& error, const py::object& confidence, int steps) {
         const std::vector<float> e = Floats(error, "error"), c = Floats(confidence, "confidence");
         SameLength(e, c, "error", "confidence");
         if (steps < 1) ArgumentError("steps", fmt::format("must be at least 1, got {}", steps));
@@ -151,7 +151,7 @@ auc_optimal (samples ranked by their own error) and auc_random (the mean error).
 
   ev.def(
       "sparsification_curve",
-      [](const py::handle& error, const py::handle& score, int steps) {
+      [](const py::object& error, const py::object& score, int steps) {
         const std::vector<float> e = Floats(error, "error"), s = Floats(score, "score");
         SameLength(e, s, "error", "score");
         if (steps < 1) ArgumentError("steps", fmt::format("must be at least 1, got {}", steps));
@@ -167,7 +167,7 @@ auc_optimal (samples ranked by their own error) and auc_random (the mean error).
 
   ev.def(
       "trapezoid_area",
-      [](const py::handle& curve) {
+      [](const py::object& curve) {
         const std::vector<float> c = Floats(curve, "curve");
         if (c.empty()) ArgumentError("curve", "is empty");
         return TrapezoidArea(std::vector<double>(c.begin(), c.end()));
@@ -181,7 +181,7 @@ auc_optimal (samples ranked by their own error) and auc_random (the mean error).
 
   ev.def(
       "eval_stereo",
-      [](const py::handle& disparity, const py::handle& confidence, const py::handle& gt) {
+      [](const py::object& disparity, const py::object& confidence, const py::object& gt) {
         const cv::Mat g = ImageView(gt, "gt", CV_32F, false, -1, -1);
         const cv::Mat d = ImageView(disparity, "disparity", CV_32F, false, g.rows, g.cols);
         cv::Mat c;
@@ -201,8 +201,8 @@ auc_bad3, auc_bad3_optimal, auc_bad3_random, gt_pixels, estimated_pixels.)doc");
 
   ev.def(
       "eval_stereo_files",
-      [](const py::handle& left, const py::handle& right, const py::handle& gt, double gt_scale,
-         const py::handle& options, int num_disparities) {
+      [](const py::object& left, const py::object& right, const py::object& gt, double gt_scale,
+         const py::object& options, int num_disparities) {
         StereoPairFiles pair;
         pair.left = PathOf(left, "left");
         pair.right = PathOf(right, "right");
@@ -230,7 +230,7 @@ num_disparities 0 takes the range from the ground truth, as the command does.)do
 
   ev.def(
       "read_disparity",
-      [](const py::handle& path, double scale) {
+      [](const py::object& path, double scale) {
         const std::string p = PathOf(path, "path");
         if (!(scale > 0)) ArgumentError("scale", fmt::format("must be positive, got {}", scale));
         return MatView(ReadGroundTruthDisparity(p, scale));
@@ -241,7 +241,7 @@ num_disparities 0 takes the range from the ground truth, as the command does.)do
 
   ev.def(
       "eval_mesh",
-      [](const py::handle& mesh, const py::handle& truth, double tolerance, double spacing) {
+      [](const py::object& mesh, const py::object& truth, double tolerance, double spacing) {
         if (!(tolerance > 0)) ArgumentError("tolerance", fmt::format("must be positive, got {}", tolerance));
         if (!(spacing > 0)) ArgumentError("spacing", fmt::format("must be positive, got {}", spacing));
         const Mesh a = MeshFrom(mesh, "mesh"), t = MeshFrom(truth, "truth");
@@ -263,7 +263,7 @@ within `tolerance` of the mesh), as `confmap eval-mesh` prints them. mesh, truth
 
   ev.def(
       "mesh_distance",
-      [](const py::handle& points, const py::handle& truth, double max_distance) {
+      [](const py::object& points, const py::object& truth, double max_distance) {
         const std::vector<Eigen::Vector3f> p = Points(points, "points");
         const Mesh t = MeshFrom(truth, "truth");
         if (t.triangles.empty()) ArgumentError("truth", "the mesh has no triangles");
@@ -282,7 +282,7 @@ within `tolerance` of the mesh), as `confmap eval-mesh` prints them. mesh, truth
 
   ev.def(
       "map_confidence_quality",
-      [](const py::handle& points, const py::handle& confidence, const py::handle& truth) {
+      [](const py::object& points, const py::object& confidence, const py::object& truth) {
         const std::vector<Eigen::Vector3f> p = Points(points, "points");
         const std::vector<float> c = Floats(confidence, "confidence");
         if (c.size() != p.size())
@@ -308,9 +308,9 @@ A simulated underwater stereo sequence with ground truth, rendered frame by fram
 Index it or iterate over it; each frame is a dict: index, stamp_ns, time (s), left and right
 (uint8 H×W rectified pair), depth (float32 H×W z-depth of the left camera, 0 = no surface),
 regions (uint8 H×W surface kind) and T_world_cam (4×4 float64, the left camera).)doc")
-      .def(py::init<const py::handle&>(), py::arg("options") = py::none(),
+      .def(py::init<const py::object&>(), py::arg("options") = py::none(),
            "options: None, a dict with the keys of `confmap defaults simulate`, or a YAML file of them.")
-      .def("__len__", &PySimulation::size)
+      .def("__len__", &PySimulation::size, "Frames in the sequence.")
       .def("__getitem__", &PySimulation::Frame, py::arg("index"), "Renders frame `index` (negative counts from the end).")
       .def("ground_truth_mesh", &PySimulation::GroundTruthMesh, py::arg("resolution") = 0.1,
            "The world's ground-truth mesh (kept to the water body) as a mesh dict; `resolution` metres per face edge.")
@@ -323,7 +323,7 @@ regions (uint8 H×W surface kind) and T_world_cam (4×4 float64, the left camera
 
   m.def(
       "write_dataset",
-      [](const py::handle& options, const py::handle& out) {
+      [](const py::object& options, const py::object& out) {
         sim::SimulatorOptions o;
         ReadOptions(options, "options", o);
         const std::string dir = PathOf(out, "out");
@@ -342,12 +342,12 @@ regions (uint8 H×W surface kind) and T_world_cam (4×4 float64, the left camera
 
   m.def(
       "read_ply",
-      [](const py::handle& path) { return MeshDict(MeshFrom(path, "path")); }, py::arg("path"),
+      [](const py::object& path) { return MeshDict(MeshFrom(path, "path")); }, py::arg("path"),
       "Vertices and triangles of a PLY mesh (binary or ASCII) as a mesh dict.");
 
   m.def(
       "write_ply",
-      [](const py::handle& path, const py::dict& data) {
+      [](const py::object& path, const py::dict& data) {
         const std::string p = PathOf(path, "path");
         if (data.contains("points")) {
           PointCloud cloud;

@@ -328,7 +328,7 @@ namespace {
 
 // Mapper options from None, a dict or a YAML file: the `mapper` keys (stereo, tsdf, mesh, esdf,
 // threads), or a whole `confmap run` config.yaml whose `mapper` section is taken.
-MapperOptions MapperOptionsFrom(const py::handle& object) {
+MapperOptions MapperOptionsFrom(const py::object& object) {
   MapperOptions options;
   if (!object.is_none() && !py::isinstance<py::dict>(object) &&
       (py::isinstance<py::str>(object) || py::hasattr(object, "__fspath__"))) {
@@ -381,7 +381,7 @@ cv::Mat Grey(const cv::Mat& image, bool bgr) {
 // released while it works, so two threads could otherwise reach the same map at once).
 class PyMapper {
  public:
-  PyMapper(const py::handle& options, const py::handle& camera, const py::object& baseline) {
+  PyMapper(const py::object& options, const py::object& camera, const py::object& baseline) {
     const MapperOptions o = MapperOptionsFrom(options);
     const PinholeCamera cam = CameraFrom(camera, "camera");
     if (baseline.is_none()) {
@@ -399,7 +399,7 @@ class PyMapper {
     }
   }
 
-  py::dict Integrate(const py::handle& left, const py::handle& right, const py::handle& pose, bool bgr) {
+  py::dict Integrate(const py::object& left, const py::object& right, const py::object& pose, bool bgr) {
     if (!baseline_) Fail("Mapper: built for depth input (no baseline); use integrate_depth or give a baseline");
     const PinholeCamera& cam = mapper_->camera();
     const cv::Mat l = ImageView(left, "left", CV_8U, true, cam.height, cam.width);
@@ -418,8 +418,8 @@ class PyMapper {
     return StatsDict(stats, total_ms);
   }
 
-  py::dict IntegrateDepth(const py::handle& depth, const py::handle& pose, const py::handle& confidence,
-                          const py::handle& intensity) {
+  py::dict IntegrateDepth(const py::object& depth, const py::object& pose, const py::object& confidence,
+                          const py::object& intensity) {
     const PinholeCamera& cam = mapper_->camera();
     DepthFrame frame;
     frame.depth = ImageView(depth, "depth", CV_32F, false, cam.height, cam.width);
@@ -445,7 +445,7 @@ class PyMapper {
     return full ? mapper_->RebuildEsdf() : mapper_->UpdateEsdf();
   }
 
-  py::dict ExtractMesh(const py::handle& overrides) {
+  py::dict ExtractMesh(const py::object& overrides) {
     MeshOptions options = mapper_->options().mesh;
     ReadOptions(overrides, "options", options);
     Mesh mesh;
@@ -457,7 +457,7 @@ class PyMapper {
     return MeshDict(std::move(mesh));
   }
 
-  py::dict SurfaceVoxels(const py::handle& overrides) {
+  py::dict SurfaceVoxels(const py::object& overrides) {
     MeshOptions options = mapper_->options().mesh;
     ReadOptions(overrides, "options", options);
     PointCloud cloud;
@@ -470,7 +470,7 @@ class PyMapper {
   }
 
   // Samples of the ESDF at the points, in their order.
-  std::vector<EsdfSample> Query(const py::handle& points) {
+  std::vector<EsdfSample> Query(const py::object& points) {
     if (!mapper_->options().esdf.enabled)
       Fail("options.esdf.enabled: the ESDF is off; create the Mapper with {{'esdf': {{'enabled': True}}}}");
     const std::vector<Eigen::Vector3f> p = Points(points, "points");
@@ -521,8 +521,8 @@ class PyMapper {
   std::vector<std::pair<MapperFrameStats, double>> history_;
 };
 
-py::dict Stereo(const py::handle& left, const py::handle& right, const py::handle& camera, double baseline,
-                const py::handle& options, bool bgr) {
+py::dict Stereo(const py::object& left, const py::object& right, const py::object& camera, double baseline,
+                const py::object& options, bool bgr) {
   StereoOptions o;
   ReadOptions(options, "options", o);
   const PinholeCamera cam = CameraFrom(camera, "camera");
@@ -607,8 +607,9 @@ baseline: the stereo baseline in metres; None makes a depth mapper (integrate_de
 
 Calls on one Mapper from several threads are serialised; separate Mappers run in parallel (the
 GIL is released while they work).)doc")
-      .def(py::init<const py::handle&, const py::handle&, const py::object&>(), py::arg("options"), py::arg("camera"),
-           py::arg("baseline") = py::none())
+      .def(py::init<const py::object&, const py::object&, const py::object&>(), py::arg("options"), py::arg("camera"),
+           py::arg("baseline") = py::none(),
+           "A Mapper from options (dict, YAML path or None), a camera and, for stereo, the baseline in metres.")
       .def("integrate", &PyMapper::Integrate, py::arg("left"), py::arg("right"), py::arg("T_world_cam"),
            py::arg("bgr") = false, R"doc(
 Fuses one rectified stereo pair seen from T_world_cam.
@@ -646,7 +647,7 @@ as of the last update.)doc")
       .def("rebuild_esdf", [](PyMapper& self) { return self.UpdateEsdf(true); },
            "Recomputes the whole ESDF in one batch; returns the milliseconds it took.")
       .def("esdf_distance",
-           [](PyMapper& self, const py::handle& points) {
+           [](PyMapper& self, const py::object& points) {
              const auto samples = self.Query(points);
              py::array_t<float> out(static_cast<py::ssize_t>(samples.size()));
              auto o = out.mutable_unchecked<1>();
@@ -658,7 +659,7 @@ as of the last update.)doc")
                         "at each point, trilinear between observed voxel centres; N float32, meaningless where "
                         "observed() is False. ") + kPointsDoc).c_str())
       .def("esdf_gradient",
-           [](PyMapper& self, const py::handle& points) {
+           [](PyMapper& self, const py::object& points) {
              const auto samples = self.Query(points);
              py::array_t<float> out({static_cast<py::ssize_t>(samples.size()), py::ssize_t{3}});
              auto o = out.mutable_unchecked<2>();
@@ -670,7 +671,7 @@ as of the last update.)doc")
            (std::string("ESDF gradient (pointing away from the nearest surface) at each point; N×3 float32. ") +
             kPointsDoc).c_str())
       .def("observed",
-           [](PyMapper& self, const py::handle& points) {
+           [](PyMapper& self, const py::object& points) {
              const auto samples = self.Query(points);
              py::array_t<bool> out(static_cast<py::ssize_t>(samples.size()));
              auto o = out.mutable_unchecked<1>();
@@ -680,7 +681,7 @@ as of the last update.)doc")
            py::arg("points"),
            (std::string("Whether the ESDF has observed each point (False: unknown space); N bool. ") + kPointsDoc).c_str())
       .def("esdf_query",
-           [](PyMapper& self, const py::handle& points) {
+           [](PyMapper& self, const py::object& points) {
              const auto samples = self.Query(points);
              const auto n = static_cast<py::ssize_t>(samples.size());
              py::array_t<float> distance(n), confidence(n), gradient({n, py::ssize_t{3}});
