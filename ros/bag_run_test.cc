@@ -8,6 +8,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include <cv_bridge/cv_bridge.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <rosbag/bag.h>
 
 #include "confmap/core/error.h"
@@ -140,6 +144,73 @@ TEST(BagRun, RealEurocBagFromPythonRosbagMapsLikeTheFolder) {
   no_calib.calib.clear();
   const std::string e = ErrorOf(no_calib);
   EXPECT_NE(e.find(bag + ": no topic /cam0/camera_info for the camera"), std::string::npos) << e;
+}
+
+// Every encoding a driver publishes comes out as the grey image OpenCV makes of the same pixels.
+TEST(BagMessages, ImagesOfEveryCommonEncodingBecomeOpenCvsGrey) {
+  cv::Mat bgr(48, 64, CV_8UC3);
+  cv::randu(bgr, 0, 256);
+  cv::Mat grey;
+  cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+  std_msgs::Header header;
+  auto max_difference = [&](const cv::Mat& a) { return cv::norm(a, grey, cv::NORM_INF); };
+  EXPECT_EQ(max_difference(ToGrey(*cv_bridge::CvImage(header, "mono8", grey).toImageMsg(), "mono8")), 0);
+  EXPECT_EQ(max_difference(ToGrey(*cv_bridge::CvImage(header, "bgr8", bgr).toImageMsg(), "bgr8")), 0);
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  EXPECT_EQ(max_difference(ToGrey(*cv_bridge::CvImage(header, "rgb8", rgb).toImageMsg(), "rgb8")), 0);
+  cv::Mat grey16;
+  grey.convertTo(grey16, CV_16U, 257.0);  // 8-bit v as 16-bit v·257: cv_bridge scales it back
+  EXPECT_LE(max_difference(ToGrey(*cv_bridge::CvImage(header, "mono16", grey16).toImageMsg(), "mono16")), 1);
+  // A Bayer mosaic of a flat grey image demosaics to that grey.
+  const cv::Mat flat(48, 64, CV_8U, cv::Scalar(117));
+  const cv::Mat bayer = ToGrey(*cv_bridge::CvImage(header, "bayer_rggb8", flat).toImageMsg(), "bayer");
+  EXPECT_LE(cv::norm(bayer, flat, cv::NORM_INF), 1);
+  std::vector<uchar> png;
+  cv::imencode(".png", grey, png);
+  sensor_msgs::CompressedImage compressed;
+  compressed.format = "png";
+  compressed.data = png;
+  EXPECT_EQ(max_difference(ToGrey(compressed, "png")), 0);
+  compressed.data.resize(20);
+  try {
+    ToGrey(compressed, "/cam/image_raw/compressed");
+    ADD_FAILURE() << "a cut PNG decoded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/cam/image_raw/compressed: cannot decode"), std::string::npos) << e.what();
+  }
+}
+
+// Raw camera_info pairs as a ROS stereo driver publishes them (K, D, and the R, P of OpenCV's
+// rectification) give back the rig they were made from: the real EuRoC Kalibr calibration.
+TEST(BagMessages, RawCameraInfoPairsGiveBackTheirRig) {
+  CONFMAP_REQUIRE_REAL_DATA("kalibr_camchains/voxblox_euroc_camchain.yaml");
+  const StereoCalibration rig = LoadStereoCalibration(testing::RealDataPath("kalibr_camchains/voxblox_euroc_camchain.yaml"));
+  const cv::Size size(752, 480);
+  cv::Mat R1, R2, P1, P2, Q;
+  cv::stereoRectify(cv::Mat(rig.cam0.K), rig.cam0.distortion, cv::Mat(rig.cam1.K), rig.cam1.distortion, size, cv::Mat(rig.R),
+                    cv::Mat(rig.T), R1, R2, P1, P2, Q, cv::CALIB_ZERO_DISPARITY, 0);
+  auto info = [&](const CameraCalibration& cam, const cv::Mat& R, const cv::Mat& P) {
+    sensor_msgs::CameraInfo m;
+    m.width = size.width, m.height = size.height;
+    m.distortion_model = "plumb_bob";
+    m.D = cam.distortion;
+    for (int i = 0; i < 9; ++i) m.K[i] = cam.K.val[i], m.R[i] = R.at<double>(i / 3, i % 3);
+    for (int i = 0; i < 12; ++i) m.P[i] = P.at<double>(i / 4, i % 4);
+    return m;
+  };
+  const StereoCalibration back = CalibrationFromCameraInfo(info(rig.cam0, R1, P1), info(rig.cam1, R2, P2), "camera_info");
+  EXPECT_LT(cv::norm(cv::Mat(back.R), cv::Mat(rig.R), cv::NORM_INF), 1e-9);
+  EXPECT_LT(cv::norm(cv::Mat(back.T), cv::Mat(rig.T), cv::NORM_INF), 1e-9);
+  EXPECT_EQ(back.cam0.distortion, rig.cam0.distortion);
+  EXPECT_LT(cv::norm(cv::Mat(back.cam1.K), cv::Mat(rig.cam1.K), cv::NORM_INF), 1e-12);
+  // The same pair claimed rectified (D zero, R identity) is taken as the cameras of P instead.
+  sensor_msgs::CameraInfo left = info(rig.cam0, R1, P1), right = info(rig.cam1, R2, P2);
+  left.D.assign(5, 0.0), right.D.assign(5, 0.0);
+  left.R = right.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  const StereoCalibration rectified = CalibrationFromCameraInfo(left, right, "camera_info");
+  EXPECT_NEAR(rectified.T[0], -cv::norm(cv::Mat(rig.T)), 1e-9);
+  EXPECT_DOUBLE_EQ(rectified.cam0.K(0, 0), P1.at<double>(0, 0));
 }
 
 TEST(BagRun, BadBagsGetOneLineNamingTheBagAndTopic) {

@@ -59,7 +59,10 @@ cv::Mat ToGrey(const sensor_msgs::Image& image, const std::string& what) {
 
 cv::Mat ToGrey(const sensor_msgs::CompressedImage& image, const std::string& what) {
   try {
-    return Grey(cv_bridge::toCvCopy(image, "mono8"), what);
+    const cv_bridge::CvImagePtr decoded = cv_bridge::toCvCopy(image, "mono8");
+    if (!decoded || decoded->image.empty())
+      Fail("{}: cannot decode a '{}' compressed image of {} bytes", what, image.format, image.data.size());
+    return decoded->image;
   } catch (const cv_bridge::Exception& e) {
     Fail("{}: cannot decode a '{}' compressed image ({})", what, image.format, e.what());
   } catch (const cv::Exception& e) {
