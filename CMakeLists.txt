@@ -30,6 +30,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(ZLIB REQUIRED)
 
 # libtorch (Debian libtorch-dev) for the RAFT-Stereo matcher; optional: without it the rest builds
 # and `--matcher raft` says the build lacks it. Only confmap/stereo/raft/ sees its headers.

@@ -11,6 +11,7 @@ packages=(
   libcli11-dev
   libspdlog-dev
   nlohmann-json3-dev
+  zlib1g-dev  # CRC-32 of map files
   libgtest-dev libgmock-dev
   libbenchmark-dev
   libopenblas0-pthread  # an optimised libblas.so.3 for libtorch (Debian links it to the reference BLAS otherwise)

@@ -1,2 +1,3 @@
-confmap_add_stage(io SOURCES euroc.cc ply.cc tum.cc DEPENDS core stereo)
-confmap_add_test(io_test ply_test.cc tum_test.cc euroc_test.cc)
+confmap_add_stage(io SOURCES euroc.cc ply.cc tum.cc map_file.cc DEPENDS core stereo map tsdf esdf)
+target_link_libraries(confmap_io PRIVATE ZLIB::ZLIB)  # CRC-32 of the map file
+confmap_add_test(io_test ply_test.cc tum_test.cc euroc_test.cc map_file_test.cc)
