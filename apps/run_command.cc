@@ -70,6 +70,10 @@ std::function<void()> SetupRun(CLI::App& app) {
   app.add_option("--poses", o->poses, "TUM trajectory of cam0 (t tx ty tz qx qy qz qw); default: the ground truth");
   app.add_option("--max-frames", o->max_frames, "Use at most this many frames, 0 = all")->capture_default_str();
   app.add_option("--frame-step", o->frame_step, "Use every n-th frame")->capture_default_str();
+  app.add_option("--save-map", o->save_map, "Also write the map as a map file (.cmap) for mesh, info, merge and --resume");
+  app.add_option("--checkpoint-every", o->checkpoint_every, "Write --save-map every this many frames too, 0 = only at the end")
+      ->capture_default_str();
+  app.add_option("--resume", o->resume, "Continue the map in this map file with the frames after its last one");
   app.add_option("--tolerance", o->evaluation.tolerance, "Completeness tolerance against ground truth, metres")
       ->capture_default_str();
   AddMapperOptions(app, o->mapper);

@@ -1,7 +1,10 @@
 #include "confmap/pipeline/dataset_run.h"
 
 #include <cmath>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 
 #include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
@@ -116,12 +119,14 @@ struct LoopTotals {
   double loop_s = 0;
 };
 
-LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const StereoSequence& sequence) {
+// Fuses frames first..n−1; after_frame(i) runs after each (checkpoints).
+LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const StereoSequence& sequence, std::size_t first,
+                      const std::function<void(std::size_t)>& after_frame) {
   LoopTotals totals;
   const std::size_t n = sequence.T_world_cam0.size();
-  ProgressLine progress("run", n);
+  ProgressLine progress("run", n - first);
   Timer wall;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = first; i < n; ++i) {
     cv::Mat left, right;
     sequence.read(i, left, right);
     Timer rect_timer;
@@ -135,8 +140,9 @@ LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const StereoSeque
     totals.pixels += s.pixels;
     totals.matched += s.matched;
     totals.kept += s.kept;
-    progress.Update(i + 1, fmt::format("stereo {:.0f} ms, confidence {:.0f} ms, integration {:.0f} ms", s.stereo_ms,
-                                       s.confidence_ms, s.integration_ms));
+    progress.Update(i + 1 - first, fmt::format("stereo {:.0f} ms, confidence {:.0f} ms, integration {:.0f} ms", s.stereo_ms,
+                                               s.confidence_ms, s.integration_ms));
+    if (after_frame) after_frame(i);
   }
   progress.Finish();
   totals.loop_s = wall.Seconds();
@@ -201,12 +207,25 @@ void ScoreAgainstTruth(const Mapper& mapper, const MapOutputs& map, const std::s
   confidence_quality(map.all_voxels, "_all");
 }
 
+// Creates the file's folder and makes sure a file can be written there.
+void CheckWritable(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::absolute(path).parent_path();
+  EnsureDirectory(parent.string());
+  const std::string probe = path + ".tmp-probe";
+  std::ofstream test(probe);
+  if (!test) Fail("{}: cannot write there: {}", path, std::strerror(errno));
+  test.close();
+  std::filesystem::remove(probe);
+}
+
 }  // namespace
 
 void RunOptions::Validate() const {
   if (max_frames < 0) Fail("max_frames: must be 0 (all) or positive, got {}", max_frames);
   if (frame_step < 1) Fail("frame_step: must be at least 1, got {}", frame_step);
   if (render_width < 64 || render_width > 16384) Fail("render_width: must be in [64, 16384], got {}", render_width);
+  if (checkpoint_every < 0) Fail("checkpoint_every: must be 0 (only at the end) or positive, got {}", checkpoint_every);
+  if (checkpoint_every > 0 && save_map.empty()) Fail("checkpoint_every: needs save_map (--save-map) to write to");
   mapper.tsdf.Validate("mapper.tsdf");
   if (!(evaluation.tolerance > 0)) Fail("evaluation.tolerance: must be positive, got {}", evaluation.tolerance);
   if (!(evaluation.sample_spacing > 0)) Fail("evaluation.sample_spacing: must be positive, got {}", evaluation.sample_spacing);
@@ -239,12 +258,33 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
   if (sequence.T_world_cam0.empty()) Fail("run: no frames to map");
   const RectifiedRig rig = MakeRig(sequence.calibration, sequence.size, options);
   Mapper mapper(options.mapper, rig.camera, rig.baseline);
-  const LoopTotals t = FuseFrames(mapper, rig, sequence);
+  if (!options.save_map.empty()) CheckWritable(options.save_map);  // before the first frame, not after the last
+  // Resuming: the saved map, and only the frames after its last one.
+  std::size_t first = 0;
+  int64_t frames_before = 0;
+  if (!options.resume.empty()) {
+    const MapFileInfo saved = mapper.LoadMap(options.resume);
+    while (first < sequence.times.size() && sequence.times[first] <= saved.last_time + 1e-9) ++first;
+    frames_before = saved.frames;
+    metrics["resumed"] = {{"map", options.resume}, {"frames_in_map", saved.frames}, {"frames_skipped", first}};
+    spdlog::info("run: resuming {} ({} frames fused); {} of {} frames left", options.resume, saved.frames,
+                 sequence.times.size() - first, sequence.times.size());
+  }
+  auto checkpoint = [&](std::size_t i) {
+    const bool due = options.checkpoint_every > 0 && (i + 1 - first) % options.checkpoint_every == 0;
+    if (!options.save_map.empty() && due)
+      mapper.SaveMap(options.save_map, frames_before + static_cast<int64_t>(i + 1 - first), sequence.times[i]);
+  };
+  const LoopTotals t = FuseFrames(mapper, rig, sequence, first, checkpoint);
   double esdf_ms = 0;
   if (options.mapper.esdf.enabled) esdf_ms = mapper.UpdateEsdf();
+  if (!options.save_map.empty()) {
+    const double last = first < sequence.times.size() ? sequence.times.back() : 0.0;
+    mapper.SaveMap(options.save_map, frames_before + static_cast<int64_t>(sequence.times.size() - first), last);
+  }
   const MapOutputs map = ExtractOutputs(mapper, options.mapper.mesh);
 
-  const std::size_t frames = sequence.T_world_cam0.size();
+  const std::size_t frames = sequence.T_world_cam0.size() - first;
   const std::size_t n = std::max<std::size_t>(1, frames);
   metrics.update({
       {"frames", frames},

@@ -61,6 +61,9 @@ struct RunOptions {
   int max_frames = 0;          // 0 = all
   int frame_step = 1;          // use every n-th frame
   int render_width = 1600;     // pixels of top.png / side.png
+  std::string save_map;        // map file (.cmap) written at the end; empty = none
+  int checkpoint_every = 0;    // also write save_map every this many frames; 0 = only at the end
+  std::string resume;          // map file to continue: its map is loaded and frames up to its last stamp are skipped
   RectifyOptions rectify;
   MapperOptions mapper;
   EvaluationOptions evaluation;
@@ -78,6 +81,9 @@ void VisitFields(V& v, RunOptions& o) {
   v("max_frames", o.max_frames);
   v("frame_step", o.frame_step);
   v("render_width", o.render_width);
+  v("save_map", o.save_map);
+  v("checkpoint_every", o.checkpoint_every);
+  v("resume", o.resume);
   v("rectify", o.rectify);
   v("mapper", o.mapper);
   v("evaluation", o.evaluation);

@@ -102,6 +102,34 @@ double Mapper::UpdateMesh() {
   return 1e3 * timer.Seconds();
 }
 
+void Mapper::SaveMap(const std::string& path, int64_t frames, double last_time) const {
+  MapFileInfo info;
+  info.tsdf = options_.tsdf;
+  info.esdf = options_.esdf;
+  info.frames = frames;
+  info.last_time = last_time;
+  confmap::SaveMap(path, layer_, options_.esdf.enabled ? &esdf_ : nullptr, info);
+}
+
+MapFileInfo Mapper::LoadMap(const std::string& path) {
+  LoadedMap map = confmap::LoadMap(path);
+  const GridGeometry& mine = layer_.geometry();
+  const GridGeometry& theirs = map.tsdf.geometry();
+  if (theirs.voxel_size() != mine.voxel_size() || theirs.voxels_per_side() != mine.voxels_per_side())
+    Fail("{}: voxel size {} m and {} voxels per block side differ from this run's {} m and {} "
+         "(mapper.tsdf.voxel_size, voxels_per_side)",
+         path, theirs.voxel_size(), theirs.voxels_per_side(), mine.voxel_size(), mine.voxels_per_side());
+  layer_ = std::move(map.tsdf);
+  esdf_ = EsdfLayer(layer_.geometry());
+  if (options_.esdf.enabled) {
+    if (map.esdf) esdf_ = std::move(*map.esdf);
+    else EsdfIntegrator(options_.esdf).UpdateAll(layer_, esdf_);  // a map saved without one
+    layer_.TakeChanged(ChangeConsumer::kEsdf);
+  }
+  mesher_ = IncrementalMesher(options_.mesh);
+  return map.info;
+}
+
 Mesh Mapper::ExtractMesh() const { return ExtractMesh(options_.mesh); }
 Mesh Mapper::ExtractMesh(const MeshOptions& options) const { return confmap::ExtractMesh(layer_, options); }
 PointCloud Mapper::SurfaceVoxels() const { return ExtractSurfaceVoxels(layer_, options_.mesh); }

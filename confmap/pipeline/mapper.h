@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include "confmap/esdf/esdf_integrator.h"
+#include "confmap/io/map_file.h"
 #include "confmap/mesh/marching_cubes.h"
 #include "confmap/stereo/stereo.h"
 #include "confmap/tsdf/tsdf_integrator.h"
@@ -94,6 +95,13 @@ class Mapper {
   Mesh ExtractMesh() const;
   Mesh ExtractMesh(const MeshOptions& options) const;
   PointCloud SurfaceVoxels() const;
+
+  // Writes the map (TSDF, the ESDF when enabled, the options) as a map file; `frames` and
+  // `last_time` say how far the sequence got, for a later resume.
+  void SaveMap(const std::string& path, int64_t frames, double last_time) const;
+  // Replaces the map with the one in a map file (to resume or re-mesh it). Throws naming the file
+  // when its voxel size or block size differ from this Mapper's options. Returns what the file says.
+  MapFileInfo LoadMap(const std::string& path);
 
   const TsdfLayer& tsdf() const { return layer_; }
   const PinholeCamera& camera() const { return camera_; }

@@ -1,0 +1,161 @@
+#include "confmap/pipeline/map_tools.h"
+
+#include <cmath>
+
+#include "confmap/core/atomic_file.h"
+#include "confmap/core/error.h"
+#include "confmap/core/options.h"
+#include "confmap/core/timer.h"
+#include "confmap/io/map_file.h"
+#include "confmap/io/ply.h"
+#include "confmap/tsdf/weighting.h"
+#include "confmap/viz/map_render.h"
+
+namespace confmap {
+namespace {
+
+// YAML options as JSON, numbers and booleans typed.
+nlohmann::json ToJson(const YAML::Node& node) {
+  if (node.IsMap()) {
+    nlohmann::json out = nlohmann::json::object();
+    for (const auto& kv : node) out[kv.first.as<std::string>()] = ToJson(kv.second);
+    return out;
+  }
+  const std::string text = node.as<std::string>();
+  if (text == "true" || text == "false") return text == "true";
+  char* end = nullptr;
+  const double number = std::strtod(text.c_str(), &end);
+  if (!text.empty() && end && *end == '\0') return number;
+  return text;
+}
+
+}  // namespace
+
+nlohmann::json MeshMap(const MeshMapOptions& options, const std::string& out_dir) {
+  if (options.map.empty()) Fail("--map: a map file is required");
+  if (options.render_width < 64 || options.render_width > 16384)
+    Fail("render_width: must be in [64, 16384], got {}", options.render_width);
+  const LoadedMap map = LoadMap(options.map);
+  Timer timer;
+  MeshOptions grey = options.mesh;
+  grey.color = MeshColor::kGrey;
+  const Mesh mesh = ExtractMesh(map.tsdf, grey);
+  const double mesh_ms = 1e3 * timer.Seconds();
+  MeshOptions coloured = options.mesh;
+  coloured.color = MeshColor::kConfidence;
+  const PointCloud voxels = ExtractSurfaceVoxels(map.tsdf, coloured);
+  EnsureDirectory(out_dir);
+  std::error_code ignored;
+  std::filesystem::remove(out_dir + "/metrics.json", ignored);  // a folder with metrics.json is complete
+  WritePly(out_dir + "/mesh.ply", mesh);
+  WritePly(out_dir + "/surface_voxels.ply", voxels);
+  MapRenderOptions render;
+  render.width = options.render_width;
+  render.voxel_size = map.tsdf.geometry().voxel_size();
+  WritePng(out_dir + "/top.png", RenderMapView(mesh, voxels, MapView::kTop, render));
+  WritePng(out_dir + "/side.png", RenderMapView(mesh, voxels, MapView::kSide, render));
+  MeshMapOptions echoed = options;
+  WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(echoed));
+  const nlohmann::json metrics = {{"map", options.map},
+                                  {"blocks", map.tsdf.size()},
+                                  {"mesh_vertices", mesh.vertices.size()},
+                                  {"mesh_triangles", mesh.triangles.size()},
+                                  {"surface_voxels", voxels.points.size()},
+                                  {"mesh_ms", mesh_ms}};
+  WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+  return metrics;
+}
+
+nlohmann::json MapInfo(const std::string& path) {
+  LoadedMap map = LoadMap(path);
+  const GridGeometry& g = map.tsdf.geometry();
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(INFINITY), hi = Eigen::Vector3f::Constant(-INFINITY);
+  std::vector<std::size_t> histogram(10, 0);
+  std::size_t observed = 0, free_marks = 0;
+  for (const BlockIndex& index : map.tsdf.SortedIndices()) {
+    const Eigen::Vector3f origin = g.BlockOrigin(index);
+    lo = lo.cwiseMin(origin);
+    hi = hi.cwiseMax(origin + Eigen::Vector3f::Constant(g.block_size()));
+    for (const TsdfVoxel& v : *map.tsdf.Find(index)) {
+      if (v.free_space) ++free_marks;
+      if (!(v.weight > 0) || v.free_space) continue;
+      ++observed;
+      const int bin = std::clamp(static_cast<int>(std::floor(v.confidence * 10.0f)), 0, 9);
+      ++histogram[bin];
+    }
+  }
+  const double mib = 1.0 / (1024.0 * 1024.0);
+  const double tsdf_mb = map.tsdf.size() * g.voxels_per_block() * TsdfLayer::BytesPerVoxel() * mib;
+  const double esdf_mb = map.esdf ? map.esdf->size() * g.voxels_per_block() * EsdfLayer::BytesPerVoxel() * mib : 0.0;
+  nlohmann::json extent = nullptr;
+  if (map.tsdf.size() > 0)
+    extent = {{"min", {lo.x(), lo.y(), lo.z()}}, {"max", {hi.x(), hi.y(), hi.z()}}};
+  MapFileInfo info = map.info;
+  return {{"map", path},
+          {"format_version", kMapFormatVersion},
+          {"frames", info.frames},
+          {"last_time", info.last_time},
+          {"voxel_size", g.voxel_size()},
+          {"voxels_per_side", g.voxels_per_side()},
+          {"tsdf_blocks", map.tsdf.size()},
+          {"esdf_blocks", map.esdf ? map.esdf->size() : 0},
+          {"extent_m", extent},
+          {"memory_mb", {{"tsdf", tsdf_mb}, {"esdf", esdf_mb}}},
+          {"observed_voxels", observed},
+          {"free_space_marks", free_marks},
+          {"confidence_histogram", {{"bins", "[0, 0.1) … [0.9, 1]"}, {"counts", histogram}}},
+          {"options", ToJson(YAML::Load(OptionsToYaml(info)))}};
+}
+
+nlohmann::json MergeMaps(const std::string& a_path, const std::string& b_path, const std::string& out) {
+  if (out.empty()) Fail("--out: a map file to write is required");
+  LoadedMap a = LoadMap(a_path);
+  const LoadedMap b = LoadMap(b_path);
+  const GridGeometry& ga = a.tsdf.geometry();
+  const GridGeometry& gb = b.tsdf.geometry();
+  if (ga.voxel_size() != gb.voxel_size() || ga.voxels_per_side() != gb.voxels_per_side())
+    Fail("{}: voxel size {} m and {} voxels per block side differ from {}'s {} m and {}; maps merge only on one grid",
+         b_path, gb.voxel_size(), gb.voxels_per_side(), a_path, ga.voxel_size(), ga.voxels_per_side());
+  const TsdfOptions& o = a.info.tsdf;
+  if (b.info.tsdf.weight_update != o.weight_update)
+    Fail("{}: weight update '{}' differs from {}'s '{}'; merged voxels would follow neither", b_path,
+         EnumToString(b.info.tsdf.weight_update), a_path, EnumToString(o.weight_update));
+  std::size_t shared = 0, added = 0;
+  for (const BlockIndex& index : b.tsdf.SortedIndices()) {
+    const bool existed = a.tsdf.Find(index) != nullptr;
+    TsdfBlock& into = a.tsdf.Allocate(index);
+    added += !existed;
+    const TsdfBlock& from = *b.tsdf.Find(index);
+    for (int i = 0; i < ga.voxels_per_block(); ++i) {
+      const TsdfVoxel& v = from.voxel(i);
+      TsdfVoxel& w = into.voxel(i);
+      if (!(v.weight > 0)) continue;
+      if (v.free_space) {  // a mark only fills what a never saw
+        if (!(w.weight > 0)) w = v;
+        continue;
+      }
+      if (w.free_space) w = TsdfVoxel{};
+      shared += w.weight > 0;
+      FuseVoxel(w, o.weight_update, o.max_weight, v.distance, v.weight, v.confidence, v.intensity);
+    }
+    FinishBlockUpdate(into);
+  }
+  std::optional<EsdfLayer> esdf;
+  if (a.info.esdf.enabled) {
+    esdf.emplace(ga);
+    EsdfIntegrator(a.info.esdf).UpdateAll(a.tsdf, *esdf);
+  }
+  MapFileInfo info = a.info;
+  info.frames = a.info.frames + b.info.frames;
+  info.last_time = std::max(a.info.last_time, b.info.last_time);
+  SaveMap(out, a.tsdf, esdf ? &*esdf : nullptr, info);
+  return {{"a", a_path},
+          {"b", b_path},
+          {"out", out},
+          {"blocks", a.tsdf.size()},
+          {"blocks_added_from_b", added},
+          {"voxels_seen_in_both", shared},
+          {"frames", info.frames}};
+}
+
+}  // namespace confmap

@@ -1,0 +1,187 @@
+// Saved maps: a run interrupted mid-sequence and resumed from its checkpoint ends with the map of
+// the uninterrupted run, two halves of a sequence merged give the map of all of it, and a saved
+// map re-meshes and describes itself without the images.
+#include "confmap/pipeline/map_tools.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "confmap/core/error.h"
+#include "confmap/io/map_file.h"
+#include "confmap/pipeline/dataset_run.h"
+#include "confmap/sim/simulator.h"
+#include "tests/support/cli.h"
+#include "tests/support/scenes.h"
+
+namespace confmap {
+namespace {
+
+bool BitIdentical(const TsdfLayer& a, const TsdfLayer& b) {
+  if (a.SortedIndices() != b.SortedIndices()) return false;
+  for (const BlockIndex& index : a.SortedIndices())
+    for (int i = 0; i < a.geometry().voxels_per_block(); ++i) {
+      const TsdfVoxel &x = a.Find(index)->voxel(i), &y = b.Find(index)->voxel(i);
+      if (std::memcmp(&x, &y, 14) != 0) return false;
+    }
+  return true;
+}
+
+// The simulator's lap as a StereoSequence; reading frame `crash_at` throws, as a dive that ends
+// in a power cut.
+StereoSequence SimulatedSequence(const sim::Simulation& sim, std::size_t crash_at = SIZE_MAX) {
+  StereoSequence s;
+  const PinholeCamera& c = sim.rig.camera;
+  s.calibration.cam0.K = s.calibration.cam1.K = cv::Matx33d(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+  s.calibration.T = cv::Vec3d(-sim.rig.baseline, 0, 0);
+  s.calibration.source = "simulator";
+  s.size = cv::Size(c.width, c.height);
+  for (const auto& pose : sim.poses) {
+    s.T_world_cam0.push_back(pose.T_world_cam);
+    s.times.push_back(pose.stamp_ns * 1e-9);
+  }
+  s.read = [&sim, crash_at](std::size_t i, cv::Mat& left, cv::Mat& right) {
+    if (i == crash_at) Fail("power cut at frame {}", i);
+    const sim::StereoFrame frame = sim.Render(i);
+    left = frame.left;
+    right = frame.right;
+  };
+  return s;
+}
+
+TEST(MapTools, ARunResumedFromItsLastCheckpointEndsWithTheUninterruptedMap) {
+  sim::SimulatorOptions so;
+  so.camera.width = 320;
+  so.camera.height = 240;
+  so.trajectory.frames = 10;
+  const sim::Simulation sim = sim::MakeSimulation(so);
+  const std::string dir = testing::FreshTempDir("resume");
+  RunOptions o;
+  o.render_width = 256;
+  o.mapper.threads = 2;
+
+  RunOptions whole = o;
+  whole.save_map = dir + "/whole.cmap";
+  MapSequence(SimulatedSequence(sim), whole, dir + "/whole");
+
+  RunOptions crashing = o;
+  crashing.save_map = dir + "/dive.cmap";
+  crashing.checkpoint_every = 2;
+  EXPECT_THROW(MapSequence(SimulatedSequence(sim, 5), crashing, dir + "/crashed"), Error);
+  const LoadedMap checkpoint = LoadMap(dir + "/dive.cmap");
+  EXPECT_EQ(checkpoint.info.frames, 4) << "the checkpoint after frames 2 and 4; frame 5 never came";
+  EXPECT_DOUBLE_EQ(checkpoint.info.last_time, sim.poses[3].stamp_ns * 1e-9);
+
+  RunOptions resumed = o;
+  resumed.resume = dir + "/dive.cmap";
+  resumed.save_map = dir + "/resumed.cmap";
+  const nlohmann::json m = MapSequence(SimulatedSequence(sim), resumed, dir + "/resumed");
+  EXPECT_EQ(m["frames"], 6);
+  EXPECT_EQ(m["resumed"]["frames_skipped"], 4);
+  const LoadedMap a = LoadMap(dir + "/whole.cmap"), b = LoadMap(dir + "/resumed.cmap");
+  EXPECT_EQ(b.info.frames, 10);
+  ASSERT_GT(a.tsdf.size(), 100u);
+  EXPECT_TRUE(BitIdentical(a.tsdf, b.tsdf)) << "the resumed map differs from the uninterrupted one";
+  // Control: the checkpoint alone is not that map.
+  EXPECT_FALSE(BitIdentical(a.tsdf, checkpoint.tsdf));
+
+  // Re-meshing the saved map needs no images and gives the run's mesh.
+  MeshMapOptions mesh;
+  mesh.map = dir + "/whole.cmap";
+  mesh.render_width = 256;
+  const nlohmann::json remeshed = MeshMap(mesh, dir + "/remesh");
+  const nlohmann::json run = nlohmann::json::parse(testing::ReadFile(dir + "/whole/metrics.json"));
+  EXPECT_EQ(remeshed["mesh_triangles"], run["map"]["mesh_triangles"]);
+  EXPECT_EQ(remeshed["surface_voxels"], run["map"]["surface_voxels"]);
+  mesh.mesh.min_confidence = 0.9f;  // other thresholds: fewer triangles
+  EXPECT_LT(MeshMap(mesh, dir + "/remesh_strict")["mesh_triangles"].get<int>(), remeshed["mesh_triangles"].get<int>());
+
+  const nlohmann::json info = MapInfo(dir + "/whole.cmap");
+  EXPECT_EQ(info["tsdf_blocks"], a.tsdf.size());
+  EXPECT_EQ(info["frames"], 10);
+  std::size_t counted = 0;
+  for (const auto& n : info["confidence_histogram"]["counts"]) counted += n.get<std::size_t>();
+  EXPECT_EQ(counted, info["observed_voxels"].get<std::size_t>());
+  EXPECT_EQ(info["options"]["tsdf"]["weighting"], "confidence_inverse_square");
+  EXPECT_LT(info["extent_m"]["min"][2].get<double>(), 0.1) << "the tank floor is at z = 0";
+
+  // A run whose grid differs from the map's is refused by name.
+  RunOptions other = o;
+  other.resume = dir + "/dive.cmap";
+  other.mapper.tsdf.voxel_size = 0.04f;
+  try {
+    MapSequence(SimulatedSequence(sim), other, dir + "/other");
+    ADD_FAILURE() << "resumed onto another grid";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("dive.cmap: voxel size 0.05 m"), std::string::npos) << e.what();
+  }
+}
+
+TsdfLayer FuseSphere(const std::vector<Transform>& poses, const TsdfOptions& o) {
+  TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+  const auto integrator = MakeTsdfIntegrator(o);
+  const sim::Scene scene = testing::SphereScene(Eigen::Vector3d::Zero(), 0.6);
+  for (const Transform& pose : poses) integrator->Integrate(testing::RenderFrame(scene, testing::SmallCamera(), pose), layer);
+  return layer;
+}
+
+TEST(MapTools, TwoHalvesMergedGiveTheMapOfAllFrames) {
+  // Accumulated weights are a weighted mean, so the order of fusion does not matter: the two
+  // halves' maps merged must equal one map of every frame (up to float rounding). Carving is off:
+  // it revises only voxels a map has already seen, which the other half's map has not.
+  TsdfOptions o = testing::AnalyticTsdfOptions(0.05f, IntegratorKind::kProjective, DistanceModel::kPlane);
+  o.carving = false;
+  const std::vector<Transform> poses = testing::SpherePoses();
+  const std::vector<Transform> first(poses.begin(), poses.begin() + 7), second(poses.begin() + 7, poses.end());
+  const std::string dir = testing::FreshTempDir("merge");
+  MapFileInfo info;
+  info.tsdf = o;
+  info.frames = 7;
+  SaveMap(dir + "/a.cmap", FuseSphere(first, o), nullptr, info);
+  SaveMap(dir + "/b.cmap", FuseSphere(second, o), nullptr, info);
+  const nlohmann::json report = MergeMaps(dir + "/a.cmap", dir + "/b.cmap", dir + "/ab.cmap");
+  EXPECT_GT(report["voxels_seen_in_both"].get<int>(), 1000);
+  const LoadedMap merged = LoadMap(dir + "/ab.cmap");
+  EXPECT_EQ(merged.info.frames, 14);
+  const TsdfLayer all = FuseSphere(poses, o);
+  ASSERT_EQ(merged.tsdf.SortedIndices(), all.SortedIndices());
+  double worst_distance = 0, worst_weight = 0;
+  for (const BlockIndex& index : all.SortedIndices())
+    for (int i = 0; i < all.geometry().voxels_per_block(); ++i) {
+      const TsdfVoxel &x = merged.tsdf.Find(index)->voxel(i), &y = all.Find(index)->voxel(i);
+      worst_distance = std::max(worst_distance, static_cast<double>(std::abs(x.distance - y.distance)));
+      worst_weight = std::max(worst_weight, static_cast<double>(std::abs(x.weight - y.weight)));
+    }
+  EXPECT_LT(worst_distance, 1e-5);
+  EXPECT_LT(worst_weight, 1e-4);
+  // Control: either half alone is far from it.
+  const LoadedMap half = LoadMap(dir + "/a.cmap");
+  EXPECT_LT(half.tsdf.size(), all.size());
+
+  // Another grid, or another update rule, is refused by name.
+  TsdfOptions coarse = o;
+  coarse.voxel_size = 0.1f;
+  coarse.truncation = 0.4f;
+  info.tsdf = coarse;
+  SaveMap(dir + "/coarse.cmap", FuseSphere(first, coarse), nullptr, info);
+  try {
+    MergeMaps(dir + "/a.cmap", dir + "/coarse.cmap", dir + "/bad.cmap");
+    ADD_FAILURE() << "merged two grids";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("coarse.cmap: voxel size 0.1 m"), std::string::npos) << e.what();
+  }
+  TsdfOptions averaged = o;
+  averaged.weight_update = WeightUpdate::kAverage;
+  info.tsdf = averaged;
+  SaveMap(dir + "/averaged.cmap", FuseSphere(first, averaged), nullptr, info);
+  try {
+    MergeMaps(dir + "/a.cmap", dir + "/averaged.cmap", dir + "/bad.cmap");
+    ADD_FAILURE() << "merged two update rules";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("weight update 'average' differs"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad.cmap"));
+}
+
+}  // namespace
+}  // namespace confmap
