@@ -3,7 +3,7 @@
 //               remap them), poses from TF (~world_frame → the left image's frame_id) or `odom`
 //   publishes   ~mesh (Marker TRIANGLE_LIST, VIBGYOR by confidence), ~surface_voxels and
 //               ~esdf_slice (PointCloud2), ~depth and ~confidence (32FC1, per frame)
-//   services    ~generate_mesh (writes ~output_dir/mesh.ply), ~clear_map
+//   services    ~generate_mesh (writes ~output_dir/mesh.ply), ~save_map (~output_dir/map.cmap), ~clear_map
 //   parameters  ~config (a YAML file of the Mapper's keys, as `confmap defaults run` prints under
 //               `mapper:`), ~mapper/... (the same keys, overriding it), ~world_frame (world),
 //               ~pose_source (tf | odom), ~publish_period (1 s), ~output_dir (.)
@@ -113,6 +113,7 @@ class MappingNode {
     confidence_pub_ = pnh.advertise<sensor_msgs::Image>("confidence", 1);
     generate_srv_ = pnh.advertiseService("generate_mesh", &MappingNode::GenerateMesh, this);
     clear_srv_ = pnh.advertiseService("clear_map", &MappingNode::ClearMap, this);
+    save_srv_ = pnh.advertiseService("save_map", &MappingNode::SaveMap, this);
     publish_timer_ = nh.createWallTimer(::ros::WallDuration(period), &MappingNode::OnTimer, this);
     worker_ = std::thread([this] { Work(); });
     ROS_INFO("confmap_node: mapping %s and %s into %s, poses from %s, publishing every %.2f s, ESDF %s",
@@ -242,6 +243,7 @@ class MappingNode {
     {
       std::lock_guard<std::mutex> lock(map_mutex_);
       mapper_->Integrate(left, right, *T_world_cam0 * T_cam0_rect_, left_msg.header.stamp.toSec());
+      last_stamp_ = left_msg.header.stamp.toSec();
       depth = mapper_->last_stereo().depth.clone();
       confidence = mapper_->last_stereo().confidence.clone();
     }
@@ -302,6 +304,26 @@ class MappingNode {
     return true;
   }
 
+  // The map file (docs/map_format.md), for confmap mesh / info / merge or a later resume.
+  bool SaveMap(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    if (!mapper_) {
+      response.success = false;
+      response.message = "no map yet";
+      return true;
+    }
+    const std::string path = output_dir_ + "/map.cmap";
+    try {
+      mapper_->SaveMap(path, static_cast<int64_t>(fused_.load()), last_stamp_);
+      response.success = true;
+      response.message = path;
+    } catch (const std::exception& e) {
+      response.success = false;
+      response.message = e.what();
+    }
+    return true;
+  }
+
   bool ClearMap(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
     std::lock_guard<std::mutex> lock(map_mutex_);
     if (mapper_) mapper_ = std::make_unique<Mapper>(options_, mapper_->camera(), baseline_);
@@ -318,7 +340,7 @@ class MappingNode {
   message_filters::Synchronizer<SyncPolicy> sync_;
   ::ros::Subscriber info_subs_[2], odom_sub_;
   ::ros::Publisher mesh_pub_, voxels_pub_, esdf_pub_, depth_pub_, confidence_pub_;
-  ::ros::ServiceServer generate_srv_, clear_srv_;
+  ::ros::ServiceServer generate_srv_, clear_srv_, save_srv_;
   ::ros::WallTimer publish_timer_;
 
   std::mutex info_mutex_, odom_mutex_, pending_mutex_, map_mutex_;
@@ -333,6 +355,7 @@ class MappingNode {
   std::unique_ptr<Mapper> mapper_;
   std::atomic<std::size_t> fused_{0}, dropped_{0}, no_pose_{0};
   double fuse_ms_ = 0;
+  double last_stamp_ = 0;  // of the last fused frame, seconds (under map_mutex_)
   std::thread worker_;
 };
 

@@ -17,9 +17,11 @@
 
 #include <cv_bridge/cv_bridge.h>
 #include <ros/ros.h>
+#include <std_srvs/Trigger.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2_msgs/TFMessage.h>
 
+#include "confmap/io/map_file.h"
 #include "confmap/sim/simulator.h"
 #include "ros/messages.h"
 #include "tests/support/cli.h"
@@ -105,6 +107,7 @@ TEST(ConfmapNode, PublishesMeshVoxelsEsdfSliceAndDepthFromASimulatedSequence) {
   ::ros::param::set("/confmap_node/publish_period", 0.5);
   ::ros::param::set("/confmap_node/mapper/threads", 2);
   ::ros::param::set("/confmap_node/mapper/esdf/enabled", true);
+  ::ros::param::set("/confmap_node/output_dir", dir);
 
   std::mutex mutex;
   visualization_msgs::Marker mesh;
@@ -164,6 +167,9 @@ TEST(ConfmapNode, PublishesMeshVoxelsEsdfSliceAndDepthFromASimulatedSequence) {
         return mesh.points.size() > 3 * 500 && voxels.width > 200 && slice.width > 50 && depth.width > 0;
       },
       30.0);
+  // The map as a file, through the service.
+  std_srvs::Trigger save;
+  const bool saved = ::ros::service::call("/confmap_node/save_map", save);
   node.Stop();
   const std::string log = testing::ReadFile(dir + "/node.log");
   ASSERT_TRUE(arrived) << "mesh points " << mesh.points.size() << ", voxels " << voxels.width << ", slice " << slice.width
@@ -199,6 +205,8 @@ TEST(ConfmapNode, PublishesMeshVoxelsEsdfSliceAndDepthFromASimulatedSequence) {
   }
   EXPECT_LT(nearest, 0.1f);
   EXPECT_GT(farthest, 0.3f);
+  ASSERT_TRUE(saved && save.response.success) << save.response.message;
+  EXPECT_GT(LoadMap(save.response.message).tsdf.size(), 50u);
   EXPECT_EQ(depth.encoding, "32FC1");
   EXPECT_EQ(depth.width, 320u);
   EXPECT_NE(log.find("frames fused, "), std::string::npos) << "the closing figures\n" << log;

@@ -439,6 +439,26 @@ class PyMapper {
     return StatsDict(stats, total_ms);
   }
 
+  void Save(const std::string& path) {
+    const auto frames = static_cast<int64_t>(Frames());
+    py::gil_scoped_release release;
+    std::lock_guard<std::mutex> lock(mutex_);
+    mapper_->SaveMap(path, frames, 0.0);
+  }
+
+  py::dict Load(const std::string& path) {
+    MapFileInfo info;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mutex_);
+      info = mapper_->LoadMap(path);
+    }
+    py::dict out;
+    out["frames"] = info.frames;
+    out["blocks"] = mapper_->tsdf().size();
+    return out;
+  }
+
   double UpdateEsdf(bool full) {
     py::gil_scoped_release release;
     std::lock_guard<std::mutex> lock(mutex_);
@@ -644,6 +664,14 @@ confidence, weight and distance N float32. options: as for mesh().)doc")
 Brings the ESDF up to date with the TSDF blocks changed since the last call (incremental) and
 returns the milliseconds it took. Needs options {'esdf': {'enabled': True}}; queries see the ESDF
 as of the last update.)doc")
+      .def("save", &PyMapper::Save, py::arg("path"), R"doc(
+Writes the map (TSDF with confidence, the ESDF when enabled, the options) as a map file (.cmap,
+docs/map_format.md): temporary name, fsync, rename. `confmap mesh`, `info`, `merge` and
+`run --resume` read it.)doc")
+      .def("load", &PyMapper::Load, py::arg("path"), R"doc(
+Replaces this Mapper's map with the one in a map file and returns {'frames', 'blocks'}. The file's
+voxel size and block size must be this Mapper's; a corrupt or truncated file raises confmap.Error
+naming the file and block.)doc")
       .def("rebuild_esdf", [](PyMapper& self) { return self.UpdateEsdf(true); },
            "Recomputes the whole ESDF in one batch; returns the milliseconds it took.")
       .def("esdf_distance",

@@ -115,3 +115,26 @@ def test_own_confidence_sets_the_voxel_confidence(update):
     assert len(voxels["points"]) > 500
     np.testing.assert_allclose(voxels["confidence"], 0.625, atol=1e-5)
     assert np.abs(np.linalg.norm(voxels["points"] - center, axis=1) - radius).max() < VOXEL / 2 + VOXEL * np.sqrt(3) / 2
+
+
+def test_a_saved_map_loads_back_into_the_same_mesh_and_a_corrupt_one_is_refused(tmp_path):
+    center = np.array([0.1, -0.05, 0.0])
+    mapper = confmap.Mapper(ANALYTIC, CAMERA)
+    for T in orbit(center, 2.4, 0.6, 8):
+        mapper.integrate_depth(sphere_depth(T, center, 0.7), T)
+    path = str(tmp_path / "sphere.cmap")
+    mapper.save(path)
+    other = confmap.Mapper(ANALYTIC, CAMERA)
+    assert other.load(path) == {"frames": 8, "blocks": mapper.blocks}
+    a, b = mapper.mesh(), other.mesh()
+    assert len(a["vertices"]) > 1000
+    assert np.array_equal(a["vertices"], b["vertices"]) and np.array_equal(a["triangles"], b["triangles"])
+    data = bytearray(open(path, "rb").read())
+    data[len(data) // 2] ^= 0x40
+    bad = tmp_path / "bad.cmap"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(confmap.Error, match="bad.cmap: TSDF block"):
+        other.load(str(bad))
+    coarse = confmap.Mapper({**ANALYTIC, "tsdf": {**ANALYTIC["tsdf"], "voxel_size": 0.1, "truncation": 0.4}}, CAMERA)
+    with pytest.raises(ValueError, match="voxel size 0.05 m"):
+        coarse.load(path)
