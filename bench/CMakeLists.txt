@@ -24,3 +24,7 @@ target_link_libraries(esdf_bench PRIVATE confmap_bench_support benchmark::benchm
 # The whole pipeline on a simulated 720×540 tank lap: ms per frame per stage, frames/s (plain main, JSON).
 add_executable(pipeline_bench pipeline_bench.cc)
 target_link_libraries(pipeline_bench PRIVATE confmap)
+
+# The simulator: one 720×540 tank stereo pair on 1 and 2 threads.
+add_executable(render_bench render_bench.cc)
+target_link_libraries(render_bench PRIVATE confmap benchmark::benchmark)

@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -165,21 +164,6 @@ TEST(Render, DarkFloorPatchHasFarLessTextureThanWallsAndFloor) {
   // What is left on the patch is mostly sensor noise: the Sobel pair turns variance σ² into 24 σ².
   const double noise_variance = 1.5 * 1.5 + 0.05 * 30;  // read noise, and shot noise at ~30 DN
   EXPECT_LT(patch, 2 * 24 * noise_variance);
-}
-
-TEST(Render, FullSizePairRendersFast) {
-  const World tank = MakeTank(TankOptions{}, 1);
-  const StereoRig rig = MakeRig(CameraOptions{});
-  ImageOptions o;
-  o.threads = 2;
-  const Transform pose = LookPose({10, 1.5, 0.9}, -1.0, 0.28);
-  RenderStereo(tank.scene, rig, pose, o, 0);  // warm up
-  const auto start = std::chrono::steady_clock::now();
-  const int runs = 3;
-  for (int k = 0; k < runs; ++k) RenderStereo(tank.scene, rig, pose, o, k);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() / runs;
-  std::printf("720x540 tank pair on 2 threads: %.1f ms\n", ms);
-  EXPECT_LT(ms, 2000);  // generous: shared CI machines; the design target is well under 1 s
 }
 
 }  // namespace
