@@ -1,6 +1,7 @@
 #include "confmap/core/npy.h"
 
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -91,6 +92,20 @@ NpyArray ReadNpy(const std::string& path) {
       Fail("{}: malformed shape {} in the .npy header", path, shape_text);
     }
   }
+  // The shape is checked against the bytes the file has before anything is allocated.
+  const auto data_at = static_cast<std::uintmax_t>(in.tellg());
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path);
+  const std::uintmax_t available = file_bytes >= data_at ? (file_bytes - data_at) / 4 : 0;
+  std::uintmax_t count = 1;
+  for (int64_t d : out.shape) {
+    if (d != 0 && count > available / static_cast<std::uintmax_t>(d)) {
+      count = available + 1;  // more than the file holds (and never an overflow)
+      break;
+    }
+    count *= static_cast<std::uintmax_t>(d);
+  }
+  if (count > available)
+    Fail("{}: the shape {} asks for more float32 values than the {} the file holds", path, shape_text, available);
   out.data.resize(static_cast<std::size_t>(out.Size()));
   if (!in.read(reinterpret_cast<char*>(out.data.data()), static_cast<std::streamsize>(out.data.size() * 4)))
     Fail("{}: truncated .npy data (expected {} float32 values)", path, out.data.size());

@@ -40,6 +40,29 @@ TEST(Npy, RoundTripKeepsShapeAndValues) {
   std::filesystem::remove(path);
 }
 
+TEST(Npy, AShapeAskingForMoreThanTheFileHoldsIsRefusedBeforeAllocating) {
+  const std::string path = TempPath("confmap_npy_huge_");
+  for (const char* shape : {"(1073741824,)", "(4294967296, 4294967296, 4294967296)"}) {
+    std::string header = std::string("{'descr': '<f4', 'fortran_order': False, 'shape': ") + shape + ", }";
+    header.append(128 - 10 - header.size() - 1, ' ');
+    header += '\n';
+    std::ofstream out(path, std::ios::binary);
+    out.write("\x93NUMPY\x01\x00", 8);
+    const char len[2] = {static_cast<char>(header.size()), 0};
+    out.write(len, 2);
+    out << header << std::string(8, '\0');
+    out.close();
+    try {
+      ReadNpy(path);
+      ADD_FAILURE() << shape << " believed";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()),
+                path + ": the shape " + shape + " asks for more float32 values than the 2 the file holds");
+    }
+  }
+  std::filesystem::remove(path);
+}
+
 TEST(Npy, RejectsOtherDtypesNamingTheFile) {
   const std::string path = TempPath("confmap_npy_f8_");
   std::string header = "{'descr': '<f8', 'fortran_order': False, 'shape': (2,), }";

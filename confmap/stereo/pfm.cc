@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -52,6 +53,13 @@ cv::Mat ReadPfm(const std::string& path) {
   if (!(scale_in >> scale) || (scale_in >> rest))
     Fail("{}: bad PFM scale line '{}' (expected one number)", path, scale_line);
   if (width <= 0 || height <= 0 || scale == 0) Fail("{}: bad PFM header (size {}x{}, scale {})", path, width, height, scale);
+  // The header's size is checked against the bytes the file has before anything is allocated.
+  const auto data_at = static_cast<std::uintmax_t>(in.tellg());
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path);
+  const std::uintmax_t needed = static_cast<std::uintmax_t>(width) * static_cast<std::uintmax_t>(height) * 4;
+  if (file_bytes < data_at || needed > file_bytes - data_at)
+    Fail("{}: the header says {}x{} floats ({} bytes), the file has {} after its header", path, width, height, needed,
+         file_bytes - std::min(file_bytes, data_at));
   cv::Mat image(height, width, CV_32F);
   const bool swap = scale > 0;  // positive scale = big-endian
   for (int y = height - 1; y >= 0; --y) {

@@ -84,6 +84,21 @@ TEST(Pfm, HeaderLinesWithTrailingSpacesKeepTheDataAligned) {
 
 // Values below were decoded from the files' bytes outside confmap (header length, then
 // little-endian float32 rows bottom-to-top).
+TEST(Pfm, AHeaderAskingForMoreThanTheFileHoldsIsRefusedBeforeAllocating) {
+  const std::string path = TempPfm("huge");
+  WriteSixFloats(path, "Pf\n100000 100000\n-1\n", false);  // 40 GB claimed, 24 bytes present
+  try {
+    ReadPfm(path);
+    ADD_FAILURE() << "a 100000x100000 header was believed";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ": the header says 100000x100000 floats (40000000000 bytes), the file has 24 after its header");
+  }
+  WriteSixFloats(path, "Pf\n3 2\n-1\n", false);  // control: the same data with a true header reads
+  EXPECT_EQ(ReadPfm(path).total(), 6u);
+  std::filesystem::remove(path);
+}
+
 TEST(Pfm, ReadsMiddlebury2014GroundTruthWithNegativeScale) {
   CONFMAP_REQUIRE_REAL_DATA("stereo/mb2014q_motorcycle/disp0GT.pfm");
   // Header "Pf\n741 497\n-0.003922\n": the scale 1/255 only says little-endian.
