@@ -4,6 +4,7 @@
 
 #include "apps/command.h"
 #include "confmap/pipeline/dataset_run.h"
+#include "confmap/pipeline/map_tools.h"
 #include "confmap/pipeline/depth_fusion.h"
 #include "confmap/sim/simulator.h"
 #include "confmap/stereo/stereo.h"
@@ -14,7 +15,7 @@ namespace {
 std::function<void()> SetupDefaults(CLI::App& app) {
   auto which = std::make_shared<std::string>("run");
   app.add_option("command", *which, "Command whose options to print")
-      ->check(CLI::IsMember({"run", "fuse-depth", "simulate", "stereo"}))
+      ->check(CLI::IsMember({"run", "fuse-depth", "simulate", "stereo", "mesh"}))
       ->capture_default_str();
   return [which] {
     std::string yaml;
@@ -23,6 +24,9 @@ std::function<void()> SetupDefaults(CLI::App& app) {
       yaml = OptionsToYaml(o);
     } else if (*which == "fuse-depth") {
       DepthFusionOptions o;
+      yaml = OptionsToYaml(o);
+    } else if (*which == "mesh") {
+      MeshMapOptions o;
       yaml = OptionsToYaml(o);
     } else if (*which == "simulate") {
       sim::SimulatorOptions o;

@@ -17,4 +17,19 @@ void WriteTextFileAtomically(const std::string& path, const std::string& text);
 // Creates the folder (and parents) or throws naming it.
 void EnsureDirectory(const std::string& path);
 
+// An output folder claimed by one job for its lifetime, before its first frame: created, checked
+// writable, locked against a second confmap writing into it at the same time (flock on
+// OUT/.confmap.lock), and cleared of a stale metrics.json, so that a folder holding metrics.json
+// is always a finished run's. Throws naming the folder.
+class OutputFolder {
+ public:
+  explicit OutputFolder(const std::string& path);
+  ~OutputFolder();
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+
+ private:
+  int lock_fd_ = -1;
+};
+
 }  // namespace confmap

@@ -258,7 +258,8 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
   if (sequence.T_world_cam0.empty()) Fail("run: no frames to map");
   const RectifiedRig rig = MakeRig(sequence.calibration, sequence.size, options);
   Mapper mapper(options.mapper, rig.camera, rig.baseline);
-  if (!options.save_map.empty()) CheckWritable(options.save_map);  // before the first frame, not after the last
+  const OutputFolder folder(out_dir);  // before the first frame, not after the last
+  if (!options.save_map.empty()) CheckWritable(options.save_map);
   // Resuming: the saved map, and only the frames after its last one.
   std::size_t first = 0;
   int64_t frames_before = 0;

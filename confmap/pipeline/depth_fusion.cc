@@ -48,7 +48,7 @@ DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::s
   if (first.empty()) Fail("{}: cannot read depth image", frames.front().depth_path);
   PinholeCamera camera{options.fx, options.fy, options.cx, options.cy, first.cols, first.rows};
   camera.Validate("camera");
-  EnsureDirectory(out_dir);
+  const OutputFolder folder(out_dir);
 
   MapperOptions mapper_options;
   mapper_options.tsdf = options.tsdf;

@@ -44,9 +44,7 @@ nlohmann::json MeshMap(const MeshMapOptions& options, const std::string& out_dir
   MeshOptions coloured = options.mesh;
   coloured.color = MeshColor::kConfidence;
   const PointCloud voxels = ExtractSurfaceVoxels(map.tsdf, coloured);
-  EnsureDirectory(out_dir);
-  std::error_code ignored;
-  std::filesystem::remove(out_dir + "/metrics.json", ignored);  // a folder with metrics.json is complete
+  const OutputFolder folder(out_dir);
   WritePly(out_dir + "/mesh.ply", mesh);
   WritePly(out_dir + "/surface_voxels.ply", voxels);
   MapRenderOptions render;
