@@ -285,43 +285,34 @@ class MappingNode {
     }
   }
 
-  bool GenerateMesh(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
+  // A Trigger service that writes `name` into ~output_dir with write(path): the path on success,
+  // the error otherwise.
+  template <class Write>
+  bool WriteFile(const char* name, std_srvs::Trigger::Response& response, Write write) {
     std::lock_guard<std::mutex> lock(map_mutex_);
-    if (!mapper_) {
-      response.success = false;
-      response.message = "no map yet";
-      return true;
-    }
-    const std::string path = output_dir_ + "/mesh.ply";
+    response.success = false;
+    response.message = "no map yet";
+    if (!mapper_) return true;
+    const std::string path = output_dir_ + "/" + name;
     try {
-      WritePly(path, mapper_->ExtractMesh());
+      write(path);
       response.success = true;
       response.message = path;
     } catch (const std::exception& e) {
-      response.success = false;
       response.message = e.what();
     }
     return true;
   }
 
+  bool GenerateMesh(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
+    return WriteFile("mesh.ply", response, [this](const std::string& path) { WritePly(path, mapper_->ExtractMesh()); });
+  }
+
   // The map file (docs/map_format.md), for confmap mesh / info / merge or a later resume.
   bool SaveMap(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
-    std::lock_guard<std::mutex> lock(map_mutex_);
-    if (!mapper_) {
-      response.success = false;
-      response.message = "no map yet";
-      return true;
-    }
-    const std::string path = output_dir_ + "/map.cmap";
-    try {
+    return WriteFile("map.cmap", response, [this](const std::string& path) {
       mapper_->SaveMap(path, static_cast<int64_t>(fused_.load()), last_stamp_);
-      response.success = true;
-      response.message = path;
-    } catch (const std::exception& e) {
-      response.success = false;
-      response.message = e.what();
-    }
-    return true;
+    });
   }
 
   bool ClearMap(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {

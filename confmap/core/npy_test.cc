@@ -40,18 +40,21 @@ TEST(Npy, RoundTripKeepsShapeAndValues) {
   std::filesystem::remove(path);
 }
 
+// A version-1 .npy file with `dict` as its header (padded to 128 bytes) and `payload` zero bytes.
+void WriteNpy1(const std::string& path, std::string dict, std::size_t payload) {
+  dict.append(128 - 10 - dict.size() - 1, ' ');
+  dict += '\n';
+  std::ofstream out(path, std::ios::binary);
+  out.write("\x93NUMPY\x01\x00", 8);
+  const char len[2] = {static_cast<char>(dict.size()), 0};
+  out.write(len, 2);
+  out << dict << std::string(payload, '\0');
+}
+
 TEST(Npy, AShapeAskingForMoreThanTheFileHoldsIsRefusedBeforeAllocating) {
   const std::string path = TempPath("confmap_npy_huge_");
   for (const char* shape : {"(1073741824,)", "(4294967296, 4294967296, 4294967296)"}) {
-    std::string header = std::string("{'descr': '<f4', 'fortran_order': False, 'shape': ") + shape + ", }";
-    header.append(128 - 10 - header.size() - 1, ' ');
-    header += '\n';
-    std::ofstream out(path, std::ios::binary);
-    out.write("\x93NUMPY\x01\x00", 8);
-    const char len[2] = {static_cast<char>(header.size()), 0};
-    out.write(len, 2);
-    out << header << std::string(8, '\0');
-    out.close();
+    WriteNpy1(path, std::string("{'descr': '<f4', 'fortran_order': False, 'shape': ") + shape + ", }", 8);
     try {
       ReadNpy(path);
       ADD_FAILURE() << shape << " believed";
@@ -65,15 +68,7 @@ TEST(Npy, AShapeAskingForMoreThanTheFileHoldsIsRefusedBeforeAllocating) {
 
 TEST(Npy, RejectsOtherDtypesNamingTheFile) {
   const std::string path = TempPath("confmap_npy_f8_");
-  std::string header = "{'descr': '<f8', 'fortran_order': False, 'shape': (2,), }";
-  header.append(128 - 10 - header.size() - 1, ' ');
-  header += '\n';
-  std::ofstream out(path, std::ios::binary);
-  out.write("\x93NUMPY\x01\x00", 8);
-  const char len[2] = {static_cast<char>(header.size()), 0};
-  out.write(len, 2);
-  out << header << std::string(16, '\0');
-  out.close();
+  WriteNpy1(path, "{'descr': '<f8', 'fortran_order': False, 'shape': (2,), }", 16);
   try {
     ReadNpy(path);
     ADD_FAILURE() << "float64 accepted";
