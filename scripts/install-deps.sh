@@ -20,7 +20,7 @@ packages=(
   libroscpp-dev librosbag-storage-dev libcv-bridge-dev libtf2-dev libtf2-ros-dev libtf2-msgs-dev
   libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libvisualization-msgs-dev libstd-srvs-dev
   libmessage-filters-dev python3-rosmaster python3-rosbag python3-sensor-msgs python3-geometry-msgs
-  python3-roslaunch
+  python3-roslaunch python3-std-msgs python3-nav-msgs python3-tf2-msgs
   # The Python module (optional for the build: -DCONFMAP_WITH_PYTHON=OFF), its tests and examples,
   # and `pip install .` from the source tree
   python3-dev pybind11-dev python3-numpy python3-pytest python3-pil python3-matplotlib
