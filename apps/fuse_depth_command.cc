@@ -21,7 +21,7 @@ std::function<void()> SetupFuseDepth(CLI::App& app) {
   app.add_option("--depth-scale", o->depth_scale, "Depth PNG units per metre")->capture_default_str();
   app.add_option("--voxel-size", o->tsdf.voxel_size, "Voxel edge, metres")->capture_default_str();
   app.add_option("--voxels-per-side", o->tsdf.voxels_per_side, "Voxels per block edge")->capture_default_str();
-  app.add_option("--truncation", o->tsdf.truncation, "Truncation distance tau, metres")->capture_default_str();
+  app.add_option("--truncation", o->tsdf.truncation, "Truncation distance tau, metres (0 = 4 voxels)")->capture_default_str();
   app.add_option("--min-depth", o->tsdf.min_depth, "Ignore nearer depth, metres")->capture_default_str();
   app.add_option("--max-depth", o->tsdf.max_depth, "Ignore farther depth, metres")->capture_default_str();
   app.add_option("--max-weight", o->tsdf.max_weight, "Upper bound of a voxel's weight")->capture_default_str();

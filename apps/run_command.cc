@@ -25,7 +25,7 @@ void AddMapperOptions(CLI::App& app, MapperOptions& o) {
   app.add_option("--min-confidence", o.stereo.depth.min_confidence, "Drop depth below this confidence")->capture_default_str();
   app.add_option("--z-max", o.stereo.depth.z_max, "Drop stereo depth beyond this, metres")->capture_default_str();
   app.add_option("--voxel-size", o.tsdf.voxel_size, "Voxel edge, metres")->capture_default_str();
-  app.add_option("--truncation", o.tsdf.truncation, "Truncation distance tau, metres")->capture_default_str();
+  app.add_option("--truncation", o.tsdf.truncation, "Truncation distance tau, metres (0 = 4 voxels)")->capture_default_str();
   app.add_option("--max-depth", o.tsdf.max_depth, "Fuse depth up to this, metres")->capture_default_str();
   AddEnumOption(app, "--integrator", o.tsdf.integrator, "TSDF integrator");
   AddEnumOption(app, "--weighting", o.tsdf.weighting, "Measurement weight");

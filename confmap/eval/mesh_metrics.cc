@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 #include <Eigen/Geometry>
 
@@ -126,10 +127,13 @@ MeshAccuracy EvaluateMesh(const Mesh& mesh, const Mesh& truth, double tolerance,
   return out;
 }
 
-Sparsification MapConfidenceQuality(const std::vector<Eigen::Vector3f>& points, const std::vector<float>& confidence,
-                                    const MeshDistance& truth) {
-  std::vector<float> error(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) error[i] = static_cast<float>(truth.Distance(points[i]));
+Sparsification MapConfidenceQuality(const std::vector<Eigen::Vector3f>& centers, const std::vector<float>& stored_distance,
+                                    const std::vector<float>& confidence, const MeshDistance& truth) {
+  if (stored_distance.size() != centers.size() || confidence.size() != centers.size())
+    throw std::invalid_argument("MapConfidenceQuality: one distance and one confidence per voxel centre");
+  std::vector<float> error(centers.size());
+  for (std::size_t i = 0; i < centers.size(); ++i)
+    error[i] = static_cast<float>(std::abs(truth.Distance(centers[i]) - std::abs(stored_distance[i])));
   return ComputeSparsification(error, confidence);
 }
 

@@ -46,8 +46,11 @@ struct MeshAccuracy {
 // Accuracy of `mesh` against `truth`; completeness from truth samples every `spacing` metres.
 MeshAccuracy EvaluateMesh(const Mesh& mesh, const Mesh& truth, double tolerance, double spacing = 0.02);
 
-// Sparsification of per-point errors (distance to truth) ranked by confidence.
-Sparsification MapConfidenceQuality(const std::vector<Eigen::Vector3f>& points, const std::vector<float>& confidence,
-                                    const MeshDistance& truth);
+// Does the map's confidence rank the map's error? The sparsification of surface voxels' errors
+// ranked by their confidence. A voxel's error is how far its stored distance |Φ| is from the
+// truth's distance at its centre: zero for a perfect map wherever the grid falls, whereas the
+// centre's own distance to the truth (up to μ/2 by construction) is an error no confidence can rank.
+Sparsification MapConfidenceQuality(const std::vector<Eigen::Vector3f>& centers, const std::vector<float>& stored_distance,
+                                    const std::vector<float>& confidence, const MeshDistance& truth);
 
 }  // namespace confmap

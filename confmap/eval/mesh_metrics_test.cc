@@ -45,9 +45,33 @@ TEST(MeshEvaluation, ConfidenceThatTracksErrorBeatsRandom) {
     points.emplace_back(0.5f, 0.5f, 0.001f * i);
     confidence.push_back(1.0f - 0.01f * i);  // the farther, the less confident
   }
-  const Sparsification s = MapConfidenceQuality(points, confidence, d);
+  const std::vector<float> stored(points.size(), 0.0f);  // each voxel claims to sit on the surface
+  const Sparsification s = MapConfidenceQuality(points, stored, confidence, d);
   EXPECT_NEAR(s.auc, s.auc_optimal, 1e-6);
   EXPECT_LT(s.auc, 0.6 * s.auc_random);
+}
+
+// A voxel whose stored distance is the truth's at its centre has no error, however far its centre
+// lies from the surface: the grid's placement is not the map's error. Control: the same voxels
+// claiming to lie on the surface are scored by their centres' distances.
+TEST(MeshEvaluation, MapErrorIsTheStoredDistancesErrorNotTheCentresOffset) {
+  const Mesh truth = Square(0.0f, 1.0f);
+  const MeshDistance d(truth, 1.0, 0.25);
+  std::vector<Eigen::Vector3f> centers;
+  std::vector<float> exact, on_surface, confidence;
+  for (int i = 0; i < 50; ++i) {
+    const float offset = 0.0005f * i * (i % 2 ? 1.0f : -1.0f);  // on both sides, up to 2.5 cm
+    centers.emplace_back(0.2f + 0.01f * i, 0.5f, offset);
+    exact.push_back(offset);
+    on_surface.push_back(0.0f);
+    confidence.push_back(0.02f * i);
+  }
+  const Sparsification perfect = MapConfidenceQuality(centers, exact, confidence, d);
+  EXPECT_NEAR(perfect.auc_random, 0.0, 1e-6);
+  EXPECT_NEAR(perfect.auc, 0.0, 1e-6);
+  const Sparsification claimed = MapConfidenceQuality(centers, on_surface, confidence, d);
+  EXPECT_GT(claimed.auc_random, 0.01);
+  EXPECT_THROW(MapConfidenceQuality(centers, std::vector<float>(3, 0.0f), confidence, d), std::invalid_argument);
 }
 
 }  // namespace

@@ -196,7 +196,7 @@ void ScoreAgainstTruth(const Mapper& mapper, const MapOutputs& map, const std::s
   const MeshDistance to_truth(truth, 1.0, 0.1);
   auto confidence_quality = [&](const PointCloud& cloud, const std::string& suffix) {
     if (cloud.points.empty()) return false;
-    const Sparsification s = MapConfidenceQuality(cloud.points, cloud.properties[0].values, to_truth);
+    const Sparsification s = MapConfidenceQuality(cloud.points, cloud.properties[2].values, cloud.properties[0].values, to_truth);
     metrics["map_confidence_auc" + suffix] = s.auc;
     metrics["map_confidence_auc" + suffix + "_optimal"] = s.auc_optimal;
     metrics["map_confidence_auc" + suffix + "_random"] = s.auc_random;

@@ -69,9 +69,10 @@ TEST(PaperFindings, TextureRichSurfacesEndMoreConfidentThanTheDarkPatch) {
   EXPECT_LT(s.mean.at("texture_poor"), s.mean.at("floor") - 0.05);
 }
 
-// The map's confidence must also say where the map is wrong: ranked by it, the distances of every
-// observed surface voxel to the truth sparsify below a random ranking's flat curve (not only those
-// the mesh thresholds keep, which the confidence already trusts).
+// The map's confidence must also say where the map is wrong: ranked by it, the errors of every
+// observed surface voxel (its stored distance against the truth's at its centre) sparsify below a
+// random ranking's flat curve (not only those the mesh thresholds keep, which the confidence
+// already trusts).
 TEST(MapperAccuracy, ClassicalMatcherMapsATankLapCloseToTheTruthWithAConfidenceThatRanksItsError) {
   const sim::Simulation sim = sim::MakeSimulation(SmallTank(90));
   MapperOptions options;  // the Mapper's defaults, at half resolution
@@ -93,10 +94,11 @@ TEST(MapperAccuracy, ClassicalMatcherMapsATankLapCloseToTheTruthWithAConfidenceT
 
   const PointCloud voxels = ExtractSurfaceVoxels(mapper.tsdf(), MeshOptions());  // every observed voxel
   ASSERT_GT(voxels.points.size(), 10000u);
-  const Sparsification s = MapConfidenceQuality(voxels.points, voxels.properties[0].values, MeshDistance(truth, 1.0, 0.1));
-  // Measured 0.68 of random (the oracle's 0.61: a voxel centre lies up to μ/2 off the surface by
-  // construction, an error no confidence can rank); bound 0.75.
-  EXPECT_LT(s.auc, 0.75 * s.auc_random) << s.auc << " (optimal " << s.auc_optimal << ", random " << s.auc_random << ")";
+  const Sparsification s = MapConfidenceQuality(voxels.points, voxels.properties[2].values, voxels.properties[0].values,
+                                                MeshDistance(truth, 1.0, 0.1));
+  // Scored by each voxel's stored-distance error: measured 0.51 of random (the oracle's 0.26);
+  // bound 0.6, the bar.
+  EXPECT_LT(s.auc, 0.6 * s.auc_random) << s.auc << " (optimal " << s.auc_optimal << ", random " << s.auc_random << ")";
 }
 
 // The stage times add up: the matcher's time already holds the features', so the Mapper reports

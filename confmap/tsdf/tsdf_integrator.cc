@@ -25,11 +25,12 @@ void TsdfOptions::Validate(const std::string& context) const {
     if (!(std::isfinite(value) && value > 0)) Fail("{}.{}: must be a positive number, got {}", context, name, value);
   };
   positive(voxel_size, "voxel_size");
-  positive(truncation, "truncation");
   positive(max_depth, "max_depth");
   positive(max_weight, "max_weight");
   if (voxels_per_side < 2 || voxels_per_side > 64) Fail("{}.voxels_per_side: must be in [2, 64], got {}", context, voxels_per_side);
-  if (truncation < voxel_size) Fail("{}.truncation: must be at least one voxel ({} m), got {}", context, voxel_size, truncation);
+  if (!(std::isfinite(truncation) && (truncation == 0 || truncation >= voxel_size)))
+    Fail("{}.truncation: must be 0 (4 voxels) or at least one voxel ({} m), got {}", context, voxel_size, truncation);
+  if (depth_window < 0 || depth_window > 15) Fail("{}.depth_window: must be in [0, 15] pixels, got {}", context, depth_window);
   if (!(min_depth >= 0 && min_depth < max_depth))
     Fail("{}.min_depth: must be in [0, max_depth = {}), got {}", context, max_depth, min_depth);
   if (threads < 0) Fail("{}.threads: must be 0 (all cores) or positive, got {}", context, threads);

@@ -44,12 +44,18 @@ struct EnumNames<DistanceModel> {
 struct TsdfOptions {
   float voxel_size = 0.05f;      // μ, metres
   int voxels_per_side = 16;      // block edge in voxels
-  float truncation = 0.20f;      // τ, metres; 4 voxels by default, as in the method
+  // τ, metres; 0 = 4 voxels, the method's τ/μ, kept when voxel_size changes (nvblox also states
+  // it in voxels). A positive value is used as given.
+  float truncation = 0.0f;
   float min_depth = 0.1f;        // metres; nearer measurements are ignored
   float max_depth = 6.0f;        // metres; farther measurements are ignored
   float max_weight = 10000.0f;   // Ω_max
   IntegratorKind integrator = IntegratorKind::kProjective;
   DistanceModel distance = DistanceModel::kPlane;
+  // Projective only: a voxel fuses the mean depth of the (2r + 1)² pixels around the one it lands
+  // on that lie within 5% of that pixel's depth (the same surface), r in pixels; 0 = that pixel
+  // alone. A voxel spans several pixels, and the merged integrator already averages all of them.
+  int depth_window = 1;
   Weighting weighting = Weighting::kConfidence;
   WeightUpdate weight_update = WeightUpdate::kDecoupled;
   bool carving = true;           // voxels held as inside (Φ < 0) that the frame sees through become free
@@ -66,6 +72,9 @@ struct TsdfOptions {
 
   // Throws confmap::Error naming the option (prefixed by `context`) that is out of range.
   void Validate(const std::string& context = "tsdf") const;
+
+  // τ in metres: `truncation`, or 4 voxels when it is 0.
+  float TruncationDistance() const { return truncation > 0.0f ? truncation : 4.0f * voxel_size; }
 };
 
 template <class V>
@@ -78,6 +87,7 @@ void VisitFields(V& v, TsdfOptions& o) {
   v("max_weight", o.max_weight);
   v("integrator", o.integrator);
   v("distance", o.distance);
+  v("depth_window", o.depth_window);
   v("weighting", o.weighting);
   v("weight_update", o.weight_update);
   v("carving", o.carving);
@@ -107,7 +117,10 @@ struct IntegrationStats {
 
 class TsdfIntegrator {
  public:
-  explicit TsdfIntegrator(const TsdfOptions& options) : options_(options) {}
+  // The options as given, except that truncation holds the distance in metres (TruncationDistance).
+  explicit TsdfIntegrator(const TsdfOptions& options) : options_(options) {
+    options_.truncation = options.TruncationDistance();
+  }
   virtual ~TsdfIntegrator() = default;
   const TsdfOptions& options() const { return options_; }
 

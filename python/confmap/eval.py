@@ -3,8 +3,8 @@
 ``sparsification`` / ``sparsification_curve`` / ``trapezoid_area``: how well a confidence ranks
 errors (confmap/eval/sparsification.h). ``eval_stereo`` scores a disparity and confidence against
 ground truth; ``eval_stereo_files`` is ``confmap eval-stereo`` on image files and returns the
-dict it prints. ``eval_mesh`` is ``confmap eval-mesh``; ``mesh_distance`` and
-``map_confidence_quality`` score points and their confidence against a ground-truth mesh, as
+dict it prints. ``eval_mesh`` is ``confmap eval-mesh``; ``mesh_distance`` scores points against a ground-truth
+mesh, and ``map_confidence_quality`` surface voxels (centres, stored distances, confidence), as
 ``confmap run`` does for metrics.json.
 """
 

@@ -282,9 +282,12 @@ within `tolerance` of the mesh), as `confmap eval-mesh` prints them. mesh, truth
 
   ev.def(
       "map_confidence_quality",
-      [](const py::object& points, const py::object& confidence, const py::object& truth) {
+      [](const py::object& points, const py::object& distance, const py::object& confidence, const py::object& truth) {
         const std::vector<Eigen::Vector3f> p = Points(points, "points");
+        const std::vector<float> d = Floats(distance, "distance");
         const std::vector<float> c = Floats(confidence, "confidence");
+        if (d.size() != p.size())
+          ArgumentError("distance", fmt::format("expected one value per point ({}), got {}", p.size(), d.size()));
         if (c.size() != p.size())
           ArgumentError("confidence", fmt::format("expected one value per point ({}), got {}", p.size(), c.size()));
         if (p.empty()) ArgumentError("points", "no points to score");
@@ -294,14 +297,15 @@ within `tolerance` of the mesh), as `confmap eval-mesh` prints them. mesh, truth
         {
           py::gil_scoped_release release;
           const MeshDistance to_truth(t, 1.0, 0.1);  // as `confmap run` scores map_confidence_auc
-          s = MapConfidenceQuality(p, c, to_truth);
+          s = MapConfidenceQuality(p, d, c, to_truth);
         }
         return SparsificationDict(s);
       },
-      py::arg("points"), py::arg("confidence"), py::arg("truth"), R"doc(
-Does the map's confidence rank its errors? The sparsification of each point's distance to the
-truth mesh ranked by its confidence, as metrics.json's map_confidence_auc: points N×3 (e.g.
-surface_voxels()['points']), confidence N, truth a mesh dict or PLY path.)doc");
+      py::arg("points"), py::arg("distance"), py::arg("confidence"), py::arg("truth"), R"doc(
+Does the map's confidence rank its errors? The sparsification of surface voxels' errors ranked by
+their confidence, as metrics.json's map_confidence_auc: a voxel's error is how far its stored
+distance |distance| is from the truth's distance at its centre. points N×3 voxel centres, distance
+and confidence N (e.g. surface_voxels()'s), truth a mesh dict or PLY path.)doc");
 
   py::class_<PySimulation>(m, "Simulation", R"doc(
 A simulated underwater stereo sequence with ground truth, rendered frame by frame on request.

@@ -36,7 +36,7 @@ def test_python_mapper_gives_the_cli_mesh_on_the_same_sequence(sim_run, sim_fram
     accuracy = confmap.eval.eval_mesh(ours, truth, tolerance=float(np.float32(0.05)), spacing=float(np.float32(0.02)))
     assert accuracy["accuracy_mean_m"] == metrics["accuracy_mean_m"]
     assert accuracy["completeness"] == metrics["completeness"]
-    quality = confmap.eval.map_confidence_quality(voxels["points"], voxels["confidence"], truth)
+    quality = confmap.eval.map_confidence_quality(voxels["points"], voxels["distance"], voxels["confidence"], truth)
     assert quality["auc"] == metrics["map_confidence_auc"]
     assert quality["auc_optimal"] == metrics["map_confidence_auc_optimal"]
 

@@ -139,7 +139,7 @@ constexpr double kFocalBaseline = 240 * 0.1;
 // The quick check: a ray bundle must count its points. Far-side stereo outliers scatter
 // into voxels behind the plane, one or two points each; a bundle that pulled as hard as the
 // surface voxels' bundles of dozens of points dragged the zero crossing back (12.5 mm measured on
-// this setup before bundles were weighted by their points, 2.5 mm after; projective 13.0 mm).
+// this setup before bundles were weighted by their points, 2.5 mm after; projective 8.3 mm).
 TEST(TsdfNoisyDepth, RaycastBundlesCountTheirPointsOnAPlaneUnderDisparityNoise) {
   const sim::Scene scene = testing::GroundPlaneScene();
   const NoiseModel noise{Noise::kDisparity, 0.3, kFocalBaseline};
@@ -202,18 +202,63 @@ void ExpectWithin(const Case& c, const NoiseModel& noise, const Bounds& bounds) 
 TEST(TsdfNoisyDepth, PlaneAndSphereUnderDepthNoiseStayNearTheTruthAndIntegratorsAgree) {
   const NoiseModel noise{Noise::kDepth, 0.005, 0};
   const std::vector<Case> cases = Cases();
-  ExpectWithin(cases[0], noise, {0.005, 0.002, 0.0065});  // measured 3.27, 0.93, 4.34
-  ExpectWithin(cases[1], noise, {0.008, 0.008, 0.020});   // measured 6.15, 6.07, 15.1
+  ExpectWithin(cases[0], noise, {0.0025, 0.002, 0.0035});  // measured 1.32, 0.93, 1.69
+  ExpectWithin(cases[1], noise, {0.008, 0.008, 0.016});    // measured 4.99, 6.07, 11.5
 }
 
 // σ_d = 0.3 px at f·B = 24 px·m: 59 mm mean raw error on the plane, 43 mm on the sphere, with the
-// far-side tail of z = f·B / d. The projective integrator takes one pixel per voxel, so its
-// truncation sees the whole tail; the ray bundles average it first.
+// far-side tail of z = f·B / d. The projective integrator averages only a 3 × 3 window per voxel
+// before its truncation sees the tail; the ray bundles average all of a voxel's points first.
 TEST(TsdfNoisyDepth, PlaneAndSphereUnderDisparityNoiseStayNearTheTruthAndIntegratorsAgree) {
   const NoiseModel noise{Noise::kDisparity, 0.3, kFocalBaseline};
   const std::vector<Case> cases = Cases();
-  ExpectWithin(cases[0], noise, {0.018, 0.004, 0.014});  // measured 13.0, 2.52, 10.5
-  ExpectWithin(cases[1], noise, {0.018, 0.008, 0.032});  // measured 12.9, 5.18, 25.1
+  ExpectWithin(cases[0], noise, {0.013, 0.004, 0.012});  // measured 8.34, 2.52, 8.28
+  ExpectWithin(cases[1], noise, {0.015, 0.008, 0.026});  // measured 9.75, 5.18, 18.7
+}
+
+// The projective integrator fuses the mean depth of the 3 × 3 pixels around a voxel's pixel (on
+// the same surface): a voxel spans about 5 × 5 pixels here, so one pixel per voxel fuses noise the
+// merged integrator averages away. Control: the same fusion with the window off (the pixel alone).
+TEST(TsdfNoisyDepth, ProjectiveDepthWindowAveragesThePixelsAVoxelSpans) {
+  const sim::Scene scene = testing::GroundPlaneScene();
+  const NoiseModel noise{Noise::kDepth, 0.005, 0};
+  const PinholeCamera cam = StereoCamera();
+  const auto poses = PlaneFromAbove();
+  TsdfOptions window = Options(IntegratorKind::kProjective);
+  ASSERT_EQ(window.depth_window, 1);  // the default
+  TsdfOptions single = window;
+  single.depth_window = 0;
+  const double with_window = MeshError(Fuse(scene, poses, window, cam, noise), kPlaneTruth, kPlaneCentre);
+  const double one_pixel = MeshError(Fuse(scene, poses, single, cam, noise), kPlaneTruth, kPlaneCentre);
+  std::cout << "projective: window " << 1e3 * with_window << " mm, one pixel " << 1e3 * one_pixel << " mm\n";
+  EXPECT_LT(with_window, 0.6 * one_pixel);
+}
+
+// A floor seen only at the bottom rows of a camera that glides along it (an ROV's tilted camera
+// over a tank floor): the voxels above and below its nearest strip straddle the image's edge. A
+// voxel whose footprint reaches into the image takes the border pixel, so the mesh reaches the
+// first floor point any frame saw, within half a voxel, on both integrators (projective measured
+// 0.8 cm short of it before then: 4.2 cm beyond).
+TEST(TsdfNoisyDepth, FloorSeenOnlyAtTheImageEdgeIsMeshedUpToTheEdge) {
+  const sim::Scene scene = testing::GroundPlaneScene();
+  const PinholeCamera cam = StereoCamera();
+  const double pitch = 40.0 * M_PI / 180.0, half_fov = std::atan(0.5 * cam.height / cam.fy);
+  const double nearest = 1.0 / std::tan(pitch + half_fov);  // floor distance seen by the bottom row
+  std::vector<Transform> poses;
+  for (int i = 0; i < 20; ++i) {
+    const Eigen::Vector3d eye(-0.5 + 0.05 * i, 0.0, 1.0);
+    poses.push_back(testing::LookAt(eye, eye + Eigen::Vector3d(0, std::cos(pitch), -std::sin(pitch))));
+  }
+  for (IntegratorKind kind : {IntegratorKind::kProjective, IntegratorKind::kRaycast}) {
+    const TsdfLayer layer = Fuse(scene, poses, Options(kind), cam, {Noise::kDepth, 0.002, 0});
+    const Mesh mesh = ExtractMesh(layer, MeshOptions{});
+    double first = INFINITY;  // the nearest meshed floor point in front of the cameras' middle
+    for (const auto& v : mesh.vertices)
+      if (std::abs(v.x()) < 0.2 && std::abs(v.z()) < 0.02) first = std::min(first, static_cast<double>(v.y()));
+    std::cout << EnumToString(kind) << ": floor seen from " << nearest << " m, meshed from " << first << " m\n";
+    EXPECT_LT(first, nearest + 0.5 * kVoxel) << EnumToString(kind);
+    EXPECT_GT(first, nearest - kVoxel) << EnumToString(kind);  // nothing meshed that no frame saw
+  }
 }
 
 }  // namespace

@@ -97,8 +97,28 @@ TouchedBlocks AllocateTouchedBlocks(const DepthFrame& frame, TsdfLayer& layer, c
   return out;
 }
 
+DepthTiles::DepthTiles(const cv::Mat& depth, float min_depth, float max_depth)
+    : tiles_x_((depth.cols + kTile - 1) / kTile), tiles_y_((depth.rows + kTile - 1) / kTile),
+      lo_(static_cast<std::size_t>(tiles_x_) * tiles_y_, INFINITY), hi_(lo_.size(), -INFINITY) {
+  for (int v = 0; v < depth.rows; ++v) {
+    const float* row = depth.ptr<float>(v);
+    float* lo = &lo_[static_cast<std::size_t>(v / kTile) * tiles_x_];
+    float* hi = &hi_[static_cast<std::size_t>(v / kTile) * tiles_x_];
+    for (int tx = 0; tx < tiles_x_; ++tx) {
+      float a = lo[tx], b = hi[tx];
+      for (int u = tx * kTile; u < std::min(depth.cols, (tx + 1) * kTile); ++u) {
+        const float d = row[u];
+        const bool valid = d >= min_depth && d <= max_depth;  // false for NaN
+        a = std::min(a, valid ? d : INFINITY);
+        b = std::max(b, valid ? d : -INFINITY);
+      }
+      lo[tx] = a, hi[tx] = b;
+    }
+  }
+}
+
 VoxelProjector::VoxelProjector(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options)
-    : geometry_(geometry) {
+    : geometry_(geometry), tiles_(frame.depth, options.min_depth, options.max_depth) {
   const Transform T_cam_world = frame.T_world_cam.inverse();
   R_ = T_cam_world.rotation().cast<float>();
   t_ = T_cam_world.translation().cast<float>();
@@ -106,7 +126,10 @@ VoxelProjector::VoxelProjector(const DepthFrame& frame, const GridGeometry& geom
   fx_ = static_cast<float>(cam.fx), fy_ = static_cast<float>(cam.fy);
   cx_ = static_cast<float>(cam.cx), cy_ = static_cast<float>(cam.cy);
   u_max_ = cam.width - 0.5f, v_max_ = cam.height - 0.5f;
+  width_ = cam.width, height_ = cam.height;
+  half_footprint_ = 0.5f * geometry.voxel_size() * std::max(fx_, fy_);
   min_depth_ = options.min_depth, max_depth_ = options.max_depth;
+  truncation_ = options.truncation;
   depth_data_ = frame.depth.data;
   depth_step_ = frame.depth.step;
 }
@@ -120,7 +143,7 @@ std::size_t MarkFreeSpace(const DepthFrame& frame, const std::vector<TsdfBlock*>
     TsdfBlock& block = *blocks[bi];
     std::size_t count = 0;
     projector.ForEachProjectedVoxel(
-        block, [](const TsdfVoxel& voxel) { return voxel.weight > 0.0f; },
+        block, /*in_front_matters=*/true, [](const TsdfVoxel& voxel) { return voxel.weight > 0.0f; },
         [&](TsdfVoxel& voxel, const Eigen::Vector3f& p, float inv_z, int u, int v, float depth) {
           const float along = (depth - p.z()) * p.norm() * inv_z;
           if (along <= o.truncation || (o.free_space_distance > 0 && along > o.free_space_distance)) return;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <opencv2/core.hpp>
 
 #include "confmap/tsdf/tsdf_integrator.h"
 
@@ -49,6 +50,24 @@ struct TouchedBlocks {
 };
 TouchedBlocks AllocateTouchedBlocks(const DepthFrame& frame, TsdfLayer& layer, const TsdfOptions& options);
 
+// The least and greatest valid depth of each kTile × kTile pixel tile of a depth image: bounds
+// that let the projector rule out a group of voxels without projecting each of them.
+class DepthTiles {
+ public:
+  static constexpr int kTile = 8;
+  DepthTiles(const cv::Mat& depth, float min_depth, float max_depth);
+
+  // The least and greatest valid depth of the tile holding pixel (u, v); lo > hi when none is valid.
+  void At(int u, int v, float& lo, float& hi) const {
+    const std::size_t i = static_cast<std::size_t>(v / kTile) * tiles_x_ + u / kTile;
+    lo = lo_[i], hi = hi_[i];
+  }
+
+ private:
+  int tiles_x_, tiles_y_;
+  std::vector<float> lo_, hi_;
+};
+
 // Projects the voxel centres of a block into the frame's depth image (nearest pixel).
 class VoxelProjector {
  public:
@@ -56,13 +75,19 @@ class VoxelProjector {
 
   // Calls visit(voxel, p, inv_z, u, v, depth) for each voxel of `block` that `skip(voxel)` does not
   // rule out, whose centre p (camera frame, inv_z = 1/p.z) lies in front of the camera and lands
-  // on pixel (u, v) with a depth in [min_depth, max_depth]. Voxels are visited in storage order.
+  // on pixel (u, v) — or within half its footprint of the image, (u, v) then the nearest pixel —
+  // with a depth in [min_depth, max_depth]. Voxels are visited in storage order. A voxel more than
+  // τ behind its pixel's depth is left out, and so is one more than τ in front of it unless
+  // `in_front_matters` (carving, free-space marks): neither could change.
   template <class Skip, class Visit>
-  void ForEachProjectedVoxel(TsdfBlock& block, Skip&& skip, Visit&& visit) const {
+  void ForEachProjectedVoxel(TsdfBlock& block, bool in_front_matters, Skip&& skip, Visit&& visit) const {
     const int n = geometry_.voxels_per_side();
     const float mu = geometry_.voxel_size();
     const Eigen::Vector3f origin = geometry_.BlockOrigin(block.index());
     const Eigen::Vector3f dx = R_.col(0) * mu;
+    // Without carving or free-space marks a voxel more than τ in front of every depth of its
+    // pixel's tile cannot change either.
+    const float front_limit = in_front_matters ? INFINITY : truncation_;
     for (int z = 0; z < n; ++z)
       for (int y = 0; y < n; ++y) {
         const Eigen::Vector3f row_start = R_ * (origin + Eigen::Vector3f(0.5f * mu, (y + 0.5f) * mu, (z + 0.5f) * mu)) + t_;
@@ -73,8 +98,18 @@ class VoxelProjector {
           if (p.z() <= 1e-3f) continue;
           const float inv_z = 1.0f / p.z();
           const float uf = fx_ * p.x() * inv_z + cx_, vf = fy_ * p.y() * inv_z + cy_;
-          if (!(uf >= -0.5f && vf >= -0.5f && uf < u_max_ && vf < v_max_)) continue;
-          const int u = static_cast<int>(uf + 0.5f), v = static_cast<int>(vf + 0.5f);
+          // A voxel whose footprint reaches into the image takes the nearest border pixel: else a
+          // surface seen only at the image's edge (the floor below a tilted camera, the whole lap
+          // long) never gets the voxels on both sides of it and stays unmeshed.
+          const float reach = half_footprint_ * inv_z;
+          if (!(uf >= -0.5f - reach && vf >= -0.5f - reach && uf < u_max_ + reach && vf < v_max_ + reach)) continue;
+          const int u = std::clamp(static_cast<int>(uf + 0.5f), 0, width_ - 1);
+          const int v = std::clamp(static_cast<int>(vf + 0.5f), 0, height_ - 1);
+          // The tile's depth bounds (small enough to stay in cache) settle most voxels before the
+          // depth image is read: behind the band of every pixel of the tile, or in front of it.
+          float lo, hi;
+          tiles_.At(u, v, lo, hi);
+          if (!(hi - p.z() > -truncation_ && lo - p.z() <= front_limit)) continue;
           const float depth = reinterpret_cast<const float*>(depth_data_ + v * depth_step_)[u];
           if (!(depth >= min_depth_ && depth <= max_depth_)) continue;
           visit(*voxel, p, inv_z, u, v, depth);
@@ -93,9 +128,12 @@ class VoxelProjector {
   GridGeometry geometry_;
   Eigen::Matrix3f R_;
   Eigen::Vector3f t_;
-  float fx_, fy_, cx_, cy_, u_max_, v_max_, min_depth_, max_depth_;
+  float fx_, fy_, cx_, cy_, u_max_, v_max_, min_depth_, max_depth_, truncation_;
+  float half_footprint_;  // half a voxel's width in pixels at 1 m
+  int width_, height_;
   const uchar* depth_data_;
   std::size_t depth_step_;
+  DepthTiles tiles_;
 };
 
 // Marks the never-observed voxels of `blocks` that the frame sees more than τ in front of the

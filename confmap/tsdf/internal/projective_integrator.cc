@@ -5,6 +5,7 @@
 
 #include "confmap/core/parallel.h"
 #include "confmap/tsdf/internal/frame_geometry.h"
+#include "confmap/tsdf/internal/local_depth.h"
 #include "confmap/tsdf/internal/surface_normal.h"
 
 namespace confmap::internal {
@@ -64,6 +65,7 @@ class VoxelUpdater {
         o_(o),
         projector_(projector),
         normals_(frame.depth, frame.camera, o.min_depth, o.max_depth),
+        local_depth_(frame.depth, o.depth_window, o.min_depth, o.max_depth),
         mu_(g.voxel_size()),
         plane_model_(o.distance == DistanceModel::kPlane),
         has_confidence_(!frame.confidence.empty()),
@@ -93,6 +95,10 @@ class VoxelUpdater {
       if (!carve && !mark_free) return false;
       free_mark = !carve;
     } else {
+      // Inside the band the voxel fuses the mean depth of its pixel's surface patch.
+      depth = local_depth_.At(u, v, depth);
+      along = (depth - p.z()) * p.norm() * inv_z;
+      if (along <= -tau || along > tau) return false;
       const float fx = projector_.fx(), fy = projector_.fy(), cx = projector_.cx(), cy = projector_.cy();
       const Eigen::Vector3f q(depth * (u - cx) / fx, depth * (v - cy) / fy, depth);
       float normal[3];
@@ -119,6 +125,7 @@ class VoxelUpdater {
   const TsdfOptions& o_;
   const VoxelProjector& projector_;
   const DepthNormals normals_;
+  const LocalDepth local_depth_;
   const float mu_;
   const bool plane_model_, has_confidence_, has_intensity_;
 };
@@ -141,7 +148,9 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
              !(candidate.free_space && voxel.weight <= 0.0f);
     };
     std::size_t updated = 0;
-    projector.ForEachProjectedVoxel(*candidate.block, skip,
+    // In front of the band only carving and free-space marks change a voxel.
+    const bool in_front_matters = (o.carving && candidate.block->summary.holds_inside) || o.allocate_free_space;
+    projector.ForEachProjectedVoxel(*candidate.block, in_front_matters, skip,
                                     [&](TsdfVoxel& voxel, const Eigen::Vector3f& p, float inv_z, int u, int v, float depth) {
                                       updated += updater.Update(voxel, p, inv_z, u, v, depth);
                                     });

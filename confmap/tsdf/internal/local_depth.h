@@ -1,0 +1,54 @@
+// The depth around a pixel, averaged over the pixels of its window that lie on the same surface:
+// what the projective integrator fuses instead of the one pixel a voxel centre lands on. A voxel spans
+// several pixels (8 × 8 for 5 cm at 2.25 m and f = 360 px), and the merged ray-cast integrator
+// averages every point inside it; the projective one, taking one pixel per voxel, would fuse each
+// frame's full per-pixel noise. Computed only for the voxels inside the band, so it costs a few
+// hundred thousand reads per frame, not a filtered image.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/core.hpp>
+
+namespace confmap::internal {
+
+class LocalDepth {
+ public:
+  // radius 0: the pixel alone. Depths outside [min_depth, max_depth] never count.
+  LocalDepth(const cv::Mat& depth, int radius, float min_depth, float max_depth)
+      : depth_(depth), radius_(radius), lo_(min_depth), hi_(max_depth) {}
+
+  // The depth at (u, v) from the valid depths of the (2·radius + 1)² window around it that are
+  // within 5% of the centre's z (farther ones lie across an occlusion edge), taken in pairs
+  // mirrored about the centre and averaged as inverse depth: on a plane 1/z is linear in the
+  // pixel, so mirrored pairs keep the mean exact, where a plain mean of z would bend towards the
+  // far side of a slanted surface or of a window cut off by an edge. z itself if no pair is usable.
+  float At(int u, int v, float z) const {
+    if (radius_ <= 0) return z;
+    const float tolerance = 0.05f * z;
+    auto usable = [&](int x, int y, float& d) {
+      if (x < 0 || y < 0 || x >= depth_.cols || y >= depth_.rows) return false;
+      d = depth_.ptr<float>(y)[x];
+      return d >= lo_ && d <= hi_ && std::abs(d - z) < tolerance;
+    };
+    float inverse_sum = 1.0f / z;
+    int count = 1;
+    for (int dy = 0; dy <= radius_; ++dy)
+      for (int dx = dy == 0 ? 1 : -radius_; dx <= radius_; ++dx) {
+        float a, b;
+        if (usable(u + dx, v + dy, a) && usable(u - dx, v - dy, b)) {
+          inverse_sum += 1.0f / a + 1.0f / b;
+          count += 2;
+        }
+      }
+    return count / inverse_sum;
+  }
+
+ private:
+  const cv::Mat& depth_;
+  int radius_;
+  float lo_, hi_;
+};
+
+}  // namespace confmap::internal
