@@ -39,6 +39,10 @@ std::vector<Bundle> BundlePoints(const DepthFrame& frame, const GridGeometry& g,
   const bool has_normals = o.distance == DistanceModel::kPlane;
   const DepthNormals normals(frame.depth, frame.camera, o.min_depth, o.max_depth);
   const Eigen::Matrix3d R_wc = frame.T_world_cam.rotation();
+  // Neighbouring pixels mostly land in the same voxel (a 5 cm voxel spans 8 pixels at 2.25 m and
+  // f = 360 px), so the previous pixel's bundle is tried before the hash map.
+  GlobalVoxelIndex last_voxel{INT32_MIN, 0, 0};
+  std::size_t last_bundle = 0;
   for (int v = 0; v < cam.height; ++v) {
     const float* depth_row = frame.depth.ptr<float>(v);
     for (int u = 0; u < cam.width; ++u) {
@@ -47,9 +51,14 @@ std::vector<Bundle> BundlePoints(const DepthFrame& frame, const GridGeometry& g,
       const float c = has_confidence ? frame.confidence.ptr<float>(v)[u] : 1.0f;
       if (!(c >= 0.0f)) continue;
       const Eigen::Vector3d q = frame.T_world_cam * cam.Backproject(u, v, z);
-      auto [it, inserted] = bundle_of.try_emplace(g.VoxelOf(q.cast<float>()), bundles.size());
-      if (inserted) bundles.emplace_back();
-      Bundle& b = bundles[it->second];
+      const GlobalVoxelIndex voxel = g.VoxelOf(q.cast<float>());
+      if (!(voxel == last_voxel)) {
+        auto [it, inserted] = bundle_of.try_emplace(voxel, bundles.size());
+        if (inserted) bundles.emplace_back();
+        last_voxel = voxel;
+        last_bundle = it->second;
+      }
+      Bundle& b = bundles[last_bundle];
       // A point's own weight: the weighting at the surface, where the voxel's pixel is the point's.
       const double point_weight = ComputeWeight(o.weighting, WeightInputs{0.0f, o.truncation, g.voxel_size(), z, c, c});
       b.point_sum += q;
