@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "apps/command.h"
+#include "confmap/core/atomic_file.h"
 #include "confmap/core/error.h"
 
 namespace confmap::cli {
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
   using namespace confmap::cli;
   g_argc = argc;
   g_argv = argv;
+  confmap::RemoveTemporariesOnSignal();
   CLI::App app{"confmap: uncertainty-aware 3-D mapping with stereo cameras on underwater robots"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "confmap 0.1.0");

@@ -4,7 +4,9 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -13,9 +15,68 @@
 #include "confmap/core/error.h"
 
 namespace confmap {
+namespace {
+
+// The temporaries being written, readable from a signal handler: fixed slots, claimed with an
+// atomic flag, holding a NUL-terminated path (async-signal-safe code may only call unlink).
+constexpr int kSlots = 32;
+constexpr std::size_t kPathMax = 4096;
+struct TempSlot {
+  std::atomic<bool> claimed{false};
+  std::atomic<bool> ready{false};
+  char path[kPathMax];
+};
+TempSlot g_slots[kSlots];
+
+// Registers `path` for the handler while in scope; a path too long or a full table only loses
+// the cleanup on a signal, never the write.
+class TempRegistration {
+ public:
+  explicit TempRegistration(const std::string& path) {
+    if (path.size() >= kPathMax) return;
+    for (int i = 0; i < kSlots; ++i) {
+      bool expected = false;
+      if (g_slots[i].claimed.compare_exchange_strong(expected, true)) {
+        std::memcpy(g_slots[i].path, path.c_str(), path.size() + 1);
+        g_slots[i].ready.store(true);
+        slot_ = i;
+        return;
+      }
+    }
+  }
+  ~TempRegistration() {
+    if (slot_ < 0) return;
+    g_slots[slot_].ready.store(false);
+    g_slots[slot_].claimed.store(false);
+  }
+  TempRegistration(const TempRegistration&) = delete;
+  TempRegistration& operator=(const TempRegistration&) = delete;
+
+ private:
+  int slot_ = -1;
+};
+
+extern "C" void RemoveTemporariesAndDie(int signal_number) {
+  for (TempSlot& slot : g_slots)
+    if (slot.ready.load()) ::unlink(slot.path);
+  std::signal(signal_number, SIG_DFL);
+  std::raise(signal_number);
+}
+
+}  // namespace
+
+void RemoveTemporariesOnSignal() {
+  for (int signal_number : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction action {};
+    action.sa_handler = RemoveTemporariesAndDie;
+    sigemptyset(&action.sa_mask);
+    ::sigaction(signal_number, &action, nullptr);
+  }
+}
 
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
   const std::string temp = path + ".tmp-" + std::to_string(::getpid());
+  const TempRegistration registration(temp);
   try {
     {
       std::ofstream out(temp, std::ios::binary | std::ios::trunc);

@@ -14,6 +14,11 @@ void WriteFileAtomically(const std::string& path, const std::function<void(std::
 
 void WriteTextFileAtomically(const std::string& path, const std::string& text);
 
+// Makes SIGINT, SIGTERM and SIGHUP remove the temporaries of the writes in progress before the
+// process ends with that signal, so an interrupted job leaves no `*.tmp-<pid>` beside its
+// outputs (the final names hold the previous complete file or nothing). Call once, early in main.
+void RemoveTemporariesOnSignal();
+
 // Creates the folder (and parents) or throws naming it.
 void EnsureDirectory(const std::string& path);
 

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 
@@ -42,6 +46,42 @@ TEST(OutputFolder, OneJobAtATimeAndNoStaleMetrics) {
   const std::string file = testing::FreshTempDir("output_file") + "/plain";
   std::ofstream(file) << "x";
   EXPECT_EQ(ErrorOf(file + "/out").rfind(file + "/out: cannot create output folder", 0), 0u) << ErrorOf(file + "/out");
+}
+
+// A child process is stopped by SIGTERM in the middle of an atomic write (its writer has written
+// a first part and waits): with RemoveTemporariesOnSignal its temporary goes, and it still dies of
+// the signal. Control: without the handlers the half-written temporary stays behind.
+bool TemporaryLeftBySignalledWriter(const std::string& dir, bool handlers) {
+  int ready[2];
+  if (::pipe(ready) != 0) return false;
+  const pid_t child = ::fork();
+  if (child == 0) {
+    ::close(ready[0]);
+    if (handlers) RemoveTemporariesOnSignal();
+    WriteFileAtomically(dir + "/map.cmap", [&](std::ostream& out) {
+      out << std::string(1 << 16, 'x') << std::flush;
+      const char byte = 1;
+      (void)!::write(ready[1], &byte, 1);
+      ::pause();  // the signal arrives here
+    });
+    ::_exit(0);
+  }
+  ::close(ready[1]);
+  char byte = 0;
+  EXPECT_EQ(::read(ready[0], &byte, 1), 1);
+  ::close(ready[0]);
+  ::kill(child, SIGTERM);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << "the child must die of the signal";
+  EXPECT_FALSE(fs::exists(dir + "/map.cmap"));
+  return fs::exists(dir + "/map.cmap.tmp-" + std::to_string(child));
+}
+
+TEST(WriteFileAtomically, ASignalMidWriteLeavesNoTemporary) {
+  const std::string dir = testing::FreshTempDir("atomic_signal");
+  EXPECT_FALSE(TemporaryLeftBySignalledWriter(dir, /*handlers=*/true));
+  EXPECT_TRUE(TemporaryLeftBySignalledWriter(dir, /*handlers=*/false));
 }
 
 }  // namespace
