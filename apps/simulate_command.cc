@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include "apps/command.h"
+#include "confmap/core/atomic_file.h"
 #include "confmap/core/timer.h"
 #include "confmap/sim/dataset.h"
 #ifdef CONFMAP_WITH_ROS
@@ -41,6 +42,9 @@ std::function<void()> SetupSimulate(CLI::App& app) {
         if (message.rfind(path, 0) == 0) throw Error(std::string(flag) + " (" + message + ")");
       throw;
     }
+    if (out->empty()) throw Error("--out: an output folder is required");
+    const OutputFolder folder(*out);  // one simulate (or other confmap job) at a time
+    sim::ClearSimulationFolder(*out);
     Timer timer;
     const std::string scene = EnumToString(o->scene);
     spdlog::info("simulate: {} scene, {}x{} stereo, turbidity {}/m, seed {}, writing {} to {}", scene, o->camera.width,

@@ -1,6 +1,7 @@
 #include "confmap/sim/dataset.h"
 
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
@@ -188,6 +189,24 @@ DatasetPaths WriteTum(const Simulation& sim, const SimulatorOptions& options, co
   WriteTextFileAtomically(Join(out_dir, "depth.txt"), depth);
   WriteTextFileAtomically(Join(out_dir, "rgb.txt"), rgb);
   return paths;
+}
+
+void ClearSimulationFolder(const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  // Everything WriteEuroc, WriteTum and the bag writer put there.
+  static const char* const kWritten[] = {"mav0",          "rgb",          "depth",     "rgb.txt",
+                                         "depth.txt",     "groundtruth.txt", "intrinsics.txt", "sequence.bag",
+                                         "ground_truth_mesh.ply", "ground_truth_mesh_visible.ply", "simulation.yaml"};
+  std::error_code ec;
+  const bool ours = fs::exists(Join(out_dir, "simulation.yaml"), ec);
+  for (const char* name : kWritten) {
+    const std::string path = Join(out_dir, name);
+    if (!fs::exists(path, ec)) continue;
+    if (!ours)
+      Fail("{}: holds a data set that confmap simulate did not write ({}); choose another --out", out_dir, name);
+    fs::remove_all(path, ec);
+    if (ec) Fail("{}: cannot remove the previous simulation's {}: {}", out_dir, name, ec.message());
+  }
 }
 
 DatasetPaths WriteDataset(const SimulatorOptions& options, const std::string& out_dir, const Progress& progress) {

@@ -62,6 +62,13 @@ DatasetPaths WriteEuroc(const Simulation& sim, const SimulatorOptions& options, 
 DatasetPaths WriteTum(const Simulation& sim, const SimulatorOptions& options, const std::string& out_dir,
                       const Progress& progress = {});
 
+// Makes `out_dir` ready for a new simulated data set: removes what an earlier `confmap simulate`
+// wrote there (its simulation.yaml marks the folder as one), so two runs never mix frames, sizes
+// or formats. Refuses, naming the folder, one that holds a data set simulate did not write (a
+// mav0/, rgb/, depth/ or sequence.bag without simulation.yaml): a real recording is never deleted.
+// Callers lock the folder first (OutputFolder).
+void ClearSimulationFolder(const std::string& out_dir);
+
 // Builds the simulation from `options` and writes it in options.format.
 DatasetPaths WriteDataset(const SimulatorOptions& options, const std::string& out_dir, const Progress& progress = {});
 
