@@ -5,6 +5,7 @@
 #include <string>
 #include <utility>
 
+#include "confmap/core/atomic_file.h"
 #include "confmap/core/error.h"
 #include "confmap/eval/mesh_metrics.h"
 #include "confmap/eval/sparsification.h"
@@ -335,6 +336,8 @@ regions (uint8 H×W surface kind) and T_world_cam (4×4 float64, the left camera
         sim::DatasetPaths paths;
         {
           py::gil_scoped_release release;
+          const OutputFolder folder(dir);
+          sim::ClearSimulationFolder(dir);
           paths = sim::WriteDataset(o, dir);
         }
         return py::dict(py::arg("root") = paths.root, py::arg("mesh") = paths.mesh,
