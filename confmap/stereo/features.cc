@@ -72,10 +72,12 @@ int FeatureChannels(const FeatureOptions& options) {
 }
 
 void ValidateFeatureOptions(const FeatureOptions& options) {
-  if (options.window < 1 || options.window % 2 == 0)
-    Fail("features.window: expected an odd positive number, got {}", options.window);
-  if (options.stride < 1) Fail("features.stride: expected a positive number, got {}", options.stride);
-  if (options.dilation < 1) Fail("features.dilation: expected a positive number, got {}", options.dilation);
+  // Upper bounds keep one frame's work bounded: a descriptor holds window² samples per pixel.
+  if (options.window < 1 || options.window % 2 == 0 || options.window > 31)
+    Fail("features.window: expected an odd number in [1, 31], got {}", options.window);
+  if (options.stride < 1 || options.stride > 16) Fail("features.stride: expected a number in [1, 16], got {}", options.stride);
+  if (options.dilation < 1 || options.dilation > 16)
+    Fail("features.dilation: expected a number in [1, 16], got {}", options.dilation);
 }
 
 FeatureMap ComputeFeatures(const cv::Mat& image, const FeatureOptions& options, int threads) {

@@ -26,10 +26,11 @@ const std::vector<std::pair<FeatureKind, std::string>>& EnumNames<FeatureKind>::
 namespace {
 
 void ValidateSgbm(const SgbmOptions& o) {
-  if (o.num_disparities < 16 || o.num_disparities % 16 != 0)
-    Fail("sgbm.num_disparities: expected a positive multiple of 16, got {}", o.num_disparities);
-  if (o.block_size < 1 || o.block_size % 2 == 0)
-    Fail("sgbm.block_size: expected an odd positive number, got {}", o.block_size);
+  // Upper bounds keep one frame's work bounded (SGBM's cost volume is width × height × disparities).
+  if (o.num_disparities < 16 || o.num_disparities % 16 != 0 || o.num_disparities > 1024)
+    Fail("sgbm.num_disparities: expected a multiple of 16 in [16, 1024], got {}", o.num_disparities);
+  if (o.block_size < 1 || o.block_size % 2 == 0 || o.block_size > 51)
+    Fail("sgbm.block_size: expected an odd number in [1, 51], got {}", o.block_size);
   if (o.p1 < 0 || o.p2 < 0 || (o.p1 > 0 && o.p2 > 0 && o.p2 <= o.p1))
     Fail("sgbm.p2: expected p2 > p1 ≥ 0, got p1 = {}, p2 = {}", o.p1, o.p2);
   if (o.uniqueness < 0 || o.uniqueness > 100) Fail("sgbm.uniqueness: expected 0..100 percent, got {}", o.uniqueness);

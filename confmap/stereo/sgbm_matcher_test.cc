@@ -76,6 +76,28 @@ TEST(SgbmMatcher, RejectsMismatchedPairsAndBadOptions) {
   options = StereoOptions();
   options.features.window = 4;
   EXPECT_THROW(MakeStereoMatcher(options), Error);
+  // Upper bounds: a frame's work stays bounded (100000 disparities or a 999 window ran for minutes).
+  auto message = [](const StereoOptions& o) {
+    try {
+      MakeStereoMatcher(o);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  options = StereoOptions();
+  options.sgbm.num_disparities = 100000;
+  EXPECT_EQ(message(options), "sgbm.num_disparities: expected a multiple of 16 in [16, 1024], got 100000");
+  options.sgbm.num_disparities = 1024;  // control: the largest allowed
+  EXPECT_EQ(message(options), "(accepted)");
+  options = StereoOptions();
+  options.features.window = 999;
+  EXPECT_EQ(message(options), "features.window: expected an odd number in [1, 31], got 999");
+  options.features.window = 31;
+  EXPECT_EQ(message(options), "(accepted)");
+  options = StereoOptions();
+  options.sgbm.block_size = 99;
+  EXPECT_EQ(message(options), "sgbm.block_size: expected an odd number in [1, 51], got 99");
 }
 
 }  // namespace

@@ -28,8 +28,10 @@ void TsdfOptions::Validate(const std::string& context) const {
   positive(max_depth, "max_depth");
   positive(max_weight, "max_weight");
   if (voxels_per_side < 2 || voxels_per_side > 64) Fail("{}.voxels_per_side: must be in [2, 64], got {}", context, voxels_per_side);
-  if (!(std::isfinite(truncation) && (truncation == 0 || truncation >= voxel_size)))
-    Fail("{}.truncation: must be 0 (4 voxels) or at least one voxel ({} m), got {}", context, voxel_size, truncation);
+  // At most 32 voxels: every frame updates the whole band, so its work grows with τ³ per block.
+  if (!(std::isfinite(truncation) && (truncation == 0 || (truncation >= voxel_size && truncation <= 32 * voxel_size))))
+    Fail("{}.truncation: must be 0 (4 voxels) or between one and 32 voxels ({} to {} m), got {}", context, voxel_size,
+         32 * voxel_size, truncation);
   if (depth_window < 0 || depth_window > 15) Fail("{}.depth_window: must be in [0, 15] pixels, got {}", context, depth_window);
   if (!(min_depth >= 0 && min_depth < max_depth))
     Fail("{}.min_depth: must be in [0, max_depth = {}), got {}", context, max_depth, min_depth);

@@ -305,13 +305,19 @@ TEST(TsdfIntegrator, RejectsFramesThatDoNotMatchTheCamera) {
   TsdfLayer layer(GridGeometry(kVoxel, 8));
   EXPECT_THROW(MakeTsdfIntegrator(Options(IntegratorKind::kProjective))->Integrate(frame, layer), Error);
   TsdfOptions bad = Options(IntegratorKind::kProjective);
-  bad.truncation = 0.01f;
-  try {
-    MakeTsdfIntegrator(bad);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("tsdf.truncation"), std::string::npos);
+  for (float truncation : {0.01f, 1000.0f, -1.0f}) {  // under a voxel, over 32 voxels, negative
+    bad.truncation = truncation;
+    try {
+      MakeTsdfIntegrator(bad);
+      ADD_FAILURE() << truncation;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("tsdf.truncation: must be 0 (4 voxels) or between one and 32 voxels"),
+                std::string::npos)
+          << e.what();
+    }
   }
+  bad.truncation = 0.0f;  // control: 0 is 4 voxels
+  EXPECT_FLOAT_EQ(MakeTsdfIntegrator(bad)->options().truncation, 4 * bad.voxel_size);
 }
 
 }  // namespace
