@@ -98,8 +98,8 @@ TouchedBlocks AllocateTouchedBlocks(const DepthFrame& frame, TsdfLayer& layer, c
 }
 
 DepthTiles::DepthTiles(const cv::Mat& depth, float min_depth, float max_depth)
-    : tiles_x_((depth.cols + kTile - 1) / kTile), tiles_y_((depth.rows + kTile - 1) / kTile),
-      lo_(static_cast<std::size_t>(tiles_x_) * tiles_y_, INFINITY), hi_(lo_.size(), -INFINITY) {
+    : tiles_x_((depth.cols + kTile - 1) / kTile),
+      lo_(static_cast<std::size_t>(tiles_x_) * ((depth.rows + kTile - 1) / kTile), INFINITY), hi_(lo_.size(), -INFINITY) {
   for (int v = 0; v < depth.rows; ++v) {
     const float* row = depth.ptr<float>(v);
     float* lo = &lo_[static_cast<std::size_t>(v / kTile) * tiles_x_];

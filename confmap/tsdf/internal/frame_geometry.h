@@ -51,7 +51,7 @@ struct TouchedBlocks {
 TouchedBlocks AllocateTouchedBlocks(const DepthFrame& frame, TsdfLayer& layer, const TsdfOptions& options);
 
 // The least and greatest valid depth of each kTile × kTile pixel tile of a depth image: bounds
-// that let the projector rule out a group of voxels without projecting each of them.
+// small enough to stay in cache, that settle most voxels before the depth image is read.
 class DepthTiles {
  public:
   static constexpr int kTile = 8;
@@ -64,7 +64,7 @@ class DepthTiles {
   }
 
  private:
-  int tiles_x_, tiles_y_;
+  int tiles_x_;
   std::vector<float> lo_, hi_;
 };
 

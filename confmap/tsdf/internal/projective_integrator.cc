@@ -79,9 +79,11 @@ class VoxelUpdater {
     // difference alone settles the voxels behind the band and in front of it without a root.
     const float dz = depth - p.z();
     if (dz <= -tau) return false;
-    float along = dz;  // a lower bound of ρ in front of the surface
+    float along = dz;     // a lower bound of ρ in front of the surface
+    float ray_scale = 1;  // ‖p‖/z, computed once the voxel may lie in the band
     if (dz <= tau) {
-      along = dz * p.norm() * inv_z;
+      ray_scale = p.norm() * inv_z;
+      along = dz * ray_scale;
       if (along <= -tau) return false;
     }
     float sdf = tau;
@@ -97,7 +99,7 @@ class VoxelUpdater {
     } else {
       // Inside the band the voxel fuses the mean depth of its pixel's surface patch.
       depth = local_depth_.At(u, v, depth);
-      along = (depth - p.z()) * p.norm() * inv_z;
+      along = (depth - p.z()) * ray_scale;
       if (along <= -tau || along > tau) return false;
       const float fx = projector_.fx(), fy = projector_.fy(), cx = projector_.cx(), cy = projector_.cy();
       const Eigen::Vector3f q(depth * (u - cx) / fx, depth * (v - cy) / fy, depth);
