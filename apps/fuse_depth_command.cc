@@ -39,6 +39,9 @@ std::function<void()> SetupFuseDepth(CLI::App& app) {
   app.add_option("--esdf-slice-height", o->esdf.slice_height, "ESDF: world height of the slice picture, metres")
       ->capture_default_str();
   app.add_option("--threads", o->tsdf.threads, "Worker threads, 0 = all cores")->capture_default_str();
+  app.add_option("--max-memory-mb", o->max_memory_mb,
+                 "Refuse before the first frame when the map's estimate exceeds this, MiB (0 = the memory available)")
+      ->capture_default_str();
   app.add_option("--out", *out, "Output folder")->required();
   return [o, out] {
     o->mesh.threads = o->tsdf.threads;

@@ -38,6 +38,9 @@ void AddMapperOptions(CLI::App& app, MapperOptions& o) {
   AddEnumOption(app, "--esdf-variant", o.esdf.variant, "ESDF propagation");
   app.add_option("--esdf-slice-height", o.esdf.slice_height, "World z of esdf_slice.png, metres")->capture_default_str();
   app.add_option("--threads", o.threads, "Worker threads for every stage, 0 = all cores")->capture_default_str();
+  app.add_option("--max-memory-mb", o.max_memory_mb,
+                 "Refuse before the first frame when the map's estimate exceeds this, MiB (0 = the memory available)")
+      ->capture_default_str();
 }
 
 namespace {

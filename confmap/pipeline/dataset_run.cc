@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "confmap/core/error.h"
+#include "confmap/pipeline/map_memory.h"
 #include "confmap/core/options.h"
 #include "confmap/core/progress.h"
 #include "confmap/core/timer.h"
@@ -258,6 +259,11 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
   if (sequence.T_world_cam0.empty()) Fail("run: no frames to map");
   const RectifiedRig rig = MakeRig(sequence.calibration, sequence.size, options);
   Mapper mapper(options.mapper, rig.camera, rig.baseline);
+  const TsdfOptions& tsdf = mapper.options().tsdf;
+  const MapMemoryEstimate memory =
+      EstimateMapMemory(tsdf, tsdf.allocate_free_space, options.mapper.esdf.enabled, rig.camera, sequence.T_world_cam0);
+  CheckMapMemory(memory, tsdf, options.mapper.max_memory_mb, "mapper.max_memory_mb / --max-memory-mb");
+  metrics["map_memory_estimate_mb"] = memory.megabytes;
   const OutputFolder folder(out_dir);  // before the first frame, not after the last
   if (!options.save_map.empty()) CheckWritable(options.save_map);
   // Resuming: the saved map, and only the frames after its last one.

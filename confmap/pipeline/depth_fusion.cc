@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "confmap/core/error.h"
+#include "confmap/pipeline/map_memory.h"
 #include "confmap/core/options.h"
 #include "confmap/core/progress.h"
 #include "confmap/core/timer.h"
@@ -48,6 +49,13 @@ DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::s
   if (first.empty()) Fail("{}: cannot read depth image", frames.front().depth_path);
   PinholeCamera camera{options.fx, options.fy, options.cx, options.cy, first.cols, first.rows};
   camera.Validate("camera");
+  {
+    std::vector<Transform> path;
+    for (const TumFrame& f : frames) path.push_back(f.T_world_cam);
+    const bool free_space = options.esdf.enabled || options.tsdf.allocate_free_space;
+    CheckMapMemory(EstimateMapMemory(options.tsdf, free_space, options.esdf.enabled, camera, path), options.tsdf,
+                   options.max_memory_mb, "--max-memory-mb");
+  }
   const OutputFolder folder(out_dir);
 
   MapperOptions mapper_options;

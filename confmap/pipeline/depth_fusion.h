@@ -35,6 +35,7 @@ struct DepthFusionOptions {
   TsdfOptions tsdf = DepthTsdfDefaults();
   MeshOptions mesh;
   EsdfOptions esdf;  // enabled: free space is allocated and the ESDF of the final map written out
+  double max_memory_mb = 0;  // MiB the map may take (estimated before the first frame); 0 = the memory available
 
   void Validate() const;
 };
@@ -51,6 +52,7 @@ void VisitFields(V& v, DepthFusionOptions& o) {
   v("tsdf", o.tsdf);
   v("mesh", o.mesh);
   v("esdf", o.esdf);
+  v("max_memory_mb", o.max_memory_mb);
 }
 
 struct DepthFusionReport {

@@ -39,6 +39,9 @@ struct MapperOptions {
   MeshOptions mesh = StereoMeshDefaults();
   EsdfOptions esdf;  // enabled: the TSDF also allocates the free space it sees, and UpdateEsdf works
   int threads = 0;  // all stages; 0 = all cores (overrides the stages' own thread counts)
+  // MiB the map may take: a run whose estimate (map_memory.h) exceeds it stops before the first
+  // frame; 0 = the memory available when the run starts.
+  double max_memory_mb = 0;
 };
 
 template <class V>
@@ -48,6 +51,7 @@ void VisitFields(V& v, MapperOptions& o) {
   v("mesh", o.mesh);
   v("esdf", o.esdf);
   v("threads", o.threads);
+  v("max_memory_mb", o.max_memory_mb);
 }
 
 // What happened to one frame, for progress lines and metrics.

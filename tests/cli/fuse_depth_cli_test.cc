@@ -148,6 +148,10 @@ TEST(FuseDepthCli, BadInputStopsWithOneLineErrorAndNoOutputs) {
   ExpectOneLineError("fuse-depth --tum " + seq + " --fx 100 --fy 100 --cx 64", "--cy", out);
   ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics() + " --voxel-size -1", "tsdf.voxel_size", out);
   ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics() + " --weighting best", "--weighting", out);
+  ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics() + " --voxel-size 0.001 --esdf",
+                     "MiB of map, more than the ", out);
+  ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics() + " --max-memory-mb 0.01",
+                     "more than the cap of 0.01 MiB (--max-memory-mb)", out);
 
   // A pose line that does not parse names file and line.
   std::ofstream(seq + "/groundtruth.txt", std::ios::app) << "101.5 1 2 3 0 0 0\n";
@@ -168,7 +172,7 @@ TEST(FuseDepthCli, HelpDocumentsEveryOption) {
   EXPECT_EQ(r.exit_code, 0);
   for (const char* flag : {"--tum", "--fx", "--fy", "--cx", "--cy", "--depth-scale", "--voxel-size", "--truncation",
                            "--max-depth", "--integrator", "--weighting", "--weight-update", "--threads", "--out", "--config",
-                           "--esdf", "--esdf-max-distance", "--esdf-variant", "--esdf-slice-height"})
+                           "--esdf", "--esdf-max-distance", "--esdf-variant", "--esdf-slice-height", "--max-memory-mb"})
     EXPECT_NE(r.output.find(flag), std::string::npos) << flag;
   EXPECT_NE(r.output.find("confidence_inverse_square"), std::string::npos);
 }

@@ -142,6 +142,12 @@ TEST(RunCli, BadInputNamesTheFileAndLeavesNoFinishedFolder) {
          "T: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n   data: [ -0.1, 0., 0. ]\n";
   ExpectRunError("--dataset " + copy + " --calib " + copy + "/opencv.yaml", "opencv.yaml: gives no camera-to-IMU transform");
 
+  // Voxels too small for the extent: refused from the estimate before the first frame, not by
+  // bad_alloc a minute in; and a cap of the user's own below the estimate of normal voxels.
+  ExpectRunError("--dataset " + copy + " --voxel-size 0.002", "MiB of map, more than the ");
+  ExpectRunError("--dataset " + copy + " --max-memory-mb 0.5", "more than the cap of 0.5 MiB (mapper.max_memory_mb / --max-memory-mb)");
+  ExpectRunError("--dataset " + copy + " --max-memory-mb -3", "must be 0 (the memory available) or a positive number of MiB");
+
   // A trajectory that does not cover the frames.
   std::ofstream(copy + "/short.txt") << "1.0 0 0 0 0 0 0 1\n1.1 0 0 0 0 0 0 1\n";
   ExpectRunError("--dataset " + copy + " --poses " + copy + "/short.txt", "short.txt: trajectory covers");
