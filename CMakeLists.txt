@@ -16,10 +16,33 @@ option(CONFMAP_BUILD_BENCH "Build the benchmarks" ON)
 set(CONFMAP_OPENCV_SAMPLES_DIR /usr/share/doc/opencv-doc/examples/data CACHE PATH
     "OpenCV sample data (Debian opencv-doc): Middlebury Aloe pair, chessboard stereo set")
 option(CONFMAP_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(CONFMAP_TSAN "Build with the thread sanitizer (the threaded integrators' race check)" OFF)
+option(CONFMAP_FUZZ "Link the readers' fuzz targets with libFuzzer (clang; implies CONFMAP_SANITIZE)" OFF)
+set(CONFMAP_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs under CTest when CONFMAP_FUZZ is on")
 
+if(CONFMAP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CONFMAP_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(CONFMAP_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(CONFMAP_TSAN)
+  if(CONFMAP_SANITIZE)
+    message(FATAL_ERROR "CONFMAP_TSAN cannot be combined with CONFMAP_SANITIZE or CONFMAP_FUZZ (ASan)")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
 if(CONFMAP_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  # Findings stop the test that hit them. clang also checks float-to-int casts that overflow
+  # (a NaN or 1e12 read from a file and cast to a size), which gcc's UBSan cannot.
+  set(confmap_sanitizers address,undefined)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    set(confmap_sanitizers address,undefined,float-cast-overflow)
+  endif()
+  add_compile_options(-fsanitize=${confmap_sanitizers} -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${confmap_sanitizers})
 endif()
 add_compile_options(-Wall -Wextra)
 
@@ -90,6 +113,31 @@ function(confmap_add_test name)
     target_link_libraries(${name} PRIVATE confmap confmap_test_support GTest::gtest_main)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endif()
+endfunction()
+
+# confmap_add_fuzz(NAME src...): a reader's fuzz target (tests/fuzz/fuzz.h). With CONFMAP_FUZZ it
+# links libFuzzer and CTest fuzzes it for CONFMAP_FUZZ_SECONDS from its seed corpus; otherwise CTest
+# replays the corpus tests/fuzz/corpus/NAME/ through it.
+function(confmap_add_fuzz name)
+  if(NOT CONFMAP_BUILD_TESTS)
+    return()
+  endif()
+  set(corpus ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/${name})
+  if(CONFMAP_FUZZ)
+    add_executable(${name} ${ARGN})
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    # New inputs go to a scratch folder; the seed corpus in the source tree stays as committed.
+    add_test(NAME Fuzz.${name}
+             COMMAND sh -c "mkdir -p found && exec \"$0\" -max_total_time=${CONFMAP_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 found \"$1\""
+                     $<TARGET_FILE:${name}> ${corpus}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(Fuzz.${name} PROPERTIES TIMEOUT 600)
+  else()
+    add_executable(${name} ${ARGN} ${PROJECT_SOURCE_DIR}/tests/fuzz/replay_main.cc)
+    add_test(NAME FuzzReplay.${name} COMMAND ${name} ${corpus})
+    set_tests_properties(FuzzReplay.${name} PROPERTIES TIMEOUT 300)
+  endif()
+  target_link_libraries(${name} PRIVATE confmap confmap_fuzz_support)
 endfunction()
 
 add_subdirectory(confmap)

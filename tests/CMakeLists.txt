@@ -6,6 +6,10 @@ target_compile_definitions(confmap_test_support PUBLIC
   CONFMAP_OPENCV_SAMPLES_DIR="${CONFMAP_OPENCV_SAMPLES_DIR}"
   CONFMAP_REAL_DATA_DIR="${CONFMAP_REAL_DATA_DIR}")
 
+# What the readers' fuzz targets share (the targets sit beside their readers as *_fuzz.cc).
+add_library(confmap_fuzz_support STATIC fuzz/fuzz.cc)
+target_link_libraries(confmap_fuzz_support PUBLIC confmap)
+
 # Tests that cross stages.
 add_subdirectory(fusion)
 

@@ -21,8 +21,8 @@ YAML::Node LoadSensorYaml(const std::string& path) {
   if (!in) Fail("{}: cannot open (every camera needs a sensor.yaml)", path);
   std::stringstream text;
   std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("%YAML", 0) != 0) text << line << "\n";
+  while (std::getline(in, line))  // blanked, not dropped, so yaml-cpp's line numbers stay the file's
+    text << (line.rfind("%YAML", 0) == 0 ? "" : line) << "\n";
   try {
     return YAML::Load(text.str());
   } catch (const YAML::Exception& e) {
@@ -63,7 +63,9 @@ Sensor ReadSensor(const std::string& path) {
       Fail("{}: resolution: expected two whole numbers of pixels in [1, 65536], got [{}, {}]", path, res[0], res[1]);
   s.calibration.size = cv::Size(static_cast<int>(res[0]), static_cast<int>(res[1]));
   if (root["distortion_coefficients"]) s.calibration.distortion = Numbers(root["distortion_coefficients"], path, "distortion_coefficients", 0);
-  const std::string model = root["distortion_model"] ? root["distortion_model"].as<std::string>() : "radial-tangential";
+  const YAML::Node model_node = root["distortion_model"];
+  if (model_node && !model_node.IsScalar()) Fail("{}: distortion_model: expected a name, got a list or map", path);
+  const std::string model = model_node ? model_node.Scalar() : "radial-tangential";
   if (model == "radial-tangential" || model == "radtan" || model == "plumb_bob") {
     s.calibration.model = DistortionModel::kRadtan;
   } else if (model == "equidistant" || model == "fisheye") {

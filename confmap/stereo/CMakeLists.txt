@@ -6,3 +6,5 @@ set_source_files_properties(confidence.cc PROPERTIES COMPILE_OPTIONS -fopenmp-si
 confmap_add_test(stereo_test features_test.cc confidence_test.cc depth_test.cc calibration_test.cc rectifier_test.cc
                  sgbm_matcher_test.cc pfm_test.cc stereo_options_test.cc)
 add_subdirectory(raft)
+confmap_add_fuzz(calibration_fuzz calibration_fuzz.cc)
+confmap_add_fuzz(pfm_fuzz pfm_fuzz.cc)

@@ -1,5 +1,7 @@
 #include "confmap/stereo/calibration.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -89,8 +91,10 @@ CameraCalibration KalibrCamera(const YAML::Node& root, const std::string& path, 
   out.model = EnumFromString<DistortionModel>(cam["distortion_model"].Scalar(), where + ".distortion_model");
   out.distortion = KalibrList(cam, where, "distortion_coeffs", 4);
   const std::vector<double> res = KalibrList(cam, where, "resolution", 2);
+  for (double r : res)
+    if (!(r >= 1 && r <= 65536) || r != std::floor(r))
+      Fail("{}.resolution: expected two whole numbers of pixels in [1, 65536], got [{}, {}]", where, res[0], res[1]);
   out.size = cv::Size(static_cast<int>(res[0]), static_cast<int>(res[1]));
-  if (out.size.width <= 0 || out.size.height <= 0) Fail("{}.resolution: expected positive width and height", where);
   return out;
 }
 
@@ -148,54 +152,123 @@ StereoCalibration LoadKalibr(const std::string& path, const YAML::Node& root) {
   return c;
 }
 
-// ---- OpenCV FileStorage (YAML or XML) --------------------------------------------------------
+// ---- OpenCV stereo layout (YAML or XML) -----------------------------------------------------
+// K1, D1, K2, D2 (or M1, M2 for K), R, T as opencv-matrix nodes, optional distortion_model and
+// image_width / image_height, read through one of two parsers with the same interface: yaml-cpp
+// for YAML, since OpenCV 4.6's own YAML parser loops forever on some malformed files
+// (tests/fuzz/corpus/calibration_fuzz/opencv_parser_hangs*.yaml), and cv::FileStorage for XML.
 
-cv::Mat ReadMatrix(const cv::FileStorage& fs, const std::string& path, std::initializer_list<const char*> keys,
-                   int rows, int cols) {
-  std::string name = *keys.begin();
-  cv::FileNode node;
+// An opencv-matrix node's claimed shape and its numbers.
+struct MatrixNode {
+  bool valid = false;  // a map with integer rows and cols and a list of numbers
+  long long rows = 0, cols = 0;
+  std::vector<double> data;
+};
+
+class YamlFields {
+ public:
+  explicit YamlFields(YAML::Node root) : root_(std::move(root)) {}
+  bool Has(const char* key) const { return static_cast<bool>(root_[key]); }
+  std::optional<std::string> Name(const char* key) const {
+    const YAML::Node n = root_[key];
+    if (!n.IsScalar()) return std::nullopt;
+    return n.Scalar();
+  }
+  std::optional<long long> Integer(const char* key) const {
+    long long v = 0;
+    if (!root_[key].IsScalar() || !YAML::convert<long long>::decode(root_[key], v)) return std::nullopt;
+    return v;
+  }
+  MatrixNode Matrix(const char* key) const {
+    MatrixNode m;
+    const YAML::Node n = root_[key];
+    if (!n.IsMap() || !n["data"].IsSequence() || !n["rows"].IsScalar() || !n["cols"].IsScalar() ||
+        !YAML::convert<long long>::decode(n["rows"], m.rows) || !YAML::convert<long long>::decode(n["cols"], m.cols))
+      return m;
+    if (n["data"].size() > 256) return m;
+    for (const YAML::Node& v : n["data"]) {
+      double x = 0;
+      if (!v.IsScalar() || !YAML::convert<double>::decode(v, x)) return m;
+      m.data.push_back(x);
+    }
+    m.valid = true;
+    return m;
+  }
+
+ private:
+  YAML::Node root_;
+};
+
+class XmlFields {
+ public:
+  explicit XmlFields(const cv::FileStorage& fs) : fs_(fs) {}
+  bool Has(const char* key) const { return !fs_[key].empty(); }
+  std::optional<std::string> Name(const char* key) const {
+    if (!fs_[key].isString()) return std::nullopt;
+    return static_cast<std::string>(fs_[key]);
+  }
+  std::optional<long long> Integer(const char* key) const {
+    if (!fs_[key].isInt()) return std::nullopt;
+    return static_cast<int>(fs_[key]);
+  }
+  MatrixNode Matrix(const char* key) const {
+    MatrixNode m;
+    const cv::FileNode n = fs_[key];
+    if (!n.isMap() || !n["rows"].isInt() || !n["cols"].isInt() || !n["data"].isSeq() || n["data"].size() > 256) return m;
+    m.rows = static_cast<int>(n["rows"]);
+    m.cols = static_cast<int>(n["cols"]);
+    for (const cv::FileNode& v : n["data"]) {
+      if (!v.isReal() && !v.isInt()) return m;
+      m.data.push_back(static_cast<double>(v));
+    }
+    m.valid = true;
+    return m;
+  }
+
+ private:
+  const cv::FileStorage& fs_;
+};
+
+// The first of `keys` present as a rows × cols matrix (rows = 0: any shape, returned as one row).
+template <class Fields>
+cv::Mat ReadMatrix(const Fields& fields, const std::string& path, std::initializer_list<const char*> keys, int rows,
+                   int cols) {
+  const char* name = *keys.begin();
   for (const char* key : keys) {
-    node = fs[key];
-    if (!node.empty()) {
+    if (fields.Has(key)) {
       name = key;
       break;
     }
   }
-  if (node.empty()) Fail("{}: {}: missing", path, name);
-  cv::Mat m;
-  try {
-    node >> m;
-  } catch (const cv::Exception&) {
-    Fail("{}: {}: not a matrix", path, name);
-  }
-  if (m.empty()) Fail("{}: {}: not a matrix", path, name);
-  m.convertTo(m, CV_64F);
-  if (rows > 0 && m.total() != static_cast<std::size_t>(rows * cols))
+  if (!fields.Has(name)) Fail("{}: {}: missing", path, name);
+  const MatrixNode m = fields.Matrix(name);
+  if (!m.valid) Fail("{}: {}: not a matrix (expected rows, cols, dt and a list of at most 256 numbers)", path, name);
+  if (m.rows < 1 || m.cols < 1 || m.rows > 16 || m.cols > 16 || static_cast<std::size_t>(m.rows * m.cols) != m.data.size())
+    Fail("{}: {}: claims {}x{} but holds {} numbers", path, name, m.rows, m.cols, m.data.size());
+  if (rows > 0 && m.data.size() != static_cast<std::size_t>(rows * cols))
     Fail("{}: {}: expected {}x{}, got {}x{}", path, name, rows, cols, m.rows, m.cols);
-  return m.reshape(1, rows > 0 ? rows : 1);
+  for (double x : m.data)
+    if (!std::isfinite(x)) Fail("{}: {}: holds a number that is not finite", path, name);
+  return cv::Mat(m.data, true).reshape(1, rows > 0 ? rows : 1);
 }
 
-StereoCalibration LoadOpenCv(const std::string& path) {
-  cv::FileStorage fs;
-  try {
-    fs.open(path, cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    Fail("{}: cannot parse the OpenCV calibration file", path);
-  }
-  if (!fs.isOpened()) Fail("{}: cannot open the calibration file", path);
+template <class Fields>
+StereoCalibration LoadOpenCvLayout(const Fields& fs, const std::string& path) {
   StereoCalibration c;
   c.source = path;
   DistortionModel model = DistortionModel::kRadtan;
-  if (!fs["distortion_model"].empty()) {
-    if (!fs["distortion_model"].isString()) Fail("{}: distortion_model: expected a name", path);
-    model = EnumFromString<DistortionModel>(static_cast<std::string>(fs["distortion_model"]), path + ": distortion_model");
+  if (fs.Has("distortion_model")) {
+    const std::optional<std::string> name = fs.Name("distortion_model");
+    if (!name) Fail("{}: distortion_model: expected a name", path);
+    model = EnumFromString<DistortionModel>(*name, path + ": distortion_model");
   }
   cv::Size size;
-  if (!fs["image_width"].empty() || !fs["image_height"].empty()) {
-    if (!fs["image_width"].isInt() || !fs["image_height"].isInt())
-      Fail("{}: image_width / image_height: expected two integers", path);
-    size = cv::Size(static_cast<int>(fs["image_width"]), static_cast<int>(fs["image_height"]));
-    if (size.width <= 0 || size.height <= 0) Fail("{}: image_width / image_height: must be positive", path);
+  if (fs.Has("image_width") || fs.Has("image_height")) {
+    const std::optional<long long> w = fs.Integer("image_width"), h = fs.Integer("image_height");
+    if (!w || !h) Fail("{}: image_width / image_height: expected two integers", path);
+    if (*w < 1 || *h < 1 || *w > 65536 || *h > 65536)
+      Fail("{}: image_width / image_height: must be in [1, 65536], got {} x {}", path, *w, *h);
+    size = cv::Size(static_cast<int>(*w), static_cast<int>(*h));
   }
   auto camera = [&](const char* k, const char* m, const char* d) {
     CameraCalibration cam;
@@ -215,39 +288,72 @@ StereoCalibration LoadOpenCv(const std::string& path) {
   return c;
 }
 
-// The file as a Kalibr camchain if it is one: YAML (a leading `%YAML` directive line, which
-// OpenCV writes and yaml-cpp rejects, is dropped) whose root holds a `cam0` map. A file that names
-// cam0 but does not parse gets the YAML error; any other file is left to the OpenCV reader.
-std::optional<YAML::Node> KalibrRoot(const std::string& path) {
+StereoCalibration LoadOpenCvXml(const std::string& path) {
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::READ);
+  } catch (const std::exception&) {  // cv::Exception, and std::length_error from OpenCV 4.6's parser
+    Fail("{}: cannot parse the OpenCV calibration file", path);
+  }
+  if (!fs.isOpened()) Fail("{}: cannot open the calibration file", path);
+  if (!fs.root().isMap()) Fail("{}: expected a map of calibration fields at the top level", path);
+  return LoadOpenCvLayout(XmlFields(fs), path);
+}
+
+// The file's format, told by content: XML (OpenCV FileStorage) when it starts with `<`, or else YAML (a leading `%YAML`
+// directive line, which OpenCV writes and yaml-cpp rejects, is dropped) whose root holds a `cam0`
+// map (Kalibr) or the OpenCV layout. A file that is neither gets yaml-cpp's error and its line.
+StereoCalibration LoadAnyFormat(const std::string& path) {
   std::ifstream in(path);
   if (!in || std::filesystem::is_directory(path)) Fail("{}: cannot open the calibration file", path);
   std::stringstream text;
   std::string line;
   bool first = true;
+  bool xml = false;
   while (std::getline(in, line)) {
-    if (first && line.rfind("%YAML", 0) == 0) line.clear();
+    if (first) {
+      // OpenCV picks its parser from the first characters too, so only a file that starts as XML
+      // reaches it (and it then parses XML, not YAML).
+      const std::size_t start = line.find_first_not_of(" \t\r");
+      xml = start != std::string::npos && line.compare(start, 1, "<") == 0;
+      if (line.rfind("%YAML", 0) == 0) line.clear();
+    }
     first = false;
     text << line << "\n";
   }
+  if (xml) return LoadOpenCvXml(path);
   const std::string content = text.str();
-  if (content.find("<?xml") != std::string::npos || content.find("<opencv_storage") != std::string::npos)
-    return std::nullopt;
+  YAML::Node root;
   try {
-    YAML::Node root = YAML::Load(content);
-    if (root.IsMap() && root["cam0"] && root["cam0"].IsMap()) return root;
+    root = YAML::Load(content);
   } catch (const YAML::Exception& e) {
-    if (content.find("cam0:") != std::string::npos) Fail("{}: line {}: {}", path, e.mark.line + 1, e.msg);
+    Fail("{}: line {}: {}", path, e.mark.line + 1, e.msg);
   }
-  return std::nullopt;
+  if (!root.IsMap()) Fail("{}: expected a map of calibration fields at the top level (Kalibr or OpenCV)", path);
+  if (root["cam0"] && root["cam0"].IsMap()) return LoadKalibr(path, root);
+  return LoadOpenCvLayout(YamlFields(root), path);
 }
 
 }  // namespace
 
 StereoCalibration LoadStereoCalibration(const std::string& path) {
-  const std::optional<YAML::Node> kalibr = KalibrRoot(path);
-  StereoCalibration c = kalibr ? LoadKalibr(path, *kalibr) : LoadOpenCv(path);
-  ValidateStereoCalibration(c);
-  return c;
+  // The readers check what they use; this backstop turns whatever a parser still throws on a
+  // malformed file into the one-line error naming the file.
+  try {
+    StereoCalibration c = LoadAnyFormat(path);
+    ValidateStereoCalibration(c);
+    return c;
+  } catch (const cv::Exception& e) {
+    std::string what = e.err;
+    std::replace(what.begin(), what.end(), '\n', ' ');
+    Fail("{}: cannot read the calibration (OpenCV: {})", path, what);
+  } catch (const YAML::Exception& e) {
+    Fail("{}: line {}: {}", path, e.mark.line + 1, e.msg);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    Fail("{}: cannot read the calibration ({})", path, e.what());
+  }
 }
 
 void SaveStereoCalibration(const std::string& path, const StereoCalibration& c) {

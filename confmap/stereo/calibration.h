@@ -43,7 +43,8 @@ struct StereoCalibration {
 };
 
 // Reads either format, told apart by content: YAML whose root holds a `cam0:` map is Kalibr (a
-// leading `%YAML` directive line is ignored), anything else OpenCV FileStorage. Kalibr's cam1
+// leading `%YAML` directive line is ignored), anything else the OpenCV stereo layout (K1, D1, K2,
+// D2, R, T) as OpenCV FileStorage writes it, YAML or XML. Kalibr's cam1
 // pose comes from T_cn_cnm1 (x_cam1 = T_cn_cnm1 · x_cam0) or, when the file has none, from both
 // cameras' T_cam_imu / T_imu_cam. Throws confmap::Error naming the file and field: missing or
 // malformed field, unknown distortion model, R not a rotation (any |RᵀR − I| entry or

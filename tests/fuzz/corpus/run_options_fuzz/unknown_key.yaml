@@ -1,0 +1,3 @@
+mapper:
+  tsdf:
+    voxel_sise: 0.1
