@@ -212,6 +212,7 @@ void ScoreAgainstTruth(const Mapper& mapper, const MapOutputs& map, const std::s
 void CheckWritable(const std::string& path) {
   const std::filesystem::path parent = std::filesystem::absolute(path).parent_path();
   EnsureDirectory(parent.string());
+  if (std::filesystem::is_directory(path)) Fail("{}: is a folder; give a file name for the map", path);
   const std::string probe = path + ".tmp-probe";
   std::ofstream test(probe);
   if (!test) Fail("{}: cannot write there: {}", path, std::strerror(errno));
