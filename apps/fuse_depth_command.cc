@@ -40,7 +40,8 @@ std::function<void()> SetupFuseDepth(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--threads", o->tsdf.threads, "Worker threads, 0 = all cores")->capture_default_str();
   app.add_option("--max-memory-mb", o->max_memory_mb,
-                 "Refuse before the first frame when the map's estimate exceeds this, MiB (0 = the memory available)")
+                 "MiB the map's voxels may take: blocks far from the camera then move to a spill file and back "
+                 "(without the ESDF); 0 = no cap, but refuse when the estimate exceeds the memory available")
       ->capture_default_str();
   app.add_option("--out", *out, "Output folder")->required();
   return [o, out] {

@@ -39,7 +39,8 @@ void AddMapperOptions(CLI::App& app, MapperOptions& o) {
   app.add_option("--esdf-slice-height", o.esdf.slice_height, "World z of esdf_slice.png, metres")->capture_default_str();
   app.add_option("--threads", o.threads, "Worker threads for every stage, 0 = all cores")->capture_default_str();
   app.add_option("--max-memory-mb", o.max_memory_mb,
-                 "Refuse before the first frame when the map's estimate exceeds this, MiB (0 = the memory available)")
+                 "MiB the map's voxels may take: blocks far from the camera then move to a spill file and back "
+                 "(without the ESDF); 0 = no cap, but refuse when the estimate exceeds the memory available")
       ->capture_default_str();
 }
 

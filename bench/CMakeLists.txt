@@ -28,3 +28,7 @@ target_link_libraries(pipeline_bench PRIVATE confmap)
 # The simulator: one 720×540 tank stereo pair on 1 and 2 threads.
 add_executable(render_bench render_bench.cc)
 target_link_libraries(render_bench PRIVATE confmap benchmark::benchmark)
+
+# A long dive under a memory cap: RSS and the map's blocks in memory and spilled, sampled over time.
+add_executable(soak_bench soak_bench.cc)
+target_link_libraries(soak_bench PRIVATE confmap)

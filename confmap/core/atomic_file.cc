@@ -28,34 +28,6 @@ struct TempSlot {
 };
 TempSlot g_slots[kSlots];
 
-// Registers `path` for the handler while in scope; a path too long or a full table only loses
-// the cleanup on a signal, never the write.
-class TempRegistration {
- public:
-  explicit TempRegistration(const std::string& path) {
-    if (path.size() >= kPathMax) return;
-    for (int i = 0; i < kSlots; ++i) {
-      bool expected = false;
-      if (g_slots[i].claimed.compare_exchange_strong(expected, true)) {
-        std::memcpy(g_slots[i].path, path.c_str(), path.size() + 1);
-        g_slots[i].ready.store(true);
-        slot_ = i;
-        return;
-      }
-    }
-  }
-  ~TempRegistration() {
-    if (slot_ < 0) return;
-    g_slots[slot_].ready.store(false);
-    g_slots[slot_].claimed.store(false);
-  }
-  TempRegistration(const TempRegistration&) = delete;
-  TempRegistration& operator=(const TempRegistration&) = delete;
-
- private:
-  int slot_ = -1;
-};
-
 extern "C" void RemoveTemporariesAndDie(int signal_number) {
   for (TempSlot& slot : g_slots)
     if (slot.ready.load()) ::unlink(slot.path);
@@ -64,6 +36,26 @@ extern "C" void RemoveTemporariesAndDie(int signal_number) {
 }
 
 }  // namespace
+
+TemporaryRegistration::TemporaryRegistration(const std::string& path) {
+  // A path too long or a full table only loses the cleanup on a signal, never the write.
+  if (path.size() >= kPathMax) return;
+  for (int i = 0; i < kSlots; ++i) {
+    bool expected = false;
+    if (g_slots[i].claimed.compare_exchange_strong(expected, true)) {
+      std::memcpy(g_slots[i].path, path.c_str(), path.size() + 1);
+      g_slots[i].ready.store(true);
+      slot_ = i;
+      return;
+    }
+  }
+}
+
+TemporaryRegistration::~TemporaryRegistration() {
+  if (slot_ < 0) return;
+  g_slots[slot_].ready.store(false);
+  g_slots[slot_].claimed.store(false);
+}
 
 void RemoveTemporariesOnSignal() {
   for (int signal_number : {SIGINT, SIGTERM, SIGHUP}) {
@@ -76,7 +68,7 @@ void RemoveTemporariesOnSignal() {
 
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
   const std::string temp = path + ".tmp-" + std::to_string(::getpid());
-  const TempRegistration registration(temp);
+  const TemporaryRegistration registration(temp);
   try {
     {
       std::ofstream out(temp, std::ios::binary | std::ios::trunc);

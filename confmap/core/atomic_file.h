@@ -19,6 +19,19 @@ void WriteTextFileAtomically(const std::string& path, const std::string& text);
 // outputs (the final names hold the previous complete file or nothing). Call once, early in main.
 void RemoveTemporariesOnSignal();
 
+// Registers a temporary file for RemoveTemporariesOnSignal while the object lives; writers of
+// scratch files (a map's spilled blocks) use it so that a signal removes those too.
+class TemporaryRegistration {
+ public:
+  explicit TemporaryRegistration(const std::string& path);
+  ~TemporaryRegistration();
+  TemporaryRegistration(const TemporaryRegistration&) = delete;
+  TemporaryRegistration& operator=(const TemporaryRegistration&) = delete;
+
+ private:
+  int slot_ = -1;
+};
+
 // Creates the folder (and parents) or throws naming it.
 void EnsureDirectory(const std::string& path);
 

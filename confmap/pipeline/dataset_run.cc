@@ -1,5 +1,7 @@
 #include "confmap/pipeline/dataset_run.h"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cerrno>
 #include <cstring>
@@ -117,6 +119,7 @@ RectifiedRig MakeRig(const StereoCalibration& calibration, const cv::Size& size,
 struct LoopTotals {
   double rectify_ms = 0, stereo_ms = 0, confidence_ms = 0, depth_ms = 0, integration_ms = 0;
   std::size_t pixels = 0, matched = 0, kept = 0;
+  std::size_t blocks_evicted = 0, blocks_restored = 0;
   double loop_s = 0;
 };
 
@@ -141,8 +144,13 @@ LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const StereoSeque
     totals.pixels += s.pixels;
     totals.matched += s.matched;
     totals.kept += s.kept;
-    progress.Update(i + 1 - first, fmt::format("stereo {:.0f} ms, confidence {:.0f} ms, integration {:.0f} ms", s.stereo_ms,
-                                               s.confidence_ms, s.integration_ms));
+    totals.blocks_evicted += s.blocks_evicted;
+    totals.blocks_restored += s.blocks_restored;
+    std::string memory;
+    if (mapper.spilled_blocks() > 0)
+      memory = fmt::format(", map {:.0f} MiB in memory, {} blocks spilled", mapper.resident_mb(), mapper.spilled_blocks());
+    progress.Update(i + 1 - first, fmt::format("stereo {:.0f} ms, confidence {:.0f} ms, integration {:.0f} ms{}", s.stereo_ms,
+                                               s.confidence_ms, s.integration_ms, memory));
     if (after_frame) after_frame(i);
   }
   progress.Finish();
@@ -159,7 +167,8 @@ struct MapOutputs {
   PointCloud all_voxels;
 };
 
-MapOutputs ExtractOutputs(const Mapper& mapper, const MeshOptions& mesh_options) {
+MapOutputs ExtractOutputs(Mapper& mapper, const MeshOptions& mesh_options) {
+  mapper.RestoreAll();  // the whole map, spilled blocks included
   MapOutputs out;
   Timer mesh_timer;
   MeshOptions grey = mesh_options;
@@ -179,7 +188,7 @@ MapOutputs ExtractOutputs(const Mapper& mapper, const MeshOptions& mesh_options)
 }
 
 // Accuracy, completeness and confidence quality against the data set's ground-truth mesh.
-void ScoreAgainstTruth(const Mapper& mapper, const MapOutputs& map, const std::string& truth_path,
+void ScoreAgainstTruth(Mapper& mapper, const MapOutputs& map, const std::string& truth_path,
                        const EvaluationOptions& evaluation, nlohmann::json& metrics) {
   const Mesh truth = ReadPlyMesh(truth_path);
   const MeshAccuracy acc = EvaluateMesh(map.mesh, truth, evaluation.tolerance, evaluation.sample_spacing);
@@ -261,11 +270,16 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
   const RectifiedRig rig = MakeRig(sequence.calibration, sequence.size, options);
   Mapper mapper(options.mapper, rig.camera, rig.baseline);
   const TsdfOptions& tsdf = mapper.options().tsdf;
-  const MapMemoryEstimate memory =
-      EstimateMapMemory(tsdf, tsdf.allocate_free_space, options.mapper.esdf.enabled, rig.camera, sequence.T_world_cam0);
+  // A cap without the ESDF turns eviction on: then only the blocks near the camera must fit, and
+  // the check is on one view's map; otherwise on the whole path's.
+  const bool evict = options.mapper.max_memory_mb > 0 && !options.mapper.esdf.enabled;
+  const std::vector<Transform> one_view(sequence.T_world_cam0.begin(), sequence.T_world_cam0.begin() + 1);
+  const MapMemoryEstimate memory = EstimateMapMemory(tsdf, tsdf.allocate_free_space, options.mapper.esdf.enabled,
+                                                     rig.camera, evict ? one_view : sequence.T_world_cam0);
   CheckMapMemory(memory, tsdf, options.mapper.max_memory_mb, "mapper.max_memory_mb / --max-memory-mb");
   metrics["map_memory_estimate_mb"] = memory.megabytes;
   const OutputFolder folder(out_dir);  // before the first frame, not after the last
+  if (evict) mapper.EnableEviction(out_dir + "/map.spill.tmp-" + std::to_string(::getpid()));
   if (!options.save_map.empty()) CheckWritable(options.save_map);
   // Resuming: the saved map, and only the frames after its last one.
   std::size_t first = 0;
@@ -307,7 +321,11 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
       {"map", {{"blocks", mapper.tsdf().size()}, {"mesh_vertices", map.mesh.vertices.size()},
                {"mesh_triangles", map.mesh.triangles.size()}, {"surface_voxels", map.voxels.points.size()},
                {"surface_voxels_all", map.all_voxels.points.size()}}},
-      {"peak_rss_mb", PeakRssMb()}});
+      {"peak_rss_mb", PeakRssMb()},
+      {"memory",
+       {{"max_memory_mb", options.mapper.max_memory_mb}, {"eviction", evict},
+        {"peak_voxels_mb", mapper.peak_resident_mb()}, {"blocks_evicted", t.blocks_evicted},
+        {"blocks_restored", t.blocks_restored}}}});
   double mean_confidence = 0;
   for (float c : map.voxels.properties[0].values) mean_confidence += c;
   metrics["mean_voxel_confidence"] = map.voxels.points.empty() ? 0.0 : mean_confidence / map.voxels.points.size();

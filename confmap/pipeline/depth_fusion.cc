@@ -1,5 +1,7 @@
 #include "confmap/pipeline/depth_fusion.h"
 
+#include <unistd.h>
+
 #include <cmath>
 
 #include <nlohmann/json.hpp>
@@ -49,9 +51,14 @@ DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::s
   if (first.empty()) Fail("{}: cannot read depth image", frames.front().depth_path);
   PinholeCamera camera{options.fx, options.fy, options.cx, options.cy, first.cols, first.rows};
   camera.Validate("camera");
+  // As in `run`: a cap without the ESDF turns eviction on, and then one view's map must fit.
+  const bool evict = options.max_memory_mb > 0 && !options.esdf.enabled;
   {
     std::vector<Transform> path;
-    for (const TumFrame& f : frames) path.push_back(f.T_world_cam);
+    for (const TumFrame& f : frames) {
+      path.push_back(f.T_world_cam);
+      if (evict) break;
+    }
     const bool free_space = options.esdf.enabled || options.tsdf.allocate_free_space;
     CheckMapMemory(EstimateMapMemory(options.tsdf, free_space, options.esdf.enabled, camera, path), options.tsdf,
                    options.max_memory_mb, "--max-memory-mb");
@@ -62,7 +69,9 @@ DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::s
   mapper_options.tsdf = options.tsdf;
   mapper_options.mesh = options.mesh;
   mapper_options.esdf = options.esdf;
+  mapper_options.max_memory_mb = options.max_memory_mb;
   Mapper mapper(mapper_options, camera);
+  if (evict) mapper.EnableEviction(out_dir + "/map.spill.tmp-" + std::to_string(::getpid()));
   DepthFusionOptions effective = options;  // the Mapper's rule: the ESDF makes the TSDF keep free space
   effective.tsdf = mapper.options().tsdf;
   DepthFusionReport report;

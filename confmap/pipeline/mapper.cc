@@ -1,5 +1,6 @@
 #include "confmap/pipeline/mapper.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -68,6 +69,8 @@ MapperFrameStats Mapper::Integrate(const cv::Mat& left, const cv::Mat& right, co
   const MapperFrameStats fused = IntegrateDepth(frame, T_world_cam);
   stats.voxels_updated = fused.voxels_updated;
   stats.integration_ms = fused.integration_ms;
+  stats.blocks_evicted = fused.blocks_evicted;
+  stats.blocks_restored = fused.blocks_restored;
   return stats;
 }
 
@@ -76,10 +79,49 @@ MapperFrameStats Mapper::IntegrateDepth(DepthFrame frame, const Transform& T_wor
   frame.T_world_cam = T_world_cam;
   MapperFrameStats stats;
   stats.pixels = frame.depth.total();
+  const Eigen::Vector3d eye = T_world_cam.translation();
+  const double radius = spill_ ? EvictionRadius() : 0.0;
+  const double block = layer_.geometry().block_size();
+  auto distance = [&](const BlockIndex& b) {
+    return (Eigen::Vector3d((b.x + 0.5) * block, (b.y + 0.5) * block, (b.z + 0.5) * block) - eye).norm();
+  };
   Timer timer;
+  if (spill_ && !spill_->empty())
+    for (const BlockIndex& b : spill_->Indices())
+      if (distance(b) <= radius && spill_->Restore(layer_, b)) ++stats.blocks_restored;
   stats.voxels_updated = integrator_->Integrate(frame, layer_).voxels_updated;
+  peak_resident_mb_ = std::max(peak_resident_mb_, resident_mb());
+  if (spill_ && resident_mb() > options_.max_memory_mb) {
+    for (const BlockIndex& b : layer_.SortedIndices())
+      if (distance(b) > radius) {
+        spill_->Evict(layer_, b);
+        ++stats.blocks_evicted;
+      }
+  }
   stats.integration_ms = 1e3 * timer.Seconds();
   return stats;
+}
+
+void Mapper::EnableEviction(const std::string& spill_path) {
+  if (!(options_.max_memory_mb > 0)) Fail("mapper.max_memory_mb: eviction needs a cap in MiB, got {}", options_.max_memory_mb);
+  if (options_.esdf.enabled) Fail("mapper.max_memory_mb: eviction keeps the TSDF under the cap, not the ESDF; turn the ESDF off");
+  spill_ = std::make_unique<BlockSpill<TsdfVoxel, TsdfBlockSummary>>(spill_path);
+}
+
+double Mapper::EvictionRadius() const {
+  const double diagonal = std::sqrt(3.0) * layer_.geometry().block_size();
+  return options_.tsdf.max_depth + options_.tsdf.TruncationDistance() + 2.0 * diagonal;
+}
+
+std::size_t Mapper::spilled_blocks() const { return spill_ ? spill_->size() : 0; }
+
+double Mapper::resident_mb() const {
+  return layer_.size() * double(layer_.geometry().voxels_per_block()) * TsdfLayer::BytesPerVoxel() / (1024.0 * 1024.0);
+}
+
+void Mapper::RestoreAll() {
+  if (!spill_) return;
+  for (const BlockIndex& b : spill_->Indices()) spill_->Restore(layer_, b);
 }
 
 double Mapper::UpdateEsdf() {
@@ -102,7 +144,8 @@ double Mapper::UpdateMesh() {
   return 1e3 * timer.Seconds();
 }
 
-void Mapper::SaveMap(const std::string& path, int64_t frames, double last_time) const {
+void Mapper::SaveMap(const std::string& path, int64_t frames, double last_time) {
+  RestoreAll();
   MapFileInfo info;
   info.tsdf = options_.tsdf;
   info.esdf = options_.esdf;
@@ -113,6 +156,7 @@ void Mapper::SaveMap(const std::string& path, int64_t frames, double last_time) 
 
 MapFileInfo Mapper::LoadMap(const std::string& path) {
   LoadedMap map = confmap::LoadMap(path);
+  if (spill_) spill_ = std::make_unique<BlockSpill<TsdfVoxel, TsdfBlockSummary>>(spill_->path());  // the old blocks go
   const GridGeometry& mine = layer_.geometry();
   const GridGeometry& theirs = map.tsdf.geometry();
   if (theirs.voxel_size() != mine.voxel_size() || theirs.voxels_per_side() != mine.voxels_per_side())
@@ -130,8 +174,14 @@ MapFileInfo Mapper::LoadMap(const std::string& path) {
   return map.info;
 }
 
-Mesh Mapper::ExtractMesh() const { return ExtractMesh(options_.mesh); }
-Mesh Mapper::ExtractMesh(const MeshOptions& options) const { return confmap::ExtractMesh(layer_, options); }
-PointCloud Mapper::SurfaceVoxels() const { return ExtractSurfaceVoxels(layer_, options_.mesh); }
+Mesh Mapper::ExtractMesh() { return ExtractMesh(options_.mesh); }
+Mesh Mapper::ExtractMesh(const MeshOptions& options) {
+  RestoreAll();
+  return confmap::ExtractMesh(layer_, options);
+}
+PointCloud Mapper::SurfaceVoxels() {
+  RestoreAll();
+  return ExtractSurfaceVoxels(layer_, options_.mesh);
+}
 
 }  // namespace confmap

@@ -10,6 +10,7 @@
 
 #include "confmap/esdf/esdf_integrator.h"
 #include "confmap/io/map_file.h"
+#include "confmap/map/block_spill.h"
 #include "confmap/mesh/marching_cubes.h"
 #include "confmap/stereo/stereo.h"
 #include "confmap/tsdf/tsdf_integrator.h"
@@ -39,8 +40,9 @@ struct MapperOptions {
   MeshOptions mesh = StereoMeshDefaults();
   EsdfOptions esdf;  // enabled: the TSDF also allocates the free space it sees, and UpdateEsdf works
   int threads = 0;  // all stages; 0 = all cores (overrides the stages' own thread counts)
-  // MiB the map may take: a run whose estimate (map_memory.h) exceeds it stops before the first
-  // frame; 0 = the memory available when the run starts.
+  // MiB the map's voxels may take; 0 = the memory available when a run starts. A run whose
+  // estimate (map_memory.h) exceeds it stops before the first frame, unless eviction is on
+  // (EnableEviction): then blocks far from the camera move to a spill file to stay under it.
   double max_memory_mb = 0;
 };
 
@@ -64,6 +66,8 @@ struct MapperFrameStats {
   std::size_t matched = 0;          // with a disparity
   std::size_t kept = 0;             // with a depth after the confidence and range cuts
   std::size_t voxels_updated = 0;
+  std::size_t blocks_evicted = 0;   // moved to the spill file after this frame (eviction on)
+  std::size_t blocks_restored = 0;  // brought back before it, the camera having returned
 };
 
 class Mapper {
@@ -82,6 +86,23 @@ class Mapper {
   // pose fields are set here).
   MapperFrameStats IntegrateDepth(DepthFrame frame, const Transform& T_world_cam);
 
+  // Keeps the map's voxels under options.max_memory_mb (> 0): after a frame leaves them above it,
+  // the blocks farther than EvictionRadius() from the camera move to a spill file at `spill_path`
+  // (removed when the Mapper goes), and come back before a frame whose camera is within that
+  // radius again. The radius holds every block a frame can touch or mesh, so a map with eviction
+  // equals the map without it. Whole-map reads (the mesh, the voxels, the map file) bring every
+  // block back first, so they need the whole map's memory. Throws with the ESDF on (its layer
+  // is not spilled) or without a cap.
+  void EnableEviction(const std::string& spill_path);
+  // max_depth + τ + two block diagonals, metres.
+  double EvictionRadius() const;
+  // Blocks in the spill file now, and the most the map held in memory at once (MiB of voxels).
+  std::size_t spilled_blocks() const;
+  double peak_resident_mb() const { return peak_resident_mb_; }
+  double resident_mb() const;
+  // Brings every spilled block back (before whole-map reads; they call it themselves).
+  void RestoreAll();
+
   // Brings the ESDF up to date with the TSDF blocks changed since the last call (incremental);
   // returns the milliseconds it took. Throws unless the options enable the ESDF.
   double UpdateEsdf();
@@ -90,23 +111,25 @@ class Mapper {
   const EsdfLayer& esdf() const { return esdf_; }
 
   // Re-meshes the blocks changed since the last call (incremental, for live views); returns the
-  // milliseconds it took. mesh() is then identical to ExtractMesh().
+  // milliseconds it took. mesh() is then identical to ExtractMesh() (without eviction: the mesher
+  // drops the parts of spilled blocks and re-meshes them when they return).
   double UpdateMesh();
   const IncrementalMesher& mesher() const { return mesher_; }
   Mesh mesh() const { return mesher_.Assemble(); }
 
   // The whole map meshed in one batch.
-  Mesh ExtractMesh() const;
-  Mesh ExtractMesh(const MeshOptions& options) const;
-  PointCloud SurfaceVoxels() const;
+  Mesh ExtractMesh();
+  Mesh ExtractMesh(const MeshOptions& options);
+  PointCloud SurfaceVoxels();
 
   // Writes the map (TSDF, the ESDF when enabled, the options) as a map file; `frames` and
   // `last_time` say how far the sequence got, for a later resume.
-  void SaveMap(const std::string& path, int64_t frames, double last_time) const;
+  void SaveMap(const std::string& path, int64_t frames, double last_time);
   // Replaces the map with the one in a map file (to resume or re-mesh it). Throws naming the file
   // when its voxel size or block size differ from this Mapper's options. Returns what the file says.
   MapFileInfo LoadMap(const std::string& path);
 
+  // The blocks in memory (all of the map unless eviction spilled some; RestoreAll first to read all).
   const TsdfLayer& tsdf() const { return layer_; }
   const PinholeCamera& camera() const { return camera_; }
   const MapperOptions& options() const { return options_; }
@@ -122,6 +145,8 @@ class Mapper {
   EsdfLayer esdf_;
   IncrementalMesher mesher_;
   StereoFrame last_;
+  std::unique_ptr<BlockSpill<TsdfVoxel, TsdfBlockSummary>> spill_;  // null: eviction off
+  double peak_resident_mb_ = 0;
 };
 
 }  // namespace confmap

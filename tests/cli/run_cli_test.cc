@@ -100,6 +100,29 @@ TEST(RunCli, OpenCvCalibrationAndTumPosesMapLikeTheSensorFiles) {
   EXPECT_NE(testing::ReadFile(b + "/config.yaml").find("stereo.yaml"), std::string::npos);  // echoed
 }
 
+// A cap below the lap's map: blocks far behind the camera go to a spill file and come back when
+// the lap returns, and the outputs are those of the uncapped run, byte for byte.
+TEST(RunCli, AMemoryCapSpillsBlocksAndMapsTheSameLap) {
+  const std::string plain = testing::FreshTempDir("run_cli_uncapped"), capped = testing::FreshTempDir("run_cli_capped");
+  const std::string args = "run --dataset " + Dataset() + " --frame-step 3 --threads 2 --out ";
+  ASSERT_EQ(RunCommand(CONFMAP_CLI_PATH, args + plain).exit_code, 0);
+  const auto r = RunCommand(CONFMAP_CLI_PATH, args + capped + " --max-memory-mb 20");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto a = nlohmann::json::parse(testing::ReadFile(plain + "/metrics.json"));
+  const auto b = nlohmann::json::parse(testing::ReadFile(capped + "/metrics.json"));
+  EXPECT_FALSE(a["memory"]["eviction"].get<bool>());
+  EXPECT_EQ(a["memory"]["blocks_evicted"].get<int>(), 0);
+  ASSERT_TRUE(b["memory"]["eviction"].get<bool>());
+  EXPECT_GT(b["memory"]["blocks_evicted"].get<int>(), 50);
+  EXPECT_GT(b["memory"]["blocks_restored"].get<int>(), 0);
+  EXPECT_LT(b["memory"]["peak_voxels_mb"].get<double>(), 0.7 * a["memory"]["peak_voxels_mb"].get<double>());
+  EXPECT_EQ(testing::ReadFile(plain + "/mesh.ply"), testing::ReadFile(capped + "/mesh.ply"));
+  EXPECT_EQ(testing::ReadFile(plain + "/surface_voxels.ply"), testing::ReadFile(capped + "/surface_voxels.ply"));
+  EXPECT_EQ(a["map"]["blocks"], b["map"]["blocks"]);
+  for (const auto& entry : fs::directory_iterator(capped))  // the spill file went with the run
+    EXPECT_EQ(entry.path().filename().string().find("map.spill"), std::string::npos) << entry.path();
+}
+
 void ExpectRunError(const std::string& args, const std::string& expected) {
   const std::string out = testing::FreshTempDir("run_cli_bad") + "/out";
   const auto r = RunCommand(CONFMAP_CLI_PATH, "run " + args + " --out " + out);
