@@ -28,6 +28,14 @@ void EsdfOptions::Validate(const std::string& context) const {
   if (!std::isfinite(slice_height)) Fail("{}.slice_height: must be a height in metres, got {}", context, slice_height);
 }
 
+void EsdfOptions::Validate(const std::string& context, float voxel_size) const {
+  Validate(context);
+  constexpr int kLimit = 127;  // int8 site offsets, as kSiteLimit below
+  if (max_distance > kLimit * voxel_size)
+    Fail("{}.max_distance: at most {} voxels ({} m at voxel size {} m), got {}", context, kLimit, kLimit * voxel_size,
+         voxel_size, max_distance);
+}
+
 namespace {
 
 using EsdfBlock = EsdfLayer::BlockType;

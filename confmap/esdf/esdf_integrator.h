@@ -53,6 +53,8 @@ struct EsdfOptions {
 
   // Throws confmap::Error naming the option (prefixed by `context`) that is out of range.
   void Validate(const std::string& context = "esdf") const;
+  // Also the limit the voxel size sets: max_distance at most 127 voxels (the sites' int8 offsets).
+  void Validate(const std::string& context, float voxel_size) const;
 };
 
 template <class V>

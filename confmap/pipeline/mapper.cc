@@ -28,7 +28,7 @@ Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera)
       layer_(GridGeometry(options_.tsdf.voxel_size, options_.tsdf.voxels_per_side)),
       esdf_(layer_.geometry()),
       mesher_(options_.mesh) {
-  if (options_.esdf.enabled) options_.esdf.Validate("mapper.esdf");
+  if (options_.esdf.enabled) options_.esdf.Validate("mapper.esdf", options_.tsdf.voxel_size);
   camera_.Validate("camera");
 }
 

@@ -1,5 +1,8 @@
 #include "confmap/stereo/stereo.h"
 
+#include <cmath>
+
+#include "confmap/core/error.h"
 #include "confmap/core/timer.h"
 #include "confmap/stereo/sgbm_matcher.h"
 
@@ -23,7 +26,13 @@ std::unique_ptr<StereoMatcher> MakeStereoMatcher(const StereoOptions& options) {
   throw Error("internal: unknown matcher");
 }
 
-StereoDepth::StereoDepth(const StereoOptions& options) : options_(options), matcher_(MakeStereoMatcher(options)) {}
+StereoDepth::StereoDepth(const StereoOptions& options) : options_(options), matcher_(MakeStereoMatcher(options)) {
+  // Checked here, before a run's first frame, rather than by the depth stage at it.
+  const DepthOptions& d = options.depth;
+  if (!(d.z_min >= 0 && d.z_max > d.z_min && std::isfinite(d.z_max)))
+    Fail("stereo.depth: expected 0 ≤ z_min < z_max (--z-max), got z_min = {}, z_max = {}", d.z_min, d.z_max);
+  if (std::isnan(d.min_confidence)) Fail("stereo.depth.min_confidence: must be a number (--min-confidence), got nan");
+}
 
 StereoFrame StereoDepth::Compute(const cv::Mat& left, const cv::Mat& right, double focal, double baseline) {
   StereoFrame frame;

@@ -169,6 +169,9 @@ TEST(RunCli, BadInputNamesTheFileAndLeavesNoFinishedFolder) {
   // bad_alloc a minute in; and a cap of the user's own below the estimate of normal voxels.
   ExpectRunError("--dataset " + copy + " --voxel-size 0.002", "MiB of map, more than the ");
   ExpectRunError("--dataset " + copy + " --max-memory-mb 0.5", "more than the cap of 0.5 MiB (mapper.max_memory_mb / --max-memory-mb)");
+  // Options whose limits depend on others, checked before the first frame too.
+  ExpectRunError("--dataset " + copy + " --z-max -1", "stereo.depth: expected 0 ≤ z_min < z_max (--z-max)");
+  ExpectRunError("--dataset " + copy + " --esdf --esdf-max-distance 100", "mapper.esdf.max_distance: at most 127 voxels");
   ExpectRunError("--dataset " + copy + " --max-memory-mb -3", "must be 0 (the memory available) or a positive number of MiB");
 
   // A trajectory that does not cover the frames.
