@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/command.h"
+#include "confmap/core/error.h"
 #include "confmap/eval/mesh_metrics.h"
 #include "confmap/io/ply.h"
 
@@ -27,7 +28,12 @@ std::function<void()> SetupEvalMesh(CLI::App& app) {
     const Mesh mesh = ReadPlyMesh(a->mesh);
     const Mesh truth = ReadPlyMesh(a->gt);
     if (truth.triangles.empty()) Fail("{}: ground truth has no faces", a->gt);
-    const MeshAccuracy r = EvaluateMesh(mesh, truth, a->tolerance, a->spacing);
+    MeshAccuracy r;
+    try {
+      r = EvaluateMesh(mesh, truth, a->tolerance, a->spacing);
+    } catch (const Error& e) {  // the evaluation's bounds, told with the files they are about
+      Fail("{} against {}: {}", a->mesh, a->gt, e.what());
+    }
     const nlohmann::json out = {{"accuracy_mean_m", r.mean},  {"accuracy_rmse_m", r.rmse},
                                 {"accuracy_p90_m", r.p90},    {"completeness", r.completeness},
                                 {"tolerance_m", r.tolerance}, {"vertices", r.vertices},

@@ -34,11 +34,31 @@ Eigen::Vector3f ClosestOnTriangle(const Eigen::Vector3f& p, const Eigen::Vector3
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
+// Bounds on the work one evaluation may ask for (minutes and gigabytes beyond them).
+constexpr double kMaxGridCells = 50e6;
+constexpr double kMaxSurfaceSamples = 50e6;
+
 }  // namespace
 
 MeshDistance::MeshDistance(const Mesh& mesh, double max_distance, double cell)
     : mesh_(mesh), max_distance_(max_distance), cell_(static_cast<float>(cell > 0 ? cell : std::max(0.05, max_distance))) {
   if (!(max_distance > 0)) Fail("mesh distance: max_distance must be positive");
+  // The grid files each triangle under every cell of its bounding box: count them before filling
+  // it, so a 1 km triangle or a tiny cell is refused instead of hashing for minutes.
+  double cells = 0;
+  for (const auto& tri : mesh.triangles) {
+    Eigen::Vector3f lo = mesh.vertices[tri[0]], hi = lo;
+    for (int k = 1; k < 3; ++k) {
+      lo = lo.cwiseMin(mesh.vertices[tri[k]]);
+      hi = hi.cwiseMax(mesh.vertices[tri[k]]);
+    }
+    if (!lo.allFinite() || !hi.allFinite()) Fail("mesh distance: a triangle has a vertex that is not finite");
+    const Eigen::Array3d span = ((hi - lo).cast<double>() / cell_).array().floor() + 2.0;
+    cells += span.prod();
+  }
+  if (cells > kMaxGridCells)
+    Fail("mesh distance: the triangles span {:.3g} grid cells of {} m, more than {:.0f} million (triangles of "
+         "hundreds of metres, or a tolerance far below the mesh's scale)", cells, cell_, kMaxGridCells / 1e6);
   for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t) {
     const auto& tri = mesh.triangles[t];
     Eigen::Vector3f lo = mesh.vertices[tri[0]], hi = lo;
@@ -85,6 +105,14 @@ double MeshDistance::Distance(const Eigen::Vector3f& p) const {
 }
 
 std::vector<Eigen::Vector3f> SampleSurface(const Mesh& mesh, double spacing) {
+  if (!(spacing > 0)) Fail("sample_spacing: must be positive, got {}", spacing);
+  double area = 0;
+  for (const auto& t : mesh.triangles)
+    area += 0.5 * (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]).norm();
+  const double count = area / (spacing * spacing);
+  if (!(count <= kMaxSurfaceSamples))
+    Fail("sample_spacing: {} m over {:.4g} m² of ground truth is {:.3g} samples, more than {:.0f} million; use a "
+         "coarser --sample-spacing", spacing, area, count, kMaxSurfaceSamples / 1e6);
   std::mt19937 rng(12345);
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
   std::vector<Eigen::Vector3f> samples;

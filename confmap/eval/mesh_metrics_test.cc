@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "confmap/core/error.h"
+
 namespace confmap {
 namespace {
 
@@ -72,6 +74,28 @@ TEST(MeshEvaluation, MapErrorIsTheStoredDistancesErrorNotTheCentresOffset) {
   const Sparsification claimed = MapConfidenceQuality(centers, on_surface, confidence, d);
   EXPECT_GT(claimed.auc_random, 0.01);
   EXPECT_THROW(MapConfidenceQuality(centers, std::vector<float>(3, 0.0f), confidence, d), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace confmap
+
+namespace confmap {
+namespace {
+
+Mesh Triangle(float size) {
+  Mesh m;
+  m.vertices = {{0, 0, 0}, {size, 0, 0}, {0, size, 0}};
+  m.triangles = {{0, 1, 2}};
+  return m;
+}
+
+// The evaluation counts its work before doing it: a 1 km triangle (10⁸ grid cells) and a spacing
+// of 1 µm (10¹¹ samples) are refused at once, while the same call on a 10 m triangle runs.
+TEST(MeshEvaluation, RefusesWorkBeyondItsBoundsBeforeStartingIt) {
+  EXPECT_NO_THROW(EvaluateMesh(Triangle(10), Triangle(10), 0.05, 0.02));
+  EXPECT_THROW(EvaluateMesh(Triangle(1000), Triangle(1000), 0.05, 0.02), Error);
+  EXPECT_THROW(EvaluateMesh(Triangle(1), Triangle(1), 0.05, 1e-6), Error);
+  EXPECT_THROW(SampleSurface(Triangle(1), 0.0), Error);
 }
 
 }  // namespace

@@ -56,6 +56,10 @@ void ValidateStereoCalibration(const StereoCalibration& c) {
   if (c.cam0.model != c.cam1.model) Fail("{}: both cameras must use the same distortion model", c.source);
   const double baseline = cv::norm(c.T);
   if (!(baseline > 0) || !std::isfinite(baseline)) Fail("{}: T: the baseline must be non-zero and finite", c.source);
+  // Outside this no rig maps anything (depth f·B/d leaves every range); most often it is a unit
+  // slip, millimetres for metres.
+  if (baseline < 1e-3 || baseline > 100)
+    Fail("{}: T: the baseline is {} m, outside [0.001, 100] m (T is in metres)", c.source, baseline);
 }
 
 namespace {

@@ -409,6 +409,11 @@ const std::map<std::string, Case>& Cases() {
          return "eval-mesh --mesh " + d + "/mesh.ply --gt " + d + "/gt.ply";
        }},
 
+      {"eval-mesh-km-triangle",
+       [](const std::string& d) { return EvalMesh(d, kPlyHead + "0 0 0\n1000 0 0\n0 1000 0\n3 0 1 2\n"); }},
+      {"eval-mesh-sample-spacing",
+       [](const std::string& d) { return EvalMesh(d, kPlyHead + kPlyBody) + " --sample-spacing 1e-6"; }},
+
       // Map files
       {"map-no-file", [](const std::string& d) { return "info --map " + d + "/none.cmap"; }},
       {"map-not-a-map", [](const std::string& d) { return Info(d, "ply\nformat ascii 1.0\n"); }},
@@ -444,6 +449,8 @@ const std::map<std::string, Case>& Cases() {
          return Kalibr(d, Replace(kKalibr, "- [1.0, 0.0, 0.0, -0.1]", "- [1.0, 0.0, 0.0, 0.1]"));
        }},
       {"calib-opencv-no-imu", [](const std::string& d) { return OpenCv(d, kOpenCv); }},
+      {"calib-baseline-units", [](const std::string& d) { return OpenCv(d, Replace(kOpenCv, "-0.1, 0., 0.", "-120., 0., 0.")); }},
+      {"calib-opencv-root-list", [](const std::string& d) { return OpenCv(d, "%YAML:1.0\n- 1\n- 2\n"); }},
 
       // PFM
       {"pfm-short-data",
