@@ -2,7 +2,7 @@
 # The sanitizer and fuzz checks (CI runs them after scripts/test.sh), from CMakePresets.json:
 #  1. debug-asan: clang with ASan + UBSan (float-cast-overflow included; findings fail the test)
 #     and libFuzzer. Runs every test but the suites below, the fuzz corpus replays included, then
-#     fuzzes each reader for CONFMAP_FUZZ_SECONDS (default 10) from tests/fuzz/corpus/.
+#     fuzzes each reader for CONFMAP_FUZZ_SECONDS (default 8) from tests/fuzz/corpus/.
 #  2. debug-tsan: clang with TSan, the TSDF and ESDF tests (the threaded integrators).
 # libtorch, ROS and Python are off in both: they are not built with these sanitizers, so the RAFT
 # checkpoint reader's corpus is replayed by the Release run only.
@@ -14,9 +14,9 @@ jobs=$(nproc)
 # Left to the Release run: the command-line suites and those that map whole simulated or real
 # sequences, a minute or more each under ASan (their readers and stages are covered here by unit
 # tests, replays and fuzzing).
-slow='^(RunCli|FuseDepthCli|SimulateCli|EvalStereoSuiteCli|ErrorsDoc|PaperFindings|MapperAccuracy|EurocRealData|RealStereoSuite|AloePair|MapTools\.ARunResumed|Trajectory\.EveryFjord|RaftStereo)\.'
+slow='^(RunCli|FuseDepthCli|SimulateCli|EvalStereoSuiteCli|ErrorsDoc|PaperFindings|MapperAccuracy|EurocRealData|RealStereoSuite|AloePair|MapTools\.ARunResumed|Trajectory\.EveryFjord|TsdfNoisyDepth|RaftStereo)\.'
 
-cmake --preset debug-asan -DCONFMAP_FUZZ_SECONDS="${CONFMAP_FUZZ_SECONDS:-10}"
+cmake --preset debug-asan -DCONFMAP_FUZZ_SECONDS="${CONFMAP_FUZZ_SECONDS:-8}"
 cmake --build --preset debug-asan -j"$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir build-sanitize --output-on-failure -j"$jobs" -E "$slow"

@@ -68,6 +68,12 @@ NpyArray ReadNpy(const std::string& path) {
   } else {
     Fail("{}: unsupported .npy format version {}", path, major);
   }
+  // The length comes from the file: check it against what the file holds before allocating.
+  const std::streampos header_start = in.tellg();
+  in.seekg(0, std::ios::end);
+  const std::streamoff left = in.tellg() - header_start;
+  in.seekg(header_start);
+  if (header_len > left) Fail("{}: the .npy header claims {} bytes, the file holds {} after it", path, header_len, left);
   std::string header(header_len, '\0');
   if (!in.read(header.data(), header_len)) Fail("{}: truncated .npy header", path);
 
