@@ -28,19 +28,21 @@ void EsdfOptions::Validate(const std::string& context) const {
   if (!std::isfinite(slice_height)) Fail("{}.slice_height: must be a height in metres, got {}", context, slice_height);
 }
 
+namespace {
+constexpr int kSiteLimit = 127;  // int8 offsets
+}  // namespace
+
 void EsdfOptions::Validate(const std::string& context, float voxel_size) const {
   Validate(context);
-  constexpr int kLimit = 127;  // int8 site offsets, as kSiteLimit below
-  if (max_distance > kLimit * voxel_size)
-    Fail("{}.max_distance: at most {} voxels ({} m at voxel size {} m), got {}", context, kLimit, kLimit * voxel_size,
-         voxel_size, max_distance);
+  if (max_distance > kSiteLimit * voxel_size)
+    Fail("{}.max_distance: at most {} voxels ({} m at voxel size {} m), got {}", context, kSiteLimit,
+         kSiteLimit * voxel_size, voxel_size, max_distance);
 }
 
 namespace {
 
 using EsdfBlock = EsdfLayer::BlockType;
 
-constexpr int kSiteLimit = 127;  // int8 offsets
 constexpr int kCentre = 13;      // direction index of (0, 0, 0)
 
 int DirectionIndex(int dx, int dy, int dz) { return (dx + 1) + 3 * (dy + 1) + 9 * (dz + 1); }
@@ -513,9 +515,7 @@ void CheckGeometry(const TsdfLayer& tsdf, const EsdfLayer& esdf, const EsdfOptio
   if (a.voxel_size() != b.voxel_size() || a.voxels_per_side() != b.voxels_per_side())
     Fail("esdf: layer geometry ({} m, {} voxels per side) differs from the TSDF's ({} m, {})", b.voxel_size(),
          b.voxels_per_side(), a.voxel_size(), a.voxels_per_side());
-  if (o.max_distance > kSiteLimit * a.voxel_size())
-    Fail("esdf.max_distance: at most {} voxels ({} m at voxel size {} m), got {}", kSiteLimit,
-         kSiteLimit * a.voxel_size(), a.voxel_size(), o.max_distance);
+  o.Validate("esdf", a.voxel_size());
 }
 
 }  // namespace
