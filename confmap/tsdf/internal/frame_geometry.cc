@@ -98,21 +98,31 @@ TouchedBlocks AllocateTouchedBlocks(const DepthFrame& frame, TsdfLayer& layer, c
 }
 
 DepthTiles::DepthTiles(const cv::Mat& depth, float min_depth, float max_depth)
-    : tiles_x_((depth.cols + kTile - 1) / kTile),
-      lo_(static_cast<std::size_t>(tiles_x_) * ((depth.rows + kTile - 1) / kTile), INFINITY), hi_(lo_.size(), -INFINITY) {
-  for (int v = 0; v < depth.rows; ++v) {
-    const float* row = depth.ptr<float>(v);
-    float* lo = &lo_[static_cast<std::size_t>(v / kTile) * tiles_x_];
-    float* hi = &hi_[static_cast<std::size_t>(v / kTile) * tiles_x_];
-    for (int tx = 0; tx < tiles_x_; ++tx) {
-      float a = lo[tx], b = hi[tx];
-      for (int u = tx * kTile; u < std::min(depth.cols, (tx + 1) * kTile); ++u) {
+    : tiles_x_((depth.cols + kTile - 1) / kTile) {
+  const int tiles_y = (depth.rows + kTile - 1) / kTile;
+  bounds_.resize(2 * static_cast<std::size_t>(tiles_x_) * tiles_y);
+  // Each band of kTile rows is reduced down its columns first, element by element so that it runs
+  // on vector lanes, then along each tile's kTile columns.
+  std::vector<float> column_lo(depth.cols), column_hi(depth.cols);
+  for (int ty = 0; ty < tiles_y; ++ty) {
+    std::fill(column_lo.begin(), column_lo.end(), INFINITY);
+    std::fill(column_hi.begin(), column_hi.end(), -INFINITY);
+    for (int v = ty * kTile; v < std::min(depth.rows, (ty + 1) * kTile); ++v) {
+      const float* row = depth.ptr<float>(v);
+      for (int u = 0; u < depth.cols; ++u) {
         const float d = row[u];
-        const bool valid = d >= min_depth && d <= max_depth;  // false for NaN
-        a = std::min(a, valid ? d : INFINITY);
-        b = std::max(b, valid ? d : -INFINITY);
+        const bool valid = (d >= min_depth) & (d <= max_depth);  // false for NaN; no branch, for the vector lanes
+        const float lo = valid ? d : INFINITY, hi = valid ? d : -INFINITY, a = column_lo[u], b = column_hi[u];
+        column_lo[u] = lo < a ? lo : a;
+        column_hi[u] = hi > b ? hi : b;
       }
-      lo[tx] = a, hi[tx] = b;
+    }
+    float* bounds = &bounds_[2 * static_cast<std::size_t>(ty) * tiles_x_];
+    for (int tx = 0; tx < tiles_x_; ++tx) {
+      float a = INFINITY, b = -INFINITY;
+      for (int u = tx * kTile; u < std::min(depth.cols, (tx + 1) * kTile); ++u)
+        a = std::min(a, column_lo[u]), b = std::max(b, column_hi[u]);
+      bounds[2 * tx] = a, bounds[2 * tx + 1] = b;
     }
   }
 }

@@ -57,15 +57,14 @@ class DepthTiles {
   static constexpr int kTile = 8;
   DepthTiles(const cv::Mat& depth, float min_depth, float max_depth);
 
-  // The least and greatest valid depth of the tile holding pixel (u, v); lo > hi when none is valid.
-  void At(int u, int v, float& lo, float& hi) const {
-    const std::size_t i = static_cast<std::size_t>(v / kTile) * tiles_x_ + u / kTile;
-    lo = lo_[i], hi = hi_[i];
-  }
+  // The tile holding pixel (u, v), both ≥ 0.
+  int TileOf(int u, int v) const { return (v / kTile) * tiles_x_ + u / kTile; }
+  // The least and greatest valid depth of a tile; lo > hi when none is valid.
+  void Bounds(int tile, float& lo, float& hi) const { lo = bounds_[2 * tile], hi = bounds_[2 * tile + 1]; }
 
  private:
   int tiles_x_;
-  std::vector<float> lo_, hi_;
+  std::vector<float> bounds_;  // lo, hi of each tile, side by side: one cache line per look-up
 };
 
 // Projects the voxel centres of a block into the frame's depth image (nearest pixel).
@@ -88,31 +87,47 @@ class VoxelProjector {
     // Without carving or free-space marks a voxel more than τ in front of every depth of its
     // pixel's tile cannot change either.
     const float front_limit = in_front_matters ? INFINITY : truncation_;
+    const float u_clamp = static_cast<float>(width_ - 1), v_clamp = static_cast<float>(height_ - 1);
+    // A row is walked in chunks: first the projection of every voxel of the chunk, branch-free so
+    // that it runs on vector lanes, then the voxels that land in the image, one by one.
+    constexpr int kChunk = 16;
+    float z_of[kChunk], inv_z_of[kChunk];
+    int u_of[kChunk], v_of[kChunk], tile_of[kChunk], in_image[kChunk];
     for (int z = 0; z < n; ++z)
       for (int y = 0; y < n; ++y) {
         const Eigen::Vector3f row_start = R_ * (origin + Eigen::Vector3f(0.5f * mu, (y + 0.5f) * mu, (z + 0.5f) * mu)) + t_;
-        TsdfVoxel* voxel = &block.voxel(n * (y + n * z));
-        for (int x = 0; x < n; ++x, ++voxel) {
-          if (skip(*voxel)) continue;
-          const Eigen::Vector3f p = row_start + dx * static_cast<float>(x);
-          if (p.z() <= 1e-3f) continue;
-          const float inv_z = 1.0f / p.z();
-          const float uf = fx_ * p.x() * inv_z + cx_, vf = fy_ * p.y() * inv_z + cy_;
-          // A voxel whose footprint reaches into the image takes the nearest border pixel: else a
-          // surface seen only at the image's edge (the floor below a tilted camera, the whole lap
-          // long) never gets the voxels on both sides of it and stays unmeshed.
-          const float reach = half_footprint_ * inv_z;
-          if (!(uf >= -0.5f - reach && vf >= -0.5f - reach && uf < u_max_ + reach && vf < v_max_ + reach)) continue;
-          const int u = std::clamp(static_cast<int>(uf + 0.5f), 0, width_ - 1);
-          const int v = std::clamp(static_cast<int>(vf + 0.5f), 0, height_ - 1);
-          // The tile's depth bounds (small enough to stay in cache) settle most voxels before the
-          // depth image is read: behind the band of every pixel of the tile, or in front of it.
-          float lo, hi;
-          tiles_.At(u, v, lo, hi);
-          if (!(hi - p.z() > -truncation_ && lo - p.z() <= front_limit)) continue;
-          const float depth = reinterpret_cast<const float*>(depth_data_ + v * depth_step_)[u];
-          if (!(depth >= min_depth_ && depth <= max_depth_)) continue;
-          visit(*voxel, p, inv_z, u, v, depth);
+        TsdfVoxel* row = &block.voxel(n * (y + n * z));
+        for (int x0 = 0; x0 < n; x0 += kChunk) {
+          const int m = std::min(kChunk, n - x0);
+          for (int i = 0; i < m; ++i) {
+            const float xf = static_cast<float>(x0 + i);
+            const float px = row_start.x() + dx.x() * xf, py = row_start.y() + dx.y() * xf, pz = row_start.z() + dx.z() * xf;
+            const float inv_z = 1.0f / pz;  // used only where pz > 1e-3 (a plain division keeps the loop on vector lanes)
+            const float uf = fx_ * px * inv_z + cx_, vf = fy_ * py * inv_z + cy_;
+            // A voxel whose footprint reaches into the image takes the nearest border pixel: else a
+            // surface seen only at the image's edge (the floor below a tilted camera, the whole lap
+            // long) never gets the voxels on both sides of it and stays unmeshed.
+            const float reach = half_footprint_ * inv_z;
+            in_image[i] = (pz > 1e-3f) & (uf >= -0.5f - reach) & (vf >= -0.5f - reach) & (uf < u_max_ + reach) &
+                          (vf < v_max_ + reach);
+            z_of[i] = pz, inv_z_of[i] = inv_z;
+            u_of[i] = static_cast<int>(std::min(u_clamp, std::max(0.0f, uf + 0.5f)));  // NaN → 0
+            v_of[i] = static_cast<int>(std::min(v_clamp, std::max(0.0f, vf + 0.5f)));
+            tile_of[i] = tiles_.TileOf(u_of[i], v_of[i]);
+          }
+          for (int i = 0; i < m; ++i) {
+            if (!in_image[i] || skip(row[x0 + i])) continue;
+            const int u = u_of[i], v = v_of[i];
+            // The tile's depth bounds (small enough to stay in cache) settle most voxels before the
+            // depth image is read: behind the band of every pixel of the tile, or in front of it.
+            float lo, hi;
+            tiles_.Bounds(tile_of[i], lo, hi);
+            if (!(hi - z_of[i] > -truncation_ && lo - z_of[i] <= front_limit)) continue;
+            const float depth = reinterpret_cast<const float*>(depth_data_ + v * depth_step_)[u];
+            if (!(depth >= min_depth_ && depth <= max_depth_)) continue;
+            const Eigen::Vector3f p = row_start + dx * static_cast<float>(x0 + i);
+            visit(row[x0 + i], p, inv_z_of[i], u, v, depth);
+          }
         }
       }
   }
