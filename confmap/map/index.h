@@ -57,7 +57,10 @@ inline int64_t FloorDiv(int64_t a, int64_t b) {
 class GridGeometry {
  public:
   GridGeometry(float voxel_size, int voxels_per_side)
-      : voxel_size_(voxel_size), voxels_per_side_(voxels_per_side), block_size_(voxel_size * voxels_per_side) {}
+      : voxel_size_(voxel_size), voxels_per_side_(voxels_per_side), block_size_(voxel_size * voxels_per_side) {
+    for (int k = 0; k < 31; ++k)
+      if ((1 << k) == voxels_per_side) shift_ = k;
+  }
 
   float voxel_size() const { return voxel_size_; }
   int voxels_per_side() const { return voxels_per_side_; }
@@ -73,11 +76,18 @@ class GridGeometry {
     return {static_cast<int>(std::floor(p.x() / block_size_)), static_cast<int>(std::floor(p.y() / block_size_)),
             static_cast<int>(std::floor(p.z() / block_size_))};
   }
+  // Ray casts call these per voxel: a power-of-two block side (the default 16) takes shifts and
+  // masks, which floor like FloorDiv, instead of 64-bit divisions.
   BlockIndex BlockOf(const GlobalVoxelIndex& v) const {
+    if (shift_ >= 0) return {static_cast<int>(v.x >> shift_), static_cast<int>(v.y >> shift_), static_cast<int>(v.z >> shift_)};
     return {static_cast<int>(FloorDiv(v.x, voxels_per_side_)), static_cast<int>(FloorDiv(v.y, voxels_per_side_)),
             static_cast<int>(FloorDiv(v.z, voxels_per_side_))};
   }
   VoxelIndex LocalOf(const GlobalVoxelIndex& v) const {
+    if (shift_ >= 0) {
+      const int64_t mask = voxels_per_side_ - 1;
+      return {static_cast<int>(v.x & mask), static_cast<int>(v.y & mask), static_cast<int>(v.z & mask)};
+    }
     const int64_t n = voxels_per_side_;
     return {static_cast<int>(v.x - FloorDiv(v.x, n) * n), static_cast<int>(v.y - FloorDiv(v.y, n) * n),
             static_cast<int>(v.z - FloorDiv(v.z, n) * n)};
@@ -102,6 +112,7 @@ class GridGeometry {
   float voxel_size_;
   int voxels_per_side_;
   float block_size_;
+  int shift_ = -1;  // log2(voxels_per_side) when a power of two
 };
 
 }  // namespace confmap

@@ -14,17 +14,22 @@ TEST(GridGeometry, FloorDivisionAtNegativeValues) {
 }
 
 TEST(GridGeometry, GlobalLocalRoundTripIncludingNegatives) {
-  const GridGeometry g(0.05f, 16);
-  for (int64_t x = -40; x <= 40; ++x) {
-    const GlobalVoxelIndex v{x, -x - 1, 3 * x};
-    const BlockIndex b = g.BlockOf(v);
-    const VoxelIndex l = g.LocalOf(v);
-    EXPECT_GE(l.x, 0);
-    EXPECT_LT(l.x, 16);
-    EXPECT_GE(l.y, 0);
-    EXPECT_LT(l.z, 16);
-    EXPECT_EQ(g.GlobalOf(b, l), v);
-    EXPECT_EQ(g.FromLinear(g.LinearIndex(l)), l);
+  // 16 takes the shift-and-mask path, 12 the divisions: both must floor.
+  for (int side : {16, 12}) {
+    const GridGeometry g(0.05f, side);
+    for (int64_t x = -40; x <= 40; ++x) {
+      const GlobalVoxelIndex v{x, -x - 1, 3 * x};
+      const BlockIndex b = g.BlockOf(v);
+      const VoxelIndex l = g.LocalOf(v);
+      EXPECT_EQ(b.x, FloorDiv(x, side));
+      EXPECT_EQ(b.y, FloorDiv(-x - 1, side));
+      EXPECT_GE(l.x, 0);
+      EXPECT_LT(l.x, side);
+      EXPECT_GE(l.y, 0);
+      EXPECT_LT(l.z, side);
+      EXPECT_EQ(g.GlobalOf(b, l), v);
+      EXPECT_EQ(g.FromLinear(g.LinearIndex(l)), l);
+    }
   }
 }
 

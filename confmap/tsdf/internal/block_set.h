@@ -1,5 +1,6 @@
-// A small open-addressing set of block indices: the hot path of deciding which blocks a frame
-// touches inserts tens of thousands of mostly repeated indices per frame.
+// Small open-addressing tables for the per-frame hot paths: the set of block indices a frame
+// touches (tens of thousands of mostly repeated inserts), and the map from voxels to the ray-cast
+// integrator's point bundles (one look-up each time a row of pixels enters another voxel).
 #pragma once
 
 #include <algorithm>
@@ -64,6 +65,51 @@ class BlockSet {
   std::vector<uint64_t> slots_;
   std::size_t count_ = 0;
   uint64_t last_ = kEmpty;
+};
+
+// Voxel index → small integer. Keys are compared whole, so any voxel index is exact.
+class VoxelIndexMap {
+ public:
+  explicit VoxelIndexMap(std::size_t expected) {
+    std::size_t size = 1024;
+    while (size < 2 * expected) size *= 2;
+    slots_.resize(size);
+  }
+
+  // The value of `key`, inserting `value` first if the key is new; `inserted` says which.
+  uint32_t TryEmplace(const GlobalVoxelIndex& key, uint32_t value, bool& inserted) {
+    if (2 * (count_ + 1) > slots_.size()) Grow();
+    Slot& slot = Find(key);
+    inserted = slot.value == kEmpty;
+    if (inserted) {
+      slot = {key, value};
+      ++count_;
+    }
+    return slot.value;
+  }
+
+ private:
+  static constexpr uint32_t kEmpty = ~uint32_t{0};
+  struct Slot {
+    GlobalVoxelIndex key;
+    uint32_t value = kEmpty;
+  };
+  Slot& Find(const GlobalVoxelIndex& key) {
+    const std::size_t mask = slots_.size() - 1;
+    const uint64_t h = (uint64_t(key.x) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(key.y) * 0xC2B2AE3D27D4EB4Full) ^
+                       (uint64_t(key.z) * 0x165667B19E3779F9ull);
+    for (std::size_t i = (h >> 29) & mask;; i = (i + 1) & mask)
+      if (slots_[i].value == kEmpty || slots_[i].key == key) return slots_[i];
+  }
+  void Grow() {
+    std::vector<Slot> old(slots_.size() * 2);
+    old.swap(slots_);
+    for (const Slot& slot : old)
+      if (slot.value != kEmpty) Find(slot.key) = slot;
+  }
+
+  std::vector<Slot> slots_;
+  std::size_t count_ = 0;
 };
 
 }  // namespace confmap::internal
