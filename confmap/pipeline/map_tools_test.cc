@@ -127,10 +127,12 @@ TsdfLayer FuseSphere(const std::vector<Transform>& poses, const TsdfOptions& o) 
 
 TEST(MapTools, TwoHalvesMergedGiveTheMapOfAllFrames) {
   // Accumulated weights are a weighted mean, so the order of fusion does not matter: the two
-  // halves' maps merged must equal one map of every frame (up to float rounding). Carving is off:
-  // it revises only voxels a map has already seen, which the other half's map has not.
+  // halves' maps merged must equal one map of every frame (up to float rounding). Carving and the
+  // footprint search are off: they act on what a map has (or has not) already seen, which the
+  // other half's map has not.
   TsdfOptions o = testing::AnalyticTsdfOptions(0.05f, IntegratorKind::kProjective, DistanceModel::kPlane);
   o.carving = false;
+  o.footprint_search = false;
   const std::vector<Transform> poses = testing::SpherePoses();
   const std::vector<Transform> first(poses.begin(), poses.begin() + 7), second(poses.begin() + 7, poses.end());
   const std::string dir = testing::FreshTempDir("merge");

@@ -56,6 +56,11 @@ struct TsdfOptions {
   // on that lie within 5% of that pixel's depth (the same surface), r in pixels; 0 = that pixel
   // alone. A voxel spans several pixels, and the merged integrator already averages all of them.
   int depth_window = 1;
+  // Projective only: a never-observed voxel whose own pixel sees past a silhouette (or is hidden
+  // behind one) takes the nearest surface within a voxel of its depth among the pixels its cube
+  // covers. The merged integrator's rays cross such voxels; without it the silhouettes of spheres,
+  // pipes and box tops stay a voxel short of the surface.
+  bool footprint_search = true;
   Weighting weighting = Weighting::kConfidence;
   WeightUpdate weight_update = WeightUpdate::kDecoupled;
   bool carving = true;           // voxels held as inside (Φ < 0) that the frame sees through become free
@@ -88,6 +93,7 @@ void VisitFields(V& v, TsdfOptions& o) {
   v("integrator", o.integrator);
   v("distance", o.distance);
   v("depth_window", o.depth_window);
+  v("footprint_search", o.footprint_search);
   v("weighting", o.weighting);
   v("weight_update", o.weight_update);
   v("carving", o.carving);

@@ -8,6 +8,7 @@
 #include <functional>
 #include <iostream>
 
+#include "confmap/eval/mesh_metrics.h"
 #include "confmap/mesh/marching_cubes.h"
 #include "confmap/sim/render.h"
 #include "confmap/tsdf/tsdf_integrator.h"
@@ -259,6 +260,44 @@ TEST(TsdfNoisyDepth, FloorSeenOnlyAtTheImageEdgeIsMeshedUpToTheEdge) {
     EXPECT_LT(first, nearest + 0.5 * kVoxel) << EnumToString(kind);
     EXPECT_GT(first, nearest - kVoxel) << EnumToString(kind);  // nothing meshed that no frame saw
   }
+}
+
+// A pipe two voxels in radius stands on the floor, seen from 2 m by a camera gliding past it (the
+// tank's vertical pipe): the voxels at its silhouettes have centres whose pixels see the floor far
+// behind, or the pipe from behind it, though the pipe's rays cut their cubes. The projective
+// integrator's footprint search gives them the pipe's depth, so its mesh wraps the pipe as far
+// around as the merged integrator's. Control: the same fusion with the search off.
+TEST(TsdfNoisyDepth, ProjectiveFootprintSearchMeshesAThinPipeUpToItsSilhouettes) {
+  sim::Scene scene = testing::GroundPlaneScene();
+  const double radius = 2 * kVoxel;
+  scene.Add(std::make_shared<sim::Cylinder>(Eigen::Vector3d(0, 0, 0.5), Eigen::Vector3d::UnitZ(), radius, 0.5));
+  std::vector<Transform> poses;
+  for (int i = 0; i < 15; ++i) {
+    const Eigen::Vector3d eye(-0.35 + 0.05 * i, -2.0, 0.8);
+    poses.push_back(testing::LookAt(eye, eye + Eigen::Vector3d(0, 1, -0.25)));
+  }
+  // The share of points of the pipe's near side (the 150° every camera sees, at mid-height) within
+  // half a voxel of the mesh.
+  auto coverage = [&](const TsdfOptions& o) {
+    const Mesh mesh = ExtractMesh(Fuse(scene, poses, o, StereoCamera(), {Noise::kDepth, 0.002, 0}), MeshOptions{});
+    const MeshDistance to_mesh(mesh, 0.5 * kVoxel);
+    int near = 0, total = 0;
+    for (double z = 0.3; z <= 0.7; z += 0.02)
+      for (double angle = -75; angle <= 75; angle += 2.5, ++total) {
+        const double a = angle * M_PI / 180;  // 0 faces the cameras
+        near += to_mesh.Distance(Eigen::Vector3f(radius * std::sin(a), -radius * std::cos(a), z)) < 0.5 * kVoxel;
+      }
+    return static_cast<double>(near) / total;
+  };
+  TsdfOptions search = Options(IntegratorKind::kProjective);
+  ASSERT_TRUE(search.footprint_search);  // the default
+  TsdfOptions centre_only = search;
+  centre_only.footprint_search = false;
+  const double with_search = coverage(search), without = coverage(centre_only);
+  const double merged = coverage(Options(IntegratorKind::kRaycast));
+  std::cout << "pipe covered: projective " << with_search << " (search off " << without << "), merged " << merged << "\n";
+  EXPECT_GE(with_search, merged - 0.04);        // measured 0.943 against 0.967
+  EXPECT_LT(without, with_search - 0.07);       // measured 0.836
 }
 
 }  // namespace

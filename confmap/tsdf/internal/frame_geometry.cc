@@ -125,6 +125,18 @@ DepthTiles::DepthTiles(const cv::Mat& depth, float min_depth, float max_depth)
       bounds[2 * tx] = a, bounds[2 * tx + 1] = b;
     }
   }
+  near_.resize(bounds_.size());
+  for (int ty = 0; ty < tiles_y; ++ty)
+    for (int tx = 0; tx < tiles_x_; ++tx) {
+      float a = INFINITY, b = -INFINITY;
+      for (int y = std::max(0, ty - 1); y <= std::min(tiles_y - 1, ty + 1); ++y)
+        for (int x = std::max(0, tx - 1); x <= std::min(tiles_x_ - 1, tx + 1); ++x) {
+          const std::size_t i = 2 * (static_cast<std::size_t>(y) * tiles_x_ + x);
+          a = std::min(a, bounds_[i]), b = std::max(b, bounds_[i + 1]);
+        }
+      const std::size_t i = 2 * (static_cast<std::size_t>(ty) * tiles_x_ + tx);
+      near_[i] = a, near_[i + 1] = b;
+    }
 }
 
 VoxelProjector::VoxelProjector(const DepthFrame& frame, const GridGeometry& geometry, const TsdfOptions& options)

@@ -61,10 +61,13 @@ class DepthTiles {
   int TileOf(int u, int v) const { return (v / kTile) * tiles_x_ + u / kTile; }
   // The least and greatest valid depth of a tile; lo > hi when none is valid.
   void Bounds(int tile, float& lo, float& hi) const { lo = bounds_[2 * tile], hi = bounds_[2 * tile + 1]; }
+  // The same over the tile and its eight neighbours: every pixel within kTile of the tile's own.
+  void NeighbourhoodBounds(int tile, float& lo, float& hi) const { lo = near_[2 * tile], hi = near_[2 * tile + 1]; }
 
  private:
   int tiles_x_;
   std::vector<float> bounds_;  // lo, hi of each tile, side by side: one cache line per look-up
+  std::vector<float> near_;    // the same over each tile's 3 × 3 neighbourhood
 };
 
 // Projects the voxel centres of a block into the frame's depth image (nearest pixel).
@@ -132,6 +135,7 @@ class VoxelProjector {
       }
   }
 
+  const DepthTiles& tiles() const { return tiles_; }
   const Eigen::Matrix3f& R_cam_world() const { return R_; }
   const Eigen::Vector3f& t_cam_world() const { return t_; }
   float fx() const { return fx_; }

@@ -24,7 +24,9 @@ class LocalDepth {
   // mirrored about the centre and averaged as inverse depth: on a plane 1/z is linear in the
   // pixel, so mirrored pairs keep the mean exact, where a plain mean of z would bend towards the
   // far side of a slanted surface or of a window cut off by an edge. z itself if no pair is usable.
-  float At(int u, int v, float z) const {
+  // `pairs`, when given, receives the number of mirrored pairs that counted.
+  float At(int u, int v, float z, int* pairs = nullptr) const {
+    if (pairs) *pairs = 0;
     if (radius_ <= 0) return z;
     const float tolerance = 0.05f * z;
     auto usable = [&](int x, int y, float& d) {
@@ -42,6 +44,7 @@ class LocalDepth {
           count += 2;
         }
       }
+    if (pairs) *pairs = (count - 1) / 2;
     return count / inverse_sum;
   }
 

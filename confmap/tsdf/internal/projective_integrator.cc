@@ -67,6 +67,7 @@ class VoxelUpdater {
         normals_(frame.depth, frame.camera, o.min_depth, o.max_depth),
         local_depth_(frame.depth, o.depth_window, o.min_depth, o.max_depth),
         mu_(g.voxel_size()),
+        half_footprint_px_(0.5f * g.voxel_size() * static_cast<float>(std::max(frame.camera.fx, frame.camera.fy))),
         plane_model_(o.distance == DistanceModel::kPlane),
         has_confidence_(!frame.confidence.empty()),
         has_intensity_(!frame.intensity.empty()) {}
@@ -77,8 +78,12 @@ class VoxelUpdater {
     const float tau = o_.truncation;
     // ρ along the ray through the voxel is the depth difference times ‖p‖/z ≥ 1, so the depth
     // difference alone settles the voxels behind the band and in front of it without a root.
-    const float dz = depth - p.z();
-    if (dz <= -tau) return false;
+    float dz = depth - p.z();
+    if (dz <= -tau) {
+      // Hidden behind a nearer surface; the one beside that surface's silhouette may still reach it.
+      if (!SurfaceInFootprint(voxel, p, inv_z, u, v, depth)) return false;
+      dz = depth - p.z();
+    }
     float along = dz;     // a lower bound of ρ in front of the surface
     float ray_scale = 1;  // ‖p‖/z, computed once the voxel may lie in the band
     if (dz <= tau) {
@@ -94,9 +99,16 @@ class VoxelUpdater {
       const bool carve = o_.carving && voxel.weight > 0.0f && voxel.distance < 0.0f;
       bool mark_free = o_.allocate_free_space && voxel.weight <= 0.0f;
       if (mark_free && o_.free_space_distance > 0.0f) mark_free = dz * p.norm() * inv_z <= o_.free_space_distance;
-      if (!carve && !mark_free) return false;
-      free_mark = !carve;
-    } else {
+      if (carve || mark_free) {
+        free_mark = !carve;
+      } else {
+        if (!SurfaceInFootprint(voxel, p, inv_z, u, v, depth)) return false;
+        ray_scale = p.norm() * inv_z;
+        along = (depth - p.z()) * ray_scale;
+        if (!(along <= tau)) return false;
+      }
+    }
+    if (!(along > tau)) {
       // Inside the band the voxel fuses the mean depth of its pixel's surface patch.
       depth = local_depth_.At(u, v, depth);
       along = (depth - p.z()) * ray_scale;
@@ -123,12 +135,53 @@ class VoxelUpdater {
   }
 
  private:
+  // A never-observed voxel whose centre sees past a silhouette, or lies hidden behind one, may
+  // still be cut by the rays of a surface beside it: the merged integrator's rays cross it there.
+  // Looks at 16 pixels of its footprint, on the rings at one and 1.5 half-widths of the voxel (its
+  // cube's outline reaches √3 half-widths), for the depth nearest the voxel's within one voxel;
+  // on success (u, v, depth) become that pixel's. The tiles around the pixel rule out most voxels
+  // at once, which is why a ring stays within one tile.
+  bool SurfaceInFootprint(const TsdfVoxel& voxel, const Eigen::Vector3f& p, float inv_z, int& u, int& v, float& depth) const {
+    if (!o_.footprint_search || voxel.weight > 0.0f) return false;
+    const float r = half_footprint_px_ * inv_z;
+    if (r < 0.5f) return false;
+    const DepthTiles& tiles = projector_.tiles();
+    float lo, hi;
+    tiles.NeighbourhoodBounds(tiles.TileOf(u, v), lo, hi);
+    if (!(lo - p.z() <= mu_ && hi - p.z() >= -mu_)) return false;
+    static constexpr int kDirections[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, -1}, {1, -1}, {-1, 1}};
+    const int w = frame_.depth.cols, h = frame_.depth.rows;
+    float best = mu_;
+    int best_u = -1, best_v = -1;
+    for (float ring : {1.0f, 1.5f}) {
+      const int step = std::min(DepthTiles::kTile, std::max(1, static_cast<int>(ring * r + 0.5f)));
+      for (const auto& d : kDirections) {
+        const int x = u + d[0] * step, y = v + d[1] * step;
+        if (x < 0 || y < 0 || x >= w || y >= h) continue;
+        const float z = frame_.depth.ptr<float>(y)[x];
+        if (!(z >= o_.min_depth && z <= o_.max_depth)) continue;
+        const float gap = std::abs(z - p.z());
+        if (gap < best) best = gap, best_u = x, best_v = y;
+      }
+    }
+    if (best_u < 0) return false;
+    // The surface the voxel would fuse there, its window's mean, must be as near: a lone noisy
+    // pixel that happens to lie near the voxel is no surface.
+    const float raw = frame_.depth.ptr<float>(best_v)[best_u];
+    int pairs;
+    const float mean = local_depth_.At(best_u, best_v, raw, &pairs);
+    if (!(std::abs(mean - p.z()) < mu_) || (o_.depth_window > 0 && pairs < 1)) return false;
+    u = best_u, v = best_v, depth = raw;
+    return true;
+  }
+
   const DepthFrame& frame_;
   const TsdfOptions& o_;
   const VoxelProjector& projector_;
   const DepthNormals normals_;
   const LocalDepth local_depth_;
   const float mu_;
+  const float half_footprint_px_;  // half a voxel's width in pixels at 1 m
   const bool plane_model_, has_confidence_, has_intensity_;
 };
 
