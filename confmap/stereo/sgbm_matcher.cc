@@ -8,6 +8,7 @@
 #include "confmap/core/error.h"
 #include "confmap/core/timer.h"
 #include "confmap/stereo/features.h"
+#include "confmap/stereo/subpixel.h"
 
 namespace confmap {
 
@@ -34,6 +35,9 @@ void ValidateSgbm(const SgbmOptions& o) {
   if (o.p1 < 0 || o.p2 < 0 || (o.p1 > 0 && o.p2 > 0 && o.p2 <= o.p1))
     Fail("sgbm.p2: expected p2 > p1 ≥ 0, got p1 = {}, p2 = {}", o.p1, o.p2);
   if (o.uniqueness < 0 || o.uniqueness > 100) Fail("sgbm.uniqueness: expected 0..100 percent, got {}", o.uniqueness);
+  if (o.refine_radius < 0 || o.refine_radius > 15) Fail("sgbm.refine_radius: expected 0..15 pixels, got {}", o.refine_radius);
+  if (o.refine_iterations < 0 || o.refine_iterations > 10)
+    Fail("sgbm.refine_iterations: expected 0..10 steps, got {}", o.refine_iterations);
 }
 
 int OpenCvMode(SgbmMode mode) {
@@ -69,6 +73,14 @@ cv::Mat RunSgbm(const cv::Mat& left, const cv::Mat& right, const SgbmOptions& o)
     const int16_t* in = fixed.ptr<int16_t>(y);
     float* o_row = out.ptr<float>(y);
     for (int x = 0; x < out.cols; ++x) o_row[x] = in[x] < 0 ? nan : in[x] * (1.0f / cv::StereoMatcher::DISP_SCALE);
+  }
+  if (o.refine_radius > 0 && o.refine_iterations > 0) {
+    cv::Mat left_grey = left, right_grey = right;
+    if (left.channels() == 3) {
+      cv::cvtColor(left, left_grey, cv::COLOR_BGR2GRAY);
+      cv::cvtColor(right, right_grey, cv::COLOR_BGR2GRAY);
+    }
+    RefineDisparity(left_grey, right_grey, o.refine_radius, o.refine_iterations, out);
   }
   return out;
 }

@@ -65,6 +65,12 @@ struct SgbmOptions {
   SgbmMode mode = SgbmMode::kThreeWay;
   bool pad_left = true;              // pad the pair by num_disparities columns on the left so the
                                      // leftmost columns get matched (OpenCV leaves them invalid)
+  // Sub-pixel refinement by image alignment (subpixel.h): window radius in pixels and Gauss–Newton
+  // steps. Off by default: it takes the simulated tank lap's map from 7.2 to 4.4 mm, but on the
+  // real stereo suite it raises the mean end-point error (0.610 to 0.626-0.662 px) and loosens the
+  // confidence's ranking (docs/configuration.md).
+  int refine_radius = 0;
+  int refine_iterations = 2;
 };
 
 template <class V>
@@ -79,6 +85,8 @@ void VisitFields(V& v, SgbmOptions& o) {
   v("disp12_max_diff", o.disp12_max_diff);
   v("mode", o.mode);
   v("pad_left", o.pad_left);
+  v("refine_radius", o.refine_radius);
+  v("refine_iterations", o.refine_iterations);
 }
 
 // Handcrafted dense features for the confidence of classical matchers (computed on grey levels).
