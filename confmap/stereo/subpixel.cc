@@ -20,16 +20,17 @@ void RefineDisparity(const cv::Mat& left_grey, const cv::Mat& right_grey, int ra
   const cv::Size window(2 * radius + 1, 2 * radius + 1);
   const int rows = disparity.rows, cols = disparity.cols;
   cv::Mat map_x(rows, cols, CV_32F), map_y(rows, cols, CV_32F), valid(rows, cols, CV_32F);
-  cv::Mat warped, warped_gradient, residual, gr, gg, sum_gr, sum_gg, sum_g, sum_r, count, d_lo, d_hi, filled;
+  for (int y = 0; y < rows; ++y) map_y.row(y).setTo(static_cast<float>(y));
+  cv::Mat warped, warped_gradient, residual, gr, gg, sum_gr, sum_gg, sum_g, sum_r, count, d_lo, d_hi;
   const cv::Mat kernel = cv::Mat::ones(window, CV_8U);
   for (int it = 0; it < iterations; ++it) {
     for (int y = 0; y < rows; ++y) {
       const float* d = disparity.ptr<float>(y);
-      float *mx = map_x.ptr<float>(y), *my = map_y.ptr<float>(y), *ok = valid.ptr<float>(y);
+      float *mx = map_x.ptr<float>(y), *ok = valid.ptr<float>(y);
       for (int x = 0; x < cols; ++x) {
         const float xr = x - d[x];
         const bool inside = std::isfinite(d[x]) && xr >= 1.0f && xr <= cols - 2.0f;
-        mx[x] = inside ? xr : -10.0f, my[x] = static_cast<float>(y), ok[x] = inside ? 1.0f : 0.0f;
+        mx[x] = inside ? xr : -10.0f, ok[x] = inside ? 1.0f : 0.0f;
       }
     }
     // Only windows whose disparities stay within a pixel are one surface: a window across an

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "confmap/core/spatial_hash.h"
 #include "confmap/map/index.h"
 
 namespace confmap::internal {
@@ -96,9 +97,7 @@ class VoxelIndexMap {
   };
   Slot& Find(const GlobalVoxelIndex& key) {
     const std::size_t mask = slots_.size() - 1;
-    const uint64_t h = (uint64_t(key.x) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(key.y) * 0xC2B2AE3D27D4EB4Full) ^
-                       (uint64_t(key.z) * 0x165667B19E3779F9ull);
-    for (std::size_t i = (h >> 29) & mask;; i = (i + 1) & mask)
+    for (std::size_t i = SpatialHash(key.x, key.y, key.z) & mask;; i = (i + 1) & mask)
       if (slots_[i].value == kEmpty || slots_[i].key == key) return slots_[i];
   }
   void Grow() {

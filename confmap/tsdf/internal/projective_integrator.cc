@@ -151,7 +151,7 @@ class VoxelUpdater {
     if (!(lo - p.z() <= mu_ && hi - p.z() >= -mu_)) return false;
     static constexpr int kDirections[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, -1}, {1, -1}, {-1, 1}};
     const int w = frame_.depth.cols, h = frame_.depth.rows;
-    float best = mu_;
+    float best = mu_, best_z = 0;
     int best_u = -1, best_v = -1;
     for (float ring : {1.0f, 1.5f}) {
       const int step = std::min(DepthTiles::kTile, std::max(1, static_cast<int>(ring * r + 0.5f)));
@@ -161,17 +161,16 @@ class VoxelUpdater {
         const float z = frame_.depth.ptr<float>(y)[x];
         if (!(z >= o_.min_depth && z <= o_.max_depth)) continue;
         const float gap = std::abs(z - p.z());
-        if (gap < best) best = gap, best_u = x, best_v = y;
+        if (gap < best) best = gap, best_z = z, best_u = x, best_v = y;
       }
     }
     if (best_u < 0) return false;
     // The surface the voxel would fuse there, its window's mean, must be as near: a lone noisy
     // pixel that happens to lie near the voxel is no surface.
-    const float raw = frame_.depth.ptr<float>(best_v)[best_u];
     int pairs;
-    const float mean = local_depth_.At(best_u, best_v, raw, &pairs);
+    const float mean = local_depth_.At(best_u, best_v, best_z, &pairs);
     if (!(std::abs(mean - p.z()) < mu_) || (o_.depth_window > 0 && pairs < 1)) return false;
-    u = best_u, v = best_v, depth = raw;
+    u = best_u, v = best_v, depth = best_z;
     return true;
   }
 
