@@ -11,6 +11,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "confmap/io/ply.h"
 #include "tests/support/cli.h"
 #include "tests/support/real_data.h"
 
@@ -71,21 +72,31 @@ RunOptions EurocRun() {
   return o;
 }
 
+// The mesh a run writes: its vertices lie on the interpolated zero crossing. The floor is fitted
+// to them rather than to the surface voxels (|Φ| < μ/2), whose count on a plane halves when the
+// plane moves a few millimetres towards the midpoint between two voxel layers.
+std::vector<Eigen::Vector3f> MeshVertices(const std::string& out_dir) {
+  return ReadPlyMesh(out_dir + "/mesh.ply").vertices;
+}
+
 // The EuRoC sensor.yaml path: raw radtan images rectified, poses composed through T_BS and the
 // rectifying rotation. The camera looks at the floor of the Vicon room from about a metre up;
 // the largest plane of the map must be that floor, level to a few degrees.
 TEST(EurocRealData, MapsTheViconRoomWithALevelFloor) {
   CONFMAP_REQUIRE_REAL_DATA(kEuroc);
   PointCloud voxels;
-  const nlohmann::json m = RunDataset(EurocRun(), testing::FreshTempDir("euroc_run"), &voxels);
+  const std::string out = testing::FreshTempDir("euroc_run");
+  const nlohmann::json m = RunDataset(EurocRun(), out, &voxels);
   EXPECT_EQ(m.at("frames").get<int>(), 8);
   EXPECT_GT(m.at("map").at("blocks").get<int>(), 20);
   EXPECT_GT(m.at("map").at("mesh_triangles").get<int>(), 5000);
-  ASSERT_GT(voxels.points.size(), 2000u);
-  const Plane floor = FloorPlane(voxels.points, 0.03);
-  std::printf("floor: %zu of %zu surface voxels, %.2f° from level, at z = %.3f m\n", floor.inliers,
-              voxels.points.size(), DegreesFromVertical(floor), floor.offset / floor.normal.z());
-  EXPECT_GT(floor.inliers, voxels.points.size() / 5);
+  EXPECT_GT(voxels.points.size(), 1000u);
+  const std::vector<Eigen::Vector3f> vertices = MeshVertices(out);
+  ASSERT_GT(vertices.size(), 3000u);
+  const Plane floor = FloorPlane(vertices, 0.03);
+  std::printf("floor: %zu of %zu mesh vertices, %.2f° from level, at z = %.3f m\n", floor.inliers,
+              vertices.size(), DegreesFromVertical(floor), floor.offset / floor.normal.z());
+  EXPECT_GT(floor.inliers, vertices.size() / 5);
   // The camera is 0.92 m above the Vicon origin, looking 22° down (docs/frames.md); the floor it
   // sees is the origin's plane.
   EXPECT_NEAR(floor.offset / floor.normal.z(), 0.0, 0.08);
@@ -98,12 +109,13 @@ TEST(EurocRealData, MapsTheViconRoomWithALevelFloor) {
 TEST(EurocRealData, KalibrCamchainAgreesWithSensorYaml) {
   CONFMAP_REQUIRE_REAL_DATA(kEuroc);
   CONFMAP_REQUIRE_REAL_DATA("kalibr_camchains/voxblox_euroc_camchain.yaml");
-  PointCloud yaml_voxels, kalibr_voxels, wrong_voxels;
-  RunDataset(EurocRun(), testing::FreshTempDir("euroc_yaml"), &yaml_voxels);
+  const std::string yaml_out = testing::FreshTempDir("euroc_yaml"), kalibr_out = testing::FreshTempDir("euroc_kalibr");
+  RunDataset(EurocRun(), yaml_out);
   RunOptions kalibr = EurocRun();
   kalibr.calib = testing::RealDataPath("kalibr_camchains/voxblox_euroc_camchain.yaml");
-  RunDataset(kalibr, testing::FreshTempDir("euroc_kalibr"), &kalibr_voxels);
-  const Plane a = FloorPlane(yaml_voxels.points, 0.03), b = FloorPlane(kalibr_voxels.points, 0.03);
+  RunDataset(kalibr, kalibr_out);
+  const std::vector<Eigen::Vector3f> yaml_vertices = MeshVertices(yaml_out), kalibr_vertices = MeshVertices(kalibr_out);
+  const Plane a = FloorPlane(yaml_vertices, 0.03), b = FloorPlane(kalibr_vertices, 0.03);
   const double za = a.offset / a.normal.z(), zb = b.offset / b.normal.z();
   std::printf("floor at z = %.3f m (sensor.yaml) and %.3f m (Kalibr), %.2f° and %.2f° from level\n", za, zb,
               DegreesFromVertical(a), DegreesFromVertical(b));
@@ -134,10 +146,10 @@ TEST(EurocRealData, KalibrCamchainAgreesWithSensorYaml) {
   out.close();
   RunOptions wrong = kalibr;
   wrong.calib = dir + "/camchain.yaml";
-  RunDataset(wrong, dir + "/out", &wrong_voxels);
-  const Plane c = FloorPlane(wrong_voxels.points, 0.03);
-  const double share = double(b.inliers) / kalibr_voxels.points.size(),
-               wrong_share = double(c.inliers) / wrong_voxels.points.size();
+  RunDataset(wrong, dir + "/out");
+  const std::vector<Eigen::Vector3f> wrong_vertices = MeshVertices(dir + "/out");
+  const Plane c = FloorPlane(wrong_vertices, 0.03);
+  const double share = double(b.inliers) / kalibr_vertices.size(), wrong_share = double(c.inliers) / wrong_vertices.size();
   std::printf("floor share %.3f; control without T_cam_imu: best level plane holds %.3f, %.2f° from level\n", share,
               wrong_share, DegreesFromVertical(c));
   EXPECT_GT(share, 0.15);

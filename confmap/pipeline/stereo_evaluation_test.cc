@@ -131,5 +131,30 @@ TEST(RealStereoSuite, DefaultConfidenceRanksErrorsOnEveryPair) {
   EXPECT_GT(control_mean, mean + 0.1);
 }
 
+// Matching from both vertical directions (sgbm.bidirectional, the default) against the top-down
+// pass alone, on the same real pairs: the same pixels matched, a lower mean end-point error
+// (0.596 against 0.610 px when measured) and no pair clearly worse.
+TEST(RealStereoSuite, BothScanDirectionsLowerTheEndPointErrorAtTheSameDensity) {
+  CONFMAP_REQUIRE_REAL_DATA("stereo/pairs.tsv");
+  const auto pairs = ReadStereoManifest(testing::RealDataPath("stereo/pairs.tsv"));
+  StereoOptions both;
+  both.threads = 2;
+  both.confidence.mode = ConfidenceMode::kAgreement;  // the confidence plays no part here
+  ASSERT_TRUE(both.sgbm.bidirectional);
+  StereoOptions one_sided = both;
+  one_sided.sgbm.bidirectional = false;
+  double epe = 0, one_sided_epe = 0;
+  for (const auto& pair : pairs) {
+    const StereoPairScores a = EvaluateStereoPair(pair, both), b = EvaluateStereoPair(pair, one_sided);
+    std::printf("%-20s epe both %.3f  one-sided %.3f\n", pair.name.c_str(), a.metrics.epe, b.metrics.epe);
+    EXPECT_NEAR(a.metrics.density, b.metrics.density, 1e-9) << pair.name;
+    EXPECT_LT(a.metrics.epe, b.metrics.epe + 0.01) << pair.name;
+    epe += a.metrics.epe / pairs.size();
+    one_sided_epe += b.metrics.epe / pairs.size();
+  }
+  std::printf("mean epe both %.4f, one-sided %.4f\n", epe, one_sided_epe);
+  EXPECT_LT(epe, one_sided_epe - 0.008);
+}
+
 }  // namespace
 }  // namespace confmap

@@ -1,5 +1,6 @@
 #include "confmap/stereo/sgbm_matcher.h"
 
+#include <cstdlib>
 #include <limits>
 
 #include <opencv2/calib3d.hpp>
@@ -8,13 +9,12 @@
 #include "confmap/core/error.h"
 #include "confmap/core/timer.h"
 #include "confmap/stereo/features.h"
-#include "confmap/stereo/subpixel.h"
 
 namespace confmap {
 
 const std::vector<std::pair<SgbmMode, std::string>>& EnumNames<SgbmMode>::Get() {
   static const std::vector<std::pair<SgbmMode, std::string>> names = {
-      {SgbmMode::kSgbm, "sgbm"}, {SgbmMode::kHh, "hh"}, {SgbmMode::kThreeWay, "3way"}};
+      {SgbmMode::kSgbm, "sgbm"}, {SgbmMode::kHh, "hh"}, {SgbmMode::kThreeWay, "3way"}, {SgbmMode::kHh4, "hh4"}};
   return names;
 }
 
@@ -35,9 +35,6 @@ void ValidateSgbm(const SgbmOptions& o) {
   if (o.p1 < 0 || o.p2 < 0 || (o.p1 > 0 && o.p2 > 0 && o.p2 <= o.p1))
     Fail("sgbm.p2: expected p2 > p1 ≥ 0, got p1 = {}, p2 = {}", o.p1, o.p2);
   if (o.uniqueness < 0 || o.uniqueness > 100) Fail("sgbm.uniqueness: expected 0..100 percent, got {}", o.uniqueness);
-  if (o.refine_radius < 0 || o.refine_radius > 15) Fail("sgbm.refine_radius: expected 0..15 pixels, got {}", o.refine_radius);
-  if (o.refine_iterations < 0 || o.refine_iterations > 10)
-    Fail("sgbm.refine_iterations: expected 0..10 steps, got {}", o.refine_iterations);
 }
 
 int OpenCvMode(SgbmMode mode) {
@@ -45,6 +42,7 @@ int OpenCvMode(SgbmMode mode) {
     case SgbmMode::kSgbm: return cv::StereoSGBM::MODE_SGBM;
     case SgbmMode::kHh: return cv::StereoSGBM::MODE_HH;
     case SgbmMode::kThreeWay: return cv::StereoSGBM::MODE_SGBM_3WAY;
+    case SgbmMode::kHh4: return cv::StereoSGBM::MODE_HH4;
   }
   return cv::StereoSGBM::MODE_SGBM;
 }
@@ -64,23 +62,35 @@ cv::Mat RunSgbm(const cv::Mat& left, const cv::Mat& right, const SgbmOptions& o)
     cv::copyMakeBorder(left, l, 0, 0, pad, 0, cv::BORDER_REPLICATE);
     cv::copyMakeBorder(right, r, 0, 0, pad, 0, cv::BORDER_REPLICATE);
   }
-  cv::Mat fixed;
-  sgbm->compute(l, r, fixed);
-  fixed = fixed(cv::Rect(pad, 0, left.cols, left.rows));
+  // Disparities in 1/16 px, negative where none, aggregated from the top down; with
+  // `bidirectional`, also from the bottom up (the matcher run on the upside-down pair).
+  auto match = [&](bool flipped) {
+    cv::Mat fixed;
+    if (flipped) {
+      cv::Mat l_flipped, r_flipped;
+      cv::flip(l, l_flipped, 0);
+      cv::flip(r, r_flipped, 0);
+      sgbm->compute(l_flipped, r_flipped, fixed);
+      cv::flip(fixed, fixed, 0);
+    } else {
+      sgbm->compute(l, r, fixed);
+    }
+    return fixed(cv::Rect(pad, 0, left.cols, left.rows));
+  };
+  const bool one_sided = o.mode == SgbmMode::kSgbm || o.mode == SgbmMode::kThreeWay;  // hh, hh4 are symmetric
+  const cv::Mat down = match(false), up = o.bidirectional && one_sided ? match(true) : cv::Mat();
   cv::Mat out(left.size(), CV_32F);
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  constexpr int kOne = cv::StereoMatcher::DISP_SCALE;
   for (int y = 0; y < out.rows; ++y) {
-    const int16_t* in = fixed.ptr<int16_t>(y);
+    const int16_t *d = down.ptr<int16_t>(y), *u = up.empty() ? nullptr : up.ptr<int16_t>(y);
     float* o_row = out.ptr<float>(y);
-    for (int x = 0; x < out.cols; ++x) o_row[x] = in[x] < 0 ? nan : in[x] * (1.0f / cv::StereoMatcher::DISP_SCALE);
-  }
-  if (o.refine_radius > 0 && o.refine_iterations > 0) {
-    cv::Mat left_grey = left, right_grey = right;
-    if (left.channels() == 3) {
-      cv::cvtColor(left, left_grey, cv::COLOR_BGR2GRAY);
-      cv::cvtColor(right, right_grey, cv::COLOR_BGR2GRAY);
+    for (int x = 0; x < out.cols; ++x) {
+      // Where the two runs agree within a pixel their lags cancel; elsewhere the top-down match
+      // stands as it is, so the density does not change.
+      const bool both = u != nullptr && d[x] >= 0 && u[x] >= 0 && std::abs(d[x] - u[x]) <= kOne;
+      o_row[x] = d[x] < 0 ? nan : both ? (d[x] + u[x]) * (0.5f / kOne) : d[x] * (1.0f / kOne);
     }
-    RefineDisparity(left_grey, right_grey, o.refine_radius, o.refine_iterations, out);
   }
   return out;
 }

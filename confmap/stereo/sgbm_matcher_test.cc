@@ -41,6 +41,78 @@ TEST(SgbmMatcher, RecoversAConstantShiftOnEveryColumnWhenPadded) {
   EXPECT_EQ(match.left_features.Width(), 200);
 }
 
+// A textured plane whose disparity grows down the image by `slope` px a row, as a floor's or a
+// road's does: the right view samples the left's texture `d(y)` columns further on.
+struct SlantedPair {
+  cv::Mat left, right;
+  float d0, slope;
+  float Disparity(int y) const { return d0 + slope * y; }
+};
+SlantedPair VerticallySlantedTexture(float d0, float slope) {
+  const int rows = 240, cols = 320;
+  cv::Mat texture(rows, cols + 64, CV_32F);
+  cv::RNG rng(11);
+  rng.fill(texture, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(texture, texture, cv::Size(0, 0), 1.2);
+  cv::normalize(texture, texture, 10, 245, cv::NORM_MINMAX);
+  cv::Mat map_x(rows, cols, CV_32F), map_y(rows, cols, CV_32F);
+  SlantedPair pair{cv::Mat(), cv::Mat(), d0, slope};
+  for (int shifted = 0; shifted < 2; ++shifted) {
+    for (int y = 0; y < rows; ++y)
+      for (int x = 0; x < cols; ++x) {
+        map_x.at<float>(y, x) = x + (shifted ? pair.Disparity(y) : 0.0f);
+        map_y.at<float>(y, x) = static_cast<float>(y);
+      }
+    cv::Mat view;
+    cv::remap(texture, view, map_x, map_y, cv::INTER_CUBIC);
+    view.convertTo(shifted ? pair.right : pair.left, CV_8U);
+  }
+  return pair;
+}
+
+// Mean signed disparity error over the plane's interior, and the share of pixels matched.
+std::pair<double, double> SignedError(const SlantedPair& pair, const SgbmOptions& sgbm) {
+  StereoOptions options;
+  options.sgbm = sgbm;
+  options.sgbm.num_disparities = 32;
+  const cv::Mat d = MakeStereoMatcher(options)->Match(pair.left, pair.right).disparity;
+  double sum = 0;
+  int n = 0, total = 0;
+  for (int y = 20; y < d.rows - 20; ++y)
+    for (int x = 40; x < d.cols - 10; ++x, ++total) {
+      const float v = d.at<float>(y, x);
+      if (std::isfinite(v)) sum += v - pair.Disparity(y), ++n;
+    }
+  return {sum / std::max(n, 1), static_cast<double>(n) / total};
+}
+
+// OpenCV's 3-way mode aggregates vertical paths from the rows above only, so down a slanted
+// plane each match lags towards the disparities of the rows above it: too small where the
+// disparity grows downwards, too large where it shrinks. The lag is half the difference of the two
+// signed errors (what is common to both, the resampled right view's own offset, is not the
+// matcher's). Run upside down as well, the lags cancel. Control: one direction alone.
+TEST(SgbmMatcher, BothScanDirectionsCancelTheLagOnAVerticallySlantedPlane) {
+  SgbmOptions one_sided;
+  one_sided.bidirectional = false;
+  const SgbmOptions both;  // the default
+  ASSERT_TRUE(both.bidirectional);
+  const SlantedPair growing = VerticallySlantedTexture(6.0f, 0.05f), shrinking = VerticallySlantedTexture(18.0f, -0.05f);
+  auto lag = [&](const SgbmOptions& o, double* density) {
+    const auto [bias_growing, density_growing] = SignedError(growing, o);
+    const auto [bias_shrinking, density_shrinking] = SignedError(shrinking, o);
+    std::printf("bidirectional %d: signed error %+.3f px growing, %+.3f px shrinking\n", o.bidirectional,
+                bias_growing, bias_shrinking);
+    *density = std::min(density_growing, density_shrinking);
+    return 0.5 * (bias_shrinking - bias_growing);
+  };
+  double density_one = 0, density_both = 0;
+  const double lag_one = lag(one_sided, &density_one), lag_both = lag(both, &density_both);
+  EXPECT_GT(lag_one, 0.03);  // 0.055 px measured
+  EXPECT_LT(std::abs(lag_both), 0.2 * lag_one);
+  EXPECT_GT(density_one, 0.95);
+  EXPECT_NEAR(density_both, density_one, 1e-9);  // averaging changes values, not coverage
+}
+
 // A confidence without the cosine needs no feature maps, so the matcher skips them; the disparity
 // is the same, and a mode that compares features still gets them.
 TEST(SgbmMatcher, BuildsFeaturesOnlyForConfidencesThatCompareThem) {

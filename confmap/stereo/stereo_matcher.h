@@ -41,7 +41,7 @@ struct StereoMatch {
   double features_ms = 0;  // the part of matcher_ms spent building the feature maps
 };
 
-enum class SgbmMode { kSgbm, kHh, kThreeWay };
+enum class SgbmMode { kSgbm, kHh, kThreeWay, kHh4 };
 enum class FeatureKind { kZeroMeanPatch, kPatchGradient };
 
 template <>
@@ -65,12 +65,14 @@ struct SgbmOptions {
   SgbmMode mode = SgbmMode::kThreeWay;
   bool pad_left = true;              // pad the pair by num_disparities columns on the left so the
                                      // leftmost columns get matched (OpenCV leaves them invalid)
-  // Sub-pixel refinement by image alignment (subpixel.h): window radius in pixels and Gauss–Newton
-  // steps. Off by default: it takes the simulated tank lap's map from 7.2 to 4.4 mm, but on the
-  // real stereo suite it raises the mean end-point error (0.610 to 0.626-0.662 px) and loosens the
-  // confidence's ranking (docs/configuration.md).
-  int refine_radius = 0;
-  int refine_iterations = 2;
+  // Also run the matcher on the upside-down pair and average the two where they agree within a
+  // pixel. OpenCV's single-pass modes aggregate vertical paths from above only, so on a surface
+  // whose disparity changes down the image (a floor, a road) every match lags the rows above it;
+  // the flipped run lags the other way. On the real stereo suite it lowers the mean end-point
+  // error from 0.610 to 0.596 px at the same density; on the simulated tank lap it takes the floor's
+  // depth bias from +5.6 to −0.1 mm and the map's error from 7.2 to 4.5 mm (docs/configuration.md).
+  // Costs a second matching per view.
+  bool bidirectional = true;
 };
 
 template <class V>
@@ -85,8 +87,7 @@ void VisitFields(V& v, SgbmOptions& o) {
   v("disp12_max_diff", o.disp12_max_diff);
   v("mode", o.mode);
   v("pad_left", o.pad_left);
-  v("refine_radius", o.refine_radius);
-  v("refine_iterations", o.refine_iterations);
+  v("bidirectional", o.bidirectional);
 }
 
 // Handcrafted dense features for the confidence of classical matchers (computed on grey levels).
