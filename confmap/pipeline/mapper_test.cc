@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "confmap/eval/mesh_metrics.h"
@@ -87,8 +88,8 @@ TEST(MapperAccuracy, ClassicalMatcherMapsATankLapCloseToTheTruthWithAConfidenceT
     seen.Add(f.depth, sim.rig.camera, sim.poses[k].T_world_cam, 6.0);
   }
   const MeshAccuracy acc = EvaluateMesh(mapper.ExtractMesh(), seen.Seen(), 0.05);
-  // Half the full resolution doubles stereo's depth noise: bounds twice the full-resolution lap's
-  // 7 mm mean at 0.91 completeness, with margin.
+  // Half the full resolution doubles stereo's depth noise: measured 10.3 mm at 0.85 completeness
+  // (the full-resolution lap: 4.5 mm at 0.945); bounds with margin.
   EXPECT_LT(acc.mean, 0.02) << acc.mean;
   EXPECT_GT(acc.completeness, 0.6) << acc.completeness;
 
@@ -96,8 +97,10 @@ TEST(MapperAccuracy, ClassicalMatcherMapsATankLapCloseToTheTruthWithAConfidenceT
   ASSERT_GT(voxels.points.size(), 10000u);
   const Sparsification s = MapConfidenceQuality(voxels.points, voxels.properties[2].values, voxels.properties[0].values,
                                                 MeshDistance(truth, 1.0, 0.1));
-  // Scored by each voxel's stored-distance error: measured 0.51 of random (the oracle's 0.26);
-  // bound 0.6, the bar.
+  std::printf("half-resolution lap: mean %.1f mm at %.3f completeness; map confidence %.2f of random (oracle %.2f)\n",
+              acc.mean * 1e3, acc.completeness, s.auc / s.auc_random, s.auc_optimal / s.auc_random);
+  // Scored by each voxel's stored-distance error: measured 0.36 of random (the oracle's 0.20;
+  // 0.51 before SGBM matched from both vertical directions); bound 0.6, the bar.
   EXPECT_LT(s.auc, 0.6 * s.auc_random) << s.auc << " (optimal " << s.auc_optimal << ", random " << s.auc_random << ")";
 }
 
