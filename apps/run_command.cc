@@ -78,6 +78,10 @@ std::function<void()> SetupRun(CLI::App& app) {
   app.add_option("--checkpoint-every", o->checkpoint_every, "Write --save-map every this many frames too, 0 = only at the end")
       ->capture_default_str();
   app.add_option("--resume", o->resume, "Continue the map in this map file with the frames after its last one");
+  app.add_option("--frames-in-flight", o->frames_in_flight,
+                 "Frames whose stereo runs at once, each with its own matcher (more memory; for more cores than "
+                 "SGBM keeps busy); 1 = one at a time; the map is the same")
+      ->capture_default_str();
   app.add_option("--tolerance", o->evaluation.tolerance, "Completeness tolerance against ground truth, metres")
       ->capture_default_str();
   AddMapperOptions(app, o->mapper);

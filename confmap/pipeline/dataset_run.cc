@@ -2,11 +2,13 @@
 
 #include <unistd.h>
 
-#include <cmath>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <fstream>
+#include <future>
 
 #include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
@@ -123,20 +125,58 @@ struct LoopTotals {
   double loop_s = 0;
 };
 
-// Fuses frames first..n−1; after_frame(i) runs after each (checkpoints).
+// Fuses frames first..n−1; after_frame(i) runs after each (checkpoints). With frames_in_flight
+// k > 1 the stereo of the next k − 1 frames runs on worker threads, each with its own matcher,
+// while this thread fuses the current one; frames are read here, in order, and fused in order,
+// so the map is the one a serial loop makes.
 LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const StereoSequence& sequence, std::size_t first,
-                      const std::function<void(std::size_t)>& after_frame) {
+                      int frames_in_flight, const std::function<void(std::size_t)>& after_frame) {
   LoopTotals totals;
   const std::size_t n = sequence.T_world_cam0.size();
+  const std::size_t in_flight = static_cast<std::size_t>(std::max(frames_in_flight, 1));
+  mapper.SetStereoSlots(in_flight);
+  struct Prepared {
+    Mapper::PreparedPair pair;
+    double rectify_ms = 0;
+  };
+  // Frame i's stereo uses slot i mod in_flight: frame i is taken from the queue before frame
+  // i + in_flight is launched, so no slot serves two frames at once.
+  auto prepare = [&mapper, &rig](cv::Mat left, cv::Mat right, std::size_t slot) {
+    Prepared p;
+    Timer rect_timer;
+    if (rig.rectifier) std::tie(left, right) = rig.rectifier->Rectify(left, right);
+    p.rectify_ms = 1e3 * rect_timer.Seconds();
+    p.pair = mapper.Prepare(left, right, slot);
+    return p;
+  };
+  std::deque<std::future<Prepared>> queue;
+  std::size_t next = first;
+  auto launch = [&] {
+    cv::Mat left, right;
+    try {
+      sequence.read(next, left, right);
+    } catch (...) {
+      // A frame that cannot be read fails the run when its turn comes, after the frames before it
+      // (and their checkpoints); nothing after it is read.
+      std::promise<Prepared> failed;
+      failed.set_exception(std::current_exception());
+      queue.push_back(failed.get_future());
+      next = n;
+      return;
+    }
+    const std::size_t slot = next % in_flight;
+    queue.push_back(in_flight == 1 ? std::async(std::launch::deferred, prepare, left, right, slot)
+                                   : std::async(std::launch::async, prepare, left, right, slot));
+    ++next;
+  };
   ProgressLine progress("run", n - first);
   Timer wall;
   for (std::size_t i = first; i < n; ++i) {
-    cv::Mat left, right;
-    sequence.read(i, left, right);
-    Timer rect_timer;
-    if (rig.rectifier) std::tie(left, right) = rig.rectifier->Rectify(left, right);
-    totals.rectify_ms += 1e3 * rect_timer.Seconds();
-    const MapperFrameStats s = mapper.Integrate(left, right, sequence.T_world_cam0[i] * rig.T_cam0_rect, sequence.times[i]);
+    while (next < n && queue.size() < in_flight) launch();
+    Prepared prepared = queue.front().get();
+    queue.pop_front();
+    totals.rectify_ms += prepared.rectify_ms;
+    const MapperFrameStats s = mapper.Fuse(std::move(prepared.pair), sequence.T_world_cam0[i] * rig.T_cam0_rect);
     totals.stereo_ms += s.stereo_ms;
     totals.confidence_ms += s.confidence_ms;
     totals.depth_ms += s.depth_ms;
@@ -237,6 +277,8 @@ void RunOptions::Validate() const {
   if (render_width < 64 || render_width > 16384) Fail("render_width: must be in [64, 16384], got {}", render_width);
   if (checkpoint_every < 0) Fail("checkpoint_every: must be 0 (only at the end) or positive, got {}", checkpoint_every);
   if (checkpoint_every > 0 && save_map.empty()) Fail("checkpoint_every: needs save_map (--save-map) to write to");
+  if (frames_in_flight < 1 || frames_in_flight > 8)
+    Fail("frames_in_flight: must be in [1, 8], got {}", frames_in_flight);
   mapper.tsdf.Validate("mapper.tsdf");
   if (!(evaluation.tolerance > 0)) Fail("evaluation.tolerance: must be positive, got {}", evaluation.tolerance);
   if (!(evaluation.sample_spacing > 0)) Fail("evaluation.sample_spacing: must be positive, got {}", evaluation.sample_spacing);
@@ -297,7 +339,7 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
     if (!options.save_map.empty() && due)
       mapper.SaveMap(options.save_map, frames_before + static_cast<int64_t>(i + 1 - first), sequence.times[i]);
   };
-  const LoopTotals t = FuseFrames(mapper, rig, sequence, first, checkpoint);
+  const LoopTotals t = FuseFrames(mapper, rig, sequence, first, options.frames_in_flight, checkpoint);
   double esdf_ms = 0;
   if (options.mapper.esdf.enabled) esdf_ms = mapper.UpdateEsdf();
   if (!options.save_map.empty()) {

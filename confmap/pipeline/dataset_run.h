@@ -64,6 +64,11 @@ struct RunOptions {
   std::string save_map;        // map file (.cmap) written at the end; empty = none
   int checkpoint_every = 0;    // also write save_map every this many frames; 0 = only at the end
   std::string resume;          // map file to continue: its map is loaded and frames up to its last stamp are skipped
+  // Frames whose stereo runs at once: the next ones' while this one is fused, each with its own
+  // matcher (and its buffers: about 250 MB at 720×540 with the default features). The map does
+  // not depend on it. 1 = one frame at a time, the default: on two cores SGBM already keeps both
+  // busy, and two in flight mapped the simulated lap at 3.75 frames/s against 3.87.
+  int frames_in_flight = 1;
   RectifyOptions rectify;
   MapperOptions mapper;
   EvaluationOptions evaluation;
@@ -84,6 +89,7 @@ void VisitFields(V& v, RunOptions& o) {
   v("save_map", o.save_map);
   v("checkpoint_every", o.checkpoint_every);
   v("resume", o.resume);
+  v("frames_in_flight", o.frames_in_flight);
   v("rectify", o.rectify);
   v("mapper", o.mapper);
   v("evaluation", o.evaluation);

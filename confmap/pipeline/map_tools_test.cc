@@ -125,6 +125,44 @@ TsdfLayer FuseSphere(const std::vector<Transform>& poses, const TsdfOptions& o) 
   return layer;
 }
 
+// Frames in flight: stereo for the next frames runs on worker threads while one is fused, yet the
+// map is bit-identical to one frame at a time. A read that fails mid-sequence still fails the
+// run only after the frames before it and their checkpoints. Control: the first frames alone
+// make another map.
+TEST(MapTools, FramesInFlightMapExactlyLikeOneFrameAtATime) {
+  sim::SimulatorOptions so;
+  so.camera.width = 320;
+  so.camera.height = 240;
+  so.trajectory.frames = 8;
+  const sim::Simulation sim = sim::MakeSimulation(so);
+  const std::string dir = testing::FreshTempDir("in_flight");
+  RunOptions o;
+  o.render_width = 256;
+  o.mapper.threads = 2;
+  RunOptions serial = o, overlapped = o, crashing = o;
+  serial.frames_in_flight = 1;
+  serial.save_map = dir + "/serial.cmap";
+  overlapped.frames_in_flight = 3;
+  overlapped.save_map = dir + "/overlapped.cmap";
+  const nlohmann::json a = MapSequence(SimulatedSequence(sim), serial, dir + "/serial");
+  const nlohmann::json b = MapSequence(SimulatedSequence(sim), overlapped, dir + "/overlapped");
+  EXPECT_EQ(a["frames"], 8);
+  EXPECT_EQ(b["frames"], 8);
+  EXPECT_EQ(a["filtering"], b["filtering"]);
+  EXPECT_EQ(a["map"], b["map"]);
+  const LoadedMap x = LoadMap(dir + "/serial.cmap"), y = LoadMap(dir + "/overlapped.cmap");
+  ASSERT_GT(x.tsdf.size(), 50u);
+  EXPECT_TRUE(BitIdentical(x.tsdf, y.tsdf)) << "frames in flight changed the map";
+
+  crashing.frames_in_flight = 3;
+  crashing.save_map = dir + "/crash.cmap";
+  crashing.checkpoint_every = 1;
+  EXPECT_THROW(MapSequence(SimulatedSequence(sim, 5), crashing, dir + "/crashed"), Error);
+  const LoadedMap checkpoint = LoadMap(dir + "/crash.cmap");
+  EXPECT_EQ(checkpoint.info.frames, 5) << "frames 0-4 come before the failed read, and each was checkpointed";
+  EXPECT_FALSE(BitIdentical(x.tsdf, checkpoint.tsdf));
+}
+
 TEST(MapTools, TwoHalvesMergedGiveTheMapOfAllFrames) {
   // Accumulated weights are a weighted mean, so the order of fusion does not matter: the two
   // halves' maps merged must equal one map of every frame (up to float rounding). Carving and the

@@ -35,25 +35,44 @@ Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera)
 Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera, double baseline) : Mapper(options, camera) {
   if (!(baseline > 0)) Fail("stereo baseline must be positive, got {} m", baseline);
   baseline_ = baseline;
-  stereo_ = std::make_unique<StereoDepth>(options_.stereo);
+  SetStereoSlots(1);
+}
+
+void Mapper::SetStereoSlots(std::size_t slots) {
+  if (baseline_ <= 0) Fail("mapper: built for depth input (no stereo baseline); use IntegrateDepth");
+  slots = std::max<std::size_t>(slots, 1);
+  while (stereo_.size() > slots) stereo_.pop_back();
+  while (stereo_.size() < slots) stereo_.push_back(std::make_unique<StereoDepth>(options_.stereo));
 }
 
 Mapper::~Mapper() = default;
 
 MapperFrameStats Mapper::Integrate(const cv::Mat& left, const cv::Mat& right, const Transform& T_world_cam, double) {
-  if (!stereo_) Fail("mapper: built for depth input (no stereo baseline); use IntegrateDepth");
+  return Fuse(Prepare(left, right), T_world_cam);
+}
+
+Mapper::PreparedPair Mapper::Prepare(const cv::Mat& left, const cv::Mat& right, std::size_t slot) {
+  if (stereo_.empty()) Fail("mapper: built for depth input (no stereo baseline); use IntegrateDepth");
+  if (slot >= stereo_.size()) Fail("mapper: stereo slot {} of {}", slot, stereo_.size());
   if (left.size() != right.size()) Fail("stereo pair: left is {}x{}, right {}x{}", left.cols, left.rows, right.cols, right.rows);
   if (left.cols != camera_.width || left.rows != camera_.height)
     Fail("stereo pair: image is {}x{}, the rectified camera {}x{}", left.cols, left.rows, camera_.width, camera_.height);
-  MapperFrameStats stats;
-  cv::Mat left_grey = left, right_grey = right;
-  if (left.channels() == 3) cv::cvtColor(left, left_grey, cv::COLOR_BGR2GRAY);
+  PreparedPair pair;
+  pair.left_grey = left;
+  cv::Mat right_grey = right;
+  if (left.channels() == 3) cv::cvtColor(left, pair.left_grey, cv::COLOR_BGR2GRAY);
   if (right.channels() == 3) cv::cvtColor(right, right_grey, cv::COLOR_BGR2GRAY);
-  last_ = stereo_->Compute(left_grey, right_grey, camera_.fx, baseline_);
+  pair.stereo = stereo_[slot]->Compute(pair.left_grey, right_grey, camera_.fx, baseline_);
+  return pair;
+}
+
+MapperFrameStats Mapper::Fuse(PreparedPair pair, const Transform& T_world_cam) {
+  MapperFrameStats stats;
+  last_ = std::move(pair.stereo);
   stats.stereo_ms = last_.matcher_ms;  // the matcher's time already includes the features
   stats.confidence_ms = last_.confidence_ms;
   stats.depth_ms = last_.depth_ms;
-  stats.pixels = left.total();
+  stats.pixels = last_.disparity.total();
   for (int v = 0; v < last_.disparity.rows; ++v) {
     const float* d = last_.disparity.ptr<float>(v);
     const float* z = last_.depth.ptr<float>(v);
@@ -65,7 +84,7 @@ MapperFrameStats Mapper::Integrate(const cv::Mat& left, const cv::Mat& right, co
   DepthFrame frame;
   frame.depth = last_.depth;
   frame.confidence = last_.confidence;
-  frame.intensity = left_grey;
+  frame.intensity = pair.left_grey;
   const MapperFrameStats fused = IntegrateDepth(frame, T_world_cam);
   stats.voxels_updated = fused.voxels_updated;
   stats.integration_ms = fused.integration_ms;

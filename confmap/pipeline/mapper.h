@@ -78,8 +78,25 @@ class Mapper {
   Mapper(const MapperOptions& options, const PinholeCamera& camera);
   ~Mapper();
 
-  // Fuses one rectified pair (8-bit grey or colour) seen from T_world_cam (left camera).
+  // Fuses one rectified pair (8-bit grey or colour) seen from T_world_cam (left camera):
+  // Fuse(Prepare(left, right), T_world_cam).
   MapperFrameStats Integrate(const cv::Mat& left, const cv::Mat& right, const Transform& T_world_cam, double time);
+
+  // A pair's stereo depth, ready to fuse. Stereo is most of a frame's time and needs nothing of
+  // the map, so a run computes it for the next frames while it fuses this one.
+  struct PreparedPair {
+    StereoFrame stereo;
+    cv::Mat left_grey;  // the intensity the map stores
+  };
+  // Gives the stereo stage `slots` matchers (at least one), so that Prepare can run on that many
+  // threads at once. Not while a Prepare runs.
+  void SetStereoSlots(std::size_t slots);
+  std::size_t stereo_slots() const { return stereo_.size(); }
+  // Stereo for one rectified pair with matcher `slot`: calls with different slots may run
+  // concurrently, with each other and with Fuse; calls with one slot may not.
+  PreparedPair Prepare(const cv::Mat& left, const cv::Mat& right, std::size_t slot = 0);
+  // Fuses a prepared pair seen from T_world_cam; frames are fused in the order they are given.
+  MapperFrameStats Fuse(PreparedPair pair, const Transform& T_world_cam);
 
   // Fuses depth from any source (a depth camera, another network) seen from T_world_cam; the
   // frame's depth, confidence and intensity must have the Mapper's camera size (its camera and
@@ -139,7 +156,7 @@ class Mapper {
   MapperOptions options_;
   PinholeCamera camera_;
   double baseline_;
-  std::unique_ptr<StereoDepth> stereo_;  // null for a depth mapper
+  std::vector<std::unique_ptr<StereoDepth>> stereo_;  // the slots; empty for a depth mapper
   std::unique_ptr<TsdfIntegrator> integrator_;
   TsdfLayer layer_;
   EsdfLayer esdf_;
