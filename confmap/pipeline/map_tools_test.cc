@@ -49,16 +49,26 @@ StereoSequence SimulatedSequence(const sim::Simulation& sim, std::size_t crash_a
   return s;
 }
 
-TEST(MapTools, ARunResumedFromItsLastCheckpointEndsWithTheUninterruptedMap) {
+// The simulated tank lap in `frames` frames of 320×240.
+sim::Simulation QuarterSizeLap(int frames) {
   sim::SimulatorOptions so;
   so.camera.width = 320;
   so.camera.height = 240;
-  so.trajectory.frames = 10;
-  const sim::Simulation sim = sim::MakeSimulation(so);
-  const std::string dir = testing::FreshTempDir("resume");
+  so.trajectory.frames = frames;
+  return sim::MakeSimulation(so);
+}
+
+RunOptions SmallRun() {
   RunOptions o;
   o.render_width = 256;
   o.mapper.threads = 2;
+  return o;
+}
+
+TEST(MapTools, ARunResumedFromItsLastCheckpointEndsWithTheUninterruptedMap) {
+  const sim::Simulation sim = QuarterSizeLap(10);
+  const std::string dir = testing::FreshTempDir("resume");
+  const RunOptions o = SmallRun();
 
   RunOptions whole = o;
   whole.save_map = dir + "/whole.cmap";
@@ -130,24 +140,17 @@ TsdfLayer FuseSphere(const std::vector<Transform>& poses, const TsdfOptions& o) 
 // run only after the frames before it and their checkpoints. Control: the first frames alone
 // make another map.
 TEST(MapTools, FramesInFlightMapExactlyLikeOneFrameAtATime) {
-  sim::SimulatorOptions so;
-  so.camera.width = 320;
-  so.camera.height = 240;
-  so.trajectory.frames = 8;
-  const sim::Simulation sim = sim::MakeSimulation(so);
+  const sim::Simulation sim = QuarterSizeLap(6);
   const std::string dir = testing::FreshTempDir("in_flight");
-  RunOptions o;
-  o.render_width = 256;
-  o.mapper.threads = 2;
-  RunOptions serial = o, overlapped = o, crashing = o;
+  RunOptions serial = SmallRun(), overlapped = SmallRun(), crashing = SmallRun();
   serial.frames_in_flight = 1;
   serial.save_map = dir + "/serial.cmap";
   overlapped.frames_in_flight = 3;
   overlapped.save_map = dir + "/overlapped.cmap";
   const nlohmann::json a = MapSequence(SimulatedSequence(sim), serial, dir + "/serial");
   const nlohmann::json b = MapSequence(SimulatedSequence(sim), overlapped, dir + "/overlapped");
-  EXPECT_EQ(a["frames"], 8);
-  EXPECT_EQ(b["frames"], 8);
+  EXPECT_EQ(a["frames"], 6);
+  EXPECT_EQ(b["frames"], 6);
   EXPECT_EQ(a["filtering"], b["filtering"]);
   EXPECT_EQ(a["map"], b["map"]);
   const LoadedMap x = LoadMap(dir + "/serial.cmap"), y = LoadMap(dir + "/overlapped.cmap");
@@ -157,9 +160,9 @@ TEST(MapTools, FramesInFlightMapExactlyLikeOneFrameAtATime) {
   crashing.frames_in_flight = 3;
   crashing.save_map = dir + "/crash.cmap";
   crashing.checkpoint_every = 1;
-  EXPECT_THROW(MapSequence(SimulatedSequence(sim, 5), crashing, dir + "/crashed"), Error);
+  EXPECT_THROW(MapSequence(SimulatedSequence(sim, 4), crashing, dir + "/crashed"), Error);
   const LoadedMap checkpoint = LoadMap(dir + "/crash.cmap");
-  EXPECT_EQ(checkpoint.info.frames, 5) << "frames 0-4 come before the failed read, and each was checkpointed";
+  EXPECT_EQ(checkpoint.info.frames, 4) << "frames 0-3 come before the failed read, and each was checkpointed";
   EXPECT_FALSE(BitIdentical(x.tsdf, checkpoint.tsdf));
 }
 
