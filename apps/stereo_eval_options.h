@@ -49,6 +49,9 @@ inline void AddStereoEvalOptions(CLI::App& app, StereoEvalOptions& a) {
   app.add_option("--sgbm-mode", a.sgbm_mode, "OpenCV SGBM variant: " + EnumChoices<SgbmMode>())->capture_default_str();
   app.add_option("--pad-left", o.sgbm.pad_left, "Pad the pair on the left so every column is matched (true|false)")
       ->capture_default_str();
+  app.add_option("--bidirectional", o.sgbm.bidirectional,
+                 "Also match the upside-down pair and average where both agree within a pixel (true|false)")
+      ->capture_default_str();
   app.add_option("--threads", o.threads, "Threads (0 = all cores)")->capture_default_str();
 }
 
