@@ -91,7 +91,6 @@ class Mapper {
   // Gives the stereo stage `slots` matchers (at least one), so that Prepare can run on that many
   // threads at once. Not while a Prepare runs.
   void SetStereoSlots(std::size_t slots);
-  std::size_t stereo_slots() const { return stereo_.size(); }
   // Stereo for one rectified pair with matcher `slot`: calls with different slots may run
   // concurrently, with each other and with Fuse; calls with one slot may not.
   PreparedPair Prepare(const cv::Mat& left, const cv::Mat& right, std::size_t slot = 0);
