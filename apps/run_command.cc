@@ -22,6 +22,9 @@ void AddMapperOptions(CLI::App& app, MapperOptions& o) {
       },
       "RAFT-Stereo checkpoint (.pth as the official code saves it); selects --matcher raft");
   app.add_option("--num-disparities", o.stereo.sgbm.num_disparities, "SGBM disparity range, pixels")->capture_default_str();
+  AddEnumOption(app, "--sgbm-mode", o.stereo.sgbm.mode,
+                "Classical matcher: an OpenCV SGBM variant, or census (confmap's own SGM, both views in one pass)");
+  AddEnumOption(app, "--confidence", o.stereo.confidence.mode, "Stereo confidence");
   app.add_option("--min-confidence", o.stereo.depth.min_confidence, "Drop depth below this confidence")->capture_default_str();
   app.add_option("--z-max", o.stereo.depth.z_max, "Drop stereo depth beyond this, metres")->capture_default_str();
   app.add_option("--voxel-size", o.tsdf.voxel_size, "Voxel edge, metres")->capture_default_str();

@@ -189,6 +189,8 @@ std::function<void()> Setup(CLI::App& app) {
   app.add_option("--cy", a->cy, "Principal point y (default: image centre)")->needs(fx);
   app.add_option("--out", a->out, "Output folder")->required();
   AddEnumOption(app, "--matcher", o.matcher, "Matcher");
+  AddEnumOption(app, "--sgbm-mode", o.sgbm.mode,
+                "Classical matcher: an OpenCV SGBM variant, or census (confmap's own SGM, both views in one pass)");
   AddEnumOption(app, "--confidence", o.confidence.mode, "Confidence");
   AddEnumOption(app, "--features", o.features.kind, "Features for the confidence");
   app.add_option("--window", o.features.window, "Feature patch samples per side (odd)")->capture_default_str();

@@ -46,7 +46,7 @@ inline void AddStereoEvalOptions(CLI::App& app, StereoEvalOptions& a) {
   app.add_option("--stride", o.features.stride, "Feature map stride in pixels")->capture_default_str();
   app.add_option("--num-disparities", a.num_disparities,
                  "Disparity search range (multiple of 16; default: each ground truth's maximum, rounded up)");
-  app.add_option("--sgbm-mode", a.sgbm_mode, "OpenCV SGBM variant: " + EnumChoices<SgbmMode>())->capture_default_str();
+  app.add_option("--sgbm-mode", a.sgbm_mode, "Classical matcher: an OpenCV SGBM variant, or census (confmap's own SGM): " + EnumChoices<SgbmMode>())->capture_default_str();
   app.add_option("--pad-left", o.sgbm.pad_left, "Pad the pair on the left so every column is matched (true|false)")
       ->capture_default_str();
   app.add_option("--bidirectional", o.sgbm.bidirectional,

@@ -1,6 +1,6 @@
 // Stereo stage timings at 720×540 with 128 disparities: the matcher (SGBM on one or both views,
 // plus its feature maps) against the confidence and depth that follow it. Prints one JSON object.
-//   stereo_bench [--threads N] [--repeats R] [--left L --right R]
+//   stereo_bench [--threads N] [--repeats R] [--left L --right R] [--sgbm-mode 3way|census|...]
 // Default input: the Middlebury Aloe pair from opencv-doc, resized to 720×540 (disparities ≤ 119).
 #include <algorithm>
 #include <cstdio>
@@ -34,6 +34,7 @@ double Median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   int threads = 2, repeats = 5;
+  SgbmMode sgbm_mode = SgbmOptions().mode;
   std::string left_path = std::string(CONFMAP_OPENCV_SAMPLES_DIR) + "/aloeL.jpg";
   std::string right_path = std::string(CONFMAP_OPENCV_SAMPLES_DIR) + "/aloeR.jpg";
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -41,6 +42,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--repeats")) repeats = std::max(1, std::atoi(argv[i + 1]));
     else if (!std::strcmp(argv[i], "--left")) left_path = argv[i + 1];
     else if (!std::strcmp(argv[i], "--right")) right_path = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--sgbm-mode")) sgbm_mode = EnumFromString<SgbmMode>(argv[i + 1], "--sgbm-mode");
   }
   cv::Mat left = cv::imread(left_path), right = cv::imread(right_path);
   if (left.empty() || right.empty()) {
@@ -53,11 +55,13 @@ int main(int argc, char** argv) {
   cv::setNumThreads(threads);
 
   nlohmann::json out = {{"width", size.width}, {"height", size.height}, {"num_disparities", 128},
-                        {"threads", threads}, {"repeats", repeats}};
+                        {"threads", threads}, {"repeats", repeats},
+                        {"sgbm_mode", EnumToString(sgbm_mode)}};
   for (ConfidenceMode mode : {ConfidenceMode::kCosine, ConfidenceMode::kCosineTimesLr, ConfidenceMode::kAgreement,
                               ConfidenceMode::kCombined}) {
     StereoOptions options;
     options.sgbm.num_disparities = 128;
+    options.sgbm.mode = sgbm_mode;
     options.threads = threads;
     options.confidence.mode = mode;
     const SgbmMatcher matcher(options.sgbm, options.features, NeedsRightDisparity(mode), threads,

@@ -1,4 +1,4 @@
-confmap_add_stage(stereo SOURCES features.cc confidence.cc sgbm_matcher.cc depth.cc stereo.cc pfm.cc calibration.cc
+confmap_add_stage(stereo SOURCES features.cc confidence.cc census_sgm.cc sgbm_matcher.cc depth.cc stereo.cc pfm.cc calibration.cc
                   rectifier.cc DEPENDS core)
 # The confidence's channel loops are float reductions; -fopenmp-simd lets the compiler vectorise
 # them (no OpenMP runtime is linked).

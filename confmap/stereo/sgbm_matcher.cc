@@ -8,13 +8,15 @@
 
 #include "confmap/core/error.h"
 #include "confmap/core/timer.h"
+#include "confmap/stereo/census_sgm.h"
 #include "confmap/stereo/features.h"
 
 namespace confmap {
 
 const std::vector<std::pair<SgbmMode, std::string>>& EnumNames<SgbmMode>::Get() {
   static const std::vector<std::pair<SgbmMode, std::string>> names = {
-      {SgbmMode::kSgbm, "sgbm"}, {SgbmMode::kHh, "hh"}, {SgbmMode::kThreeWay, "3way"}, {SgbmMode::kHh4, "hh4"}};
+      {SgbmMode::kSgbm, "sgbm"}, {SgbmMode::kHh, "hh"}, {SgbmMode::kThreeWay, "3way"}, {SgbmMode::kHh4, "hh4"},
+      {SgbmMode::kCensus, "census"}};
   return names;
 }
 
@@ -43,6 +45,7 @@ int OpenCvMode(SgbmMode mode) {
     case SgbmMode::kHh: return cv::StereoSGBM::MODE_HH;
     case SgbmMode::kThreeWay: return cv::StereoSGBM::MODE_SGBM_3WAY;
     case SgbmMode::kHh4: return cv::StereoSGBM::MODE_HH4;
+    case SgbmMode::kCensus: break;  // not OpenCV's
   }
   return cv::StereoSGBM::MODE_SGBM;
 }
@@ -95,6 +98,27 @@ cv::Mat RunSgbm(const cv::Mat& left, const cv::Mat& right, const SgbmOptions& o)
   return out;
 }
 
+// OpenCV's fixed-point disparities (1/16 px, negative for none) as float pixels with NaN.
+cv::Mat FixedToFloat(const cv::Mat& fixed) {
+  cv::Mat out(fixed.size(), CV_32F);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int y = 0; y < out.rows; ++y) {
+    const int16_t* d = fixed.ptr<int16_t>(y);
+    float* o = out.ptr<float>(y);
+    for (int x = 0; x < out.cols; ++x) o[x] = d[x] < 0 ? nan : d[x] * (1.0f / CensusSgm::kDispScale);
+  }
+  return out;
+}
+
+CensusSgmParams CensusParams(const SgbmOptions& o) {
+  CensusSgmParams params;
+  params.num_disparities = o.num_disparities;
+  if (o.p1 > 0) params.p1 = o.p1;
+  if (o.p2 > 0) params.p2 = o.p2;
+  params.uniqueness = o.uniqueness;
+  return params;
+}
+
 void ValidatePair(const cv::Mat& left, const cv::Mat& right) {
   if (left.empty() || right.empty()) Fail("stereo: empty {} image", left.empty() ? "left" : "right");
   if (left.size() != right.size())
@@ -112,25 +136,61 @@ SgbmMatcher::SgbmMatcher(const SgbmOptions& sgbm, const FeatureOptions& features
       compute_features_(compute_features) {
   ValidateSgbm(sgbm_);
   ValidateFeatureOptions(features_);
+  if (sgbm_.mode == SgbmMode::kCensus) census_ = std::make_unique<CensusSgm>(CensusParams(sgbm_));
+}
+
+SgbmMatcher::~SgbmMatcher() = default;
+
+void SgbmMatcher::RunCensus(const cv::Mat& left, const cv::Mat& right, cv::Mat& disparity,
+                            cv::Mat* disparity_right) const {
+  cv::Mat l = left, r = right;
+  if (left.channels() == 3) {
+    cv::cvtColor(left, l, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(right, r, cv::COLOR_BGR2GRAY);
+  }
+  cv::Mat fixed_left, fixed_right;
+  census_->Match(l, r, threads_, fixed_left, disparity_right != nullptr ? &fixed_right : nullptr);
+  const auto speckles = [&](cv::Mat& fixed) {
+    if (sgbm_.speckle_window > 0)
+      cv::filterSpeckles(fixed, -CensusSgm::kDispScale, sgbm_.speckle_window,
+                         sgbm_.speckle_range * CensusSgm::kDispScale);
+  };
+  speckles(fixed_left);
+  disparity = FixedToFloat(fixed_left);
+  if (disparity_right != nullptr) {
+    speckles(fixed_right);
+    *disparity_right = FixedToFloat(fixed_right);
+  }
 }
 
 cv::Mat SgbmMatcher::MatchDisparity(const cv::Mat& left, const cv::Mat& right) const {
   ValidatePair(left, right);
+  if (census_ != nullptr) {
+    cv::Mat disparity;
+    RunCensus(left, right, disparity, nullptr);
+    return disparity;
+  }
   return RunSgbm(left, right, sgbm_);
 }
 
 void SgbmMatcher::Match(const cv::Mat& left, const cv::Mat& right, StereoMatch& match) const {
   ValidatePair(left, right);
   Timer timer;
-  match.disparity = RunSgbm(left, right, sgbm_);
-  if (compute_right_) {
-    // The right view's disparity is the left-view disparity of the mirrored, swapped pair.
-    cv::Mat left_flipped, right_flipped;
-    cv::flip(right, left_flipped, 1);
-    cv::flip(left, right_flipped, 1);
-    cv::flip(RunSgbm(left_flipped, right_flipped, sgbm_), match.disparity_right, 1);
+  if (census_ != nullptr) {
+    // Both views come from the one aggregated volume.
+    RunCensus(left, right, match.disparity, compute_right_ ? &match.disparity_right : nullptr);
+    if (!compute_right_) match.disparity_right.release();
   } else {
-    match.disparity_right.release();
+    match.disparity = RunSgbm(left, right, sgbm_);
+    if (compute_right_) {
+      // The right view's disparity is the left-view disparity of the mirrored, swapped pair.
+      cv::Mat left_flipped, right_flipped;
+      cv::flip(right, left_flipped, 1);
+      cv::flip(left, right_flipped, 1);
+      cv::flip(RunSgbm(left_flipped, right_flipped, sgbm_), match.disparity_right, 1);
+    } else {
+      match.disparity_right.release();
+    }
   }
   Timer feature_timer;
   if (compute_features_) {

@@ -4,9 +4,13 @@
 // mirrored pair) when a confidence mode needs it. Does not own: the confidence formula or depth.
 #pragma once
 
+#include <memory>
+
 #include "confmap/stereo/stereo_matcher.h"
 
 namespace confmap {
+
+class CensusSgm;
 
 class SgbmMatcher : public StereoMatcher {
  public:
@@ -16,6 +20,7 @@ class SgbmMatcher : public StereoMatcher {
   // `threads` drives feature building.
   SgbmMatcher(const SgbmOptions& sgbm, const FeatureOptions& features, bool compute_right, int threads,
               bool compute_features = true);
+  ~SgbmMatcher() override;
 
   using StereoMatcher::Match;
   void Match(const cv::Mat& left, const cv::Mat& right, StereoMatch& out) const override;
@@ -25,7 +30,11 @@ class SgbmMatcher : public StereoMatcher {
   cv::Mat MatchDisparity(const cv::Mat& left, const cv::Mat& right) const;
 
  private:
+  // mode census: both views' disparities, speckle-filtered, as float pixels with NaN.
+  void RunCensus(const cv::Mat& left, const cv::Mat& right, cv::Mat& disparity, cv::Mat* disparity_right) const;
+
   SgbmOptions sgbm_;
+  std::unique_ptr<CensusSgm> census_;  // mode census only
   FeatureOptions features_;
   bool compute_right_;
   int threads_;

@@ -113,6 +113,72 @@ TEST(SgbmMatcher, BothScanDirectionsCancelTheLagOnAVerticallySlantedPlane) {
   EXPECT_NEAR(density_both, density_one, 1e-9);  // averaging changes values, not coverage
 }
 
+// The census mode aggregates eight symmetric paths in one pass, so it has no lag to cancel: the
+// signed error is the same where the disparity grows down the image and where it shrinks (the
+// control, OpenCV's one-sided 3-way mode, lags by 0.055 px in the test above).
+TEST(SgbmMatcher, CensusModeHasNoLagOnAVerticallySlantedPlane) {
+  SgbmOptions census;
+  census.mode = SgbmMode::kCensus;
+  SgbmOptions one_sided;
+  one_sided.bidirectional = false;
+  const SlantedPair growing = VerticallySlantedTexture(6.0f, 0.05f), shrinking = VerticallySlantedTexture(18.0f, -0.05f);
+  auto lag = [&](const SgbmOptions& o) {
+    const auto [bias_growing, density_growing] = SignedError(growing, o);
+    const auto [bias_shrinking, density_shrinking] = SignedError(shrinking, o);
+    std::printf("%s: signed error %+.3f px growing, %+.3f px shrinking, density %.3f / %.3f\n",
+                EnumToString(o.mode).c_str(), bias_growing, bias_shrinking, density_growing, density_shrinking);
+    EXPECT_GT(std::min(density_growing, density_shrinking), 0.95);
+    EXPECT_LT(std::max(std::abs(bias_growing), std::abs(bias_shrinking)), 0.15);  // the plane is found
+    return 0.5 * (bias_shrinking - bias_growing);
+  };
+  const double lag_census = lag(census), lag_one_sided = lag(one_sided);
+  EXPECT_GT(lag_one_sided, 0.03);
+  EXPECT_LT(std::abs(lag_census), 0.3 * lag_one_sided);
+}
+
+// Both views come from one aggregated volume: on a constant shift the right view's disparity is
+// the shift wherever its match lies inside the left image, as the left's is.
+TEST(SgbmMatcher, CensusModeRecoversAConstantShiftInBothViews) {
+  const auto [left, right] = ShiftedTexture(9);
+  StereoOptions options;
+  options.sgbm.num_disparities = 32;
+  options.sgbm.mode = SgbmMode::kCensus;
+  options.confidence.mode = ConfidenceMode::kCosineTimesLr;  // needs the right view
+  const StereoMatch match = MakeStereoMatcher(options)->Match(left, right);
+  ASSERT_EQ(match.disparity_right.size(), left.size());
+  int good_left = 0, good_right = 0, total = 0;
+  for (int y = 10; y < 110; ++y)
+    for (int x = 12; x < 188; ++x) {
+      ++total;
+      good_left += std::abs(match.disparity.at<float>(y, x) - 9.0f) < 0.25f;
+      good_right += std::abs(match.disparity_right.at<float>(y, x) - 9.0f) < 0.25f;
+    }
+  EXPECT_GT(good_left, 0.95 * total);
+  EXPECT_GT(good_right, 0.95 * total);
+  // Left of column 9 the true match lies outside the right image: most such pixels get none.
+  int unmatched = 0, band = 0;
+  for (int y = 10; y < 110; ++y)
+    for (int x = 0; x < 9; ++x, ++band) unmatched += std::isnan(match.disparity.at<float>(y, x));
+  std::printf("unmatched %d of %d left of the shift\n", unmatched, band);
+  EXPECT_GT(unmatched, 0.7 * band);  // 81% measured
+}
+
+// The two sweeps run on two threads and meet in the middle; the rows each completes differ with the
+// thread count but the sums do not, so one thread and two give the same match to the bit.
+TEST(SgbmMatcher, CensusModeMatchesTheSameOnOneThreadAndTwo) {
+  const SlantedPair pair = VerticallySlantedTexture(10.0f, 0.03f);
+  SgbmOptions sgbm;
+  sgbm.mode = SgbmMode::kCensus;
+  sgbm.num_disparities = 32;
+  StereoMatch one, two;
+  SgbmMatcher(sgbm, FeatureOptions(), true, 1, false).Match(pair.left, pair.right, one);
+  SgbmMatcher(sgbm, FeatureOptions(), true, 2, false).Match(pair.left, pair.right, two);
+  for (cv::Mat* m : {&one.disparity, &one.disparity_right, &two.disparity, &two.disparity_right}) cv::patchNaNs(*m, -1);
+  EXPECT_EQ(cv::norm(one.disparity, two.disparity, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(one.disparity_right, two.disparity_right, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::countNonZero(one.disparity > 0), one.disparity.total() / 2);
+}
+
 // A confidence without the cosine needs no feature maps, so the matcher skips them; the disparity
 // is the same, and a mode that compares features still gets them.
 TEST(SgbmMatcher, BuildsFeaturesOnlyForConfidencesThatCompareThem) {
@@ -170,6 +236,12 @@ TEST(SgbmMatcher, RejectsMismatchedPairsAndBadOptions) {
   options = StereoOptions();
   options.sgbm.block_size = 99;
   EXPECT_EQ(message(options), "sgbm.block_size: expected an odd number in [1, 51], got 99");
+  options = StereoOptions();
+  options.sgbm.mode = SgbmMode::kCensus;
+  options.sgbm.p2 = 5000;  // eight paths of it would overflow the 16-bit sums
+  EXPECT_EQ(message(options), "sgbm.p2: census mode expects 1 ≤ p1 < p2 ≤ 1000, got p1 = 10, p2 = 5000");
+  options.sgbm.p2 = 1000;
+  EXPECT_EQ(message(options), "(accepted)");
 }
 
 }  // namespace

@@ -41,7 +41,9 @@ struct StereoMatch {
   double features_ms = 0;  // the part of matcher_ms spent building the feature maps
 };
 
-enum class SgbmMode { kSgbm, kHh, kThreeWay, kHh4 };
+// OpenCV's StereoSGBM modes, and confmap's own census SGM (census_sgm.h): one pass over one cost
+// volume for both views, eight symmetric paths.
+enum class SgbmMode { kSgbm, kHh, kThreeWay, kHh4, kCensus };
 enum class FeatureKind { kZeroMeanPatch, kPatchGradient };
 
 template <>
@@ -55,9 +57,9 @@ struct EnumNames<FeatureKind> {
 
 struct SgbmOptions {
   int num_disparities = 128;         // pixels, multiple of 16; the search range is [0, num_disparities)
-  int block_size = 5;                // odd, pixels
-  int p1 = 0;                        // smoothness penalty; 0 = 8·channels·block_size²
-  int p2 = 0;                        // 0 = 32·channels·block_size²
+  int block_size = 5;                // odd, pixels; census mode uses its fixed 9×7 window
+  int p1 = 0;                        // smoothness penalty; 0 = 8·channels·block_size² (census: 10 bits)
+  int p2 = 0;                        // 0 = 32·channels·block_size² (census: 120 bits)
   int uniqueness = 10;               // percent
   int speckle_window = 100;          // pixels; 0 disables speckle filtering
   int speckle_range = 2;             // pixels of disparity

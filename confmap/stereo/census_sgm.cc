@@ -1,0 +1,338 @@
+#include "confmap/stereo/census_sgm.h"
+
+#include <algorithm>
+#include <atomic>
+#include <climits>
+#include <cstdint>
+#include <exception>
+#include <thread>
+
+#include "confmap/core/error.h"
+#include "confmap/core/parallel.h"
+
+// The row kernels are compiled twice, for AVX2 (16 costs a vector, hardware popcount) and for the
+// x86-64 baseline, and the loader picks one for the CPU at hand. Sanitizer builds keep one version:
+// the loader's resolver runs before the sanitizer runtime is up.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define CONFMAP_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define CONFMAP_SANITIZED 1
+#endif
+#endif
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(CONFMAP_SANITIZED)
+#define CONFMAP_ROW_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define CONFMAP_ROW_KERNEL
+#endif
+// The path buffers never overlap; inlining drops the restrict qualifiers that say so. (Only GCC
+// builds the release binaries; clang builds the sanitizer ones.)
+#if defined(__GNUC__) && !defined(__clang__)
+#define CONFMAP_IVDEP _Pragma("GCC ivdep")
+#else
+#define CONFMAP_IVDEP
+#endif
+#if defined(__GNUC__)
+#define CONFMAP_INLINE inline __attribute__((always_inline))
+#else
+#define CONFMAP_INLINE inline
+#endif
+
+namespace confmap {
+
+namespace {
+
+constexpr int kRadiusX = CensusSgm::kCensusWidth / 2, kRadiusY = CensusSgm::kCensusHeight / 2;
+constexpr int kCensusBits = CensusSgm::kCensusWidth * CensusSgm::kCensusHeight - 1;
+constexpr int16_t kSentinel = 0x3fff;  // above any path cost, so d − 1 < 0 and d + 1 = D never win
+
+// Bit k of a pixel's word: whether its k-th neighbour in the 9×7 window is darker than it.
+void CensusTransform(const cv::Mat& grey, int threads, std::vector<uint64_t>& out) {
+  cv::Mat padded;
+  cv::copyMakeBorder(grey, padded, kRadiusY, kRadiusY, kRadiusX, kRadiusX, cv::BORDER_REPLICATE);
+  const int width = grey.cols;
+  out.resize(static_cast<std::size_t>(grey.rows) * width);
+  ParallelFor(grey.rows, threads, [&](std::size_t row) {
+    const int y = static_cast<int>(row);
+    uint64_t* o = out.data() + static_cast<std::size_t>(y) * width;
+    std::fill(o, o + width, uint64_t{0});
+    const uint8_t* centre = padded.ptr<uint8_t>(y + kRadiusY) + kRadiusX;
+    for (int dy = -kRadiusY; dy <= kRadiusY; ++dy)
+      for (int dx = -kRadiusX; dx <= kRadiusX; ++dx) {
+        if (dy == 0 && dx == 0) continue;
+        const uint8_t* p = padded.ptr<uint8_t>(y + kRadiusY + dy) + kRadiusX + dx;
+        for (int x = 0; x < width; ++x) o[x] = (o[x] << 1) | static_cast<uint64_t>(p[x] < centre[x]);
+      }
+  });
+}
+
+// Hamming distances of left pixel x against right pixel x − d. A match outside the right image
+// costs what a random one does, half the bits: charged every bit, it would lose to any wrong match
+// inside, and the left edge would fill with them (the real suite's mean end-point error is then
+// 1.06 px rather than 0.89).
+CONFMAP_ROW_KERNEL void CostRow(const uint64_t* left, const uint64_t* right, int width, int disparities,
+                                uint8_t* cost) {
+  for (int x = 0; x < width; ++x, cost += disparities) {
+    const int last = std::min(disparities - 1, x);
+    for (int d = 0; d <= last; ++d) cost[d] = static_cast<uint8_t>(__builtin_popcountll(left[x] ^ right[x - d]));
+    for (int d = last + 1; d < disparities; ++d) cost[d] = kCensusBits / 2;
+  }
+}
+
+// One sweep's path state: for the three paths that come from the previous row (from the column
+// before, the same column and the column after) their costs along that row and the one being
+// written, and the horizontal path's costs at the previous pixel. Every cost vector has a sentinel
+// on either side (stride D + 2); the rows have a column of zeros on either side, where paths start.
+struct SweepState {
+  int width, disparities, stride;
+  std::vector<int16_t> previous[3], current[3], previous_min[3], current_min[3];
+  std::vector<int16_t> horizontal[2];
+  std::vector<int16_t> row_sum;  // the final sums of a row this sweep completes, W × D
+  std::vector<int16_t> right_cost, right_d;  // the right view's winners along that row
+
+  SweepState(int w, int d)
+      : width(w), disparities(d), stride(d + 2), row_sum(static_cast<std::size_t>(w) * d), right_cost(w), right_d(w) {
+    const std::size_t n = static_cast<std::size_t>(w + 2) * stride;
+    for (int j = 0; j < 3; ++j) {
+      previous[j] = current[j] = Blank(n);
+      previous_min[j] = current_min[j] = std::vector<int16_t>(w + 2, 0);
+    }
+    horizontal[0] = horizontal[1] = Blank(stride);
+  }
+  std::vector<int16_t> Blank(std::size_t n) const {
+    std::vector<int16_t> v(n, 0);
+    for (std::size_t i = 0; i < n; i += stride) v[i] = v[i + stride - 1] = kSentinel;
+    return v;
+  }
+  void NextRow() {
+    for (int j = 0; j < 3; ++j) {
+      previous[j].swap(current[j]);
+      previous_min[j].swap(current_min[j]);
+    }
+  }
+};
+
+CONFMAP_INLINE int16_t Min16(int16_t a, int16_t b) { return a < b ? a : b; }
+
+// One path's recurrence at one disparity.
+CONFMAP_INLINE int16_t PathCost(const int16_t* __restrict previous, int d, int16_t previous_min, int16_t p1,
+                                int16_t p2, int16_t cost) {
+  const int16_t step = static_cast<int16_t>(Min16(previous[d - 1], previous[d + 1]) + p1);
+  const int16_t jump = static_cast<int16_t>(previous_min + p2);
+  return static_cast<int16_t>(Min16(Min16(previous[d], jump), step) - previous_min + cost);
+}
+
+// The four paths of one pixel over all disparities: new costs, their minima, and their sum (plus
+// the other sweep's, `in`, with kCombine). Restrict-qualified so the compiler can vectorise it.
+template <bool kCombine>
+CONFMAP_INLINE void PathStep(const uint8_t* __restrict cost, const int16_t* __restrict pa, const int16_t* __restrict pb,
+                             const int16_t* __restrict pc, const int16_t* __restrict ph, int16_t ma, int16_t mb,
+                             int16_t mc, int16_t mh, int16_t p1, int16_t p2, int16_t* __restrict na,
+                             int16_t* __restrict nb, int16_t* __restrict nc, int16_t* __restrict nh,
+                             const int16_t* __restrict in, int16_t* __restrict out, int disparities, int16_t& min_a,
+                             int16_t& min_b, int16_t& min_c, int16_t& min_h) {
+  int16_t lo_a = kSentinel, lo_b = kSentinel, lo_c = kSentinel, lo_h = kSentinel;
+  CONFMAP_IVDEP
+  for (int d = 0; d < disparities; ++d) {
+    const int16_t cd = cost[d];
+    const int16_t a = PathCost(pa, d, ma, p1, p2, cd), b = PathCost(pb, d, mb, p1, p2, cd);
+    const int16_t e = PathCost(pc, d, mc, p1, p2, cd), h = PathCost(ph, d, mh, p1, p2, cd);
+    na[d] = a;
+    nb[d] = b;
+    nc[d] = e;
+    nh[d] = h;
+    lo_a = Min16(lo_a, a);
+    lo_b = Min16(lo_b, b);
+    lo_c = Min16(lo_c, e);
+    lo_h = Min16(lo_h, h);
+    const int16_t sum = static_cast<int16_t>(a + b + e + h);
+    out[d] = kCombine ? static_cast<int16_t>(sum + in[d]) : sum;
+  }
+  min_a = lo_a;
+  min_b = lo_b;
+  min_c = lo_c;
+  min_h = lo_h;
+}
+
+// Aggregates one row along a sweep's four paths (Hirschmüller's recurrence,
+// L(p, d) = C(p, d) + min(L(p − r, d), L(p − r, d ± 1) + P1, min L(p − r) + P2) − min L(p − r)),
+// and either stores their sum (`other` null) or adds the other sweep's stored sum into row_sum.
+template <bool kCombine>
+CONFMAP_INLINE void SweepRowImpl(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, int16_t p2,
+                                 const int16_t* other, int16_t* store) {
+  const int width = s.width, disparities = s.disparities, stride = s.stride;
+  int16_t* h_prev = s.horizontal[0].data() + 1;
+  int16_t* h_next = s.horizontal[1].data() + 1;
+  std::fill(h_prev, h_prev + disparities, int16_t{0});
+  int16_t h_min = 0;
+  const int x_begin = dx > 0 ? 0 : width - 1;
+  for (int i = 0, x = x_begin; i < width; ++i, x += dx) {
+    const int xi = x + 1;  // index into the rows with their border columns
+    const int16_t* pa = s.previous[0].data() + static_cast<std::size_t>(xi - 1) * stride + 1;
+    const int16_t* pb = s.previous[1].data() + static_cast<std::size_t>(xi) * stride + 1;
+    const int16_t* pc = s.previous[2].data() + static_cast<std::size_t>(xi + 1) * stride + 1;
+    const int16_t ma = s.previous_min[0][xi - 1], mb = s.previous_min[1][xi], mc = s.previous_min[2][xi + 1];
+    int16_t* na = s.current[0].data() + static_cast<std::size_t>(xi) * stride + 1;
+    int16_t* nb = s.current[1].data() + static_cast<std::size_t>(xi) * stride + 1;
+    int16_t* nc = s.current[2].data() + static_cast<std::size_t>(xi) * stride + 1;
+    const uint8_t* c = cost_row + static_cast<std::size_t>(x) * disparities;
+    int16_t min_a, min_b, min_c, min_h;
+    int16_t* out = kCombine ? s.row_sum.data() + static_cast<std::size_t>(x) * disparities
+                            : store + static_cast<std::size_t>(width - 1 - i) * disparities;
+    // A stored row is laid out in the order the other sweep visits its pixels, so that the reader,
+    // which has the more memory to wait for, walks forwards (a third faster on one core).
+    const int16_t* in = kCombine ? other + static_cast<std::size_t>(i) * disparities : nullptr;
+    PathStep<kCombine>(c, pa, pb, pc, h_prev, ma, mb, mc, h_min, p1, p2, na, nb, nc, h_next, in, out, disparities, min_a, min_b,
+             min_c, min_h);
+    s.current_min[0][xi] = min_a;
+    s.current_min[1][xi] = min_b;
+    s.current_min[2][xi] = min_c;
+    std::swap(h_prev, h_next);
+    h_min = min_h;
+  }
+}
+
+CONFMAP_ROW_KERNEL void SweepRowStore(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, int16_t p2,
+                                      int16_t* store) {
+  SweepRowImpl<false>(s, cost_row, dx, p1, p2, nullptr, store);
+}
+CONFMAP_ROW_KERNEL void SweepRowCombine(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, int16_t p2,
+                                        const int16_t* other) {
+  SweepRowImpl<true>(s, cost_row, dx, p1, p2, other, nullptr);
+}
+
+// Sub-pixel disparity in 1/16 px from the parabola through the costs at best − 1, best, best + 1
+// (OpenCV's fixed-point formula).
+CONFMAP_INLINE int16_t Parabola(int best, int before, int at, int after) {
+  const int denom = std::max(before + after - 2 * at, 1);
+  return static_cast<int16_t>(best * CensusSgm::kDispScale + ((before - after) * CensusSgm::kDispScale + denom) / (2 * denom));
+}
+
+// Left view: winner-take-all over cost[0, count) with OpenCV's uniqueness test (no disparity
+// further than one pixel from the winner may cost less than best·100/(100 − uniqueness)) and the
+// parabola fit; −1 when the winner is not unique. Each pass is one vectorisable loop.
+CONFMAP_ROW_KERNEL int16_t LeftWinner(const int16_t* __restrict cost, int count, int uniqueness) {
+  int32_t key = INT32_MAX;  // cost · 1024 + d: the minimum is the first cheapest disparity
+  for (int d = 0; d < count; ++d) key = std::min(key, (static_cast<int32_t>(cost[d]) << 10) | d);
+  const int best = key & 1023, best_cost = key >> 10;
+  // cost · (100 − u) < best · 100  ⟺  cost ≤ (best · 100 − 1) / (100 − u) for integers.
+  const int limit = uniqueness >= 100 ? INT16_MAX : (best_cost * 100 - 1) / (100 - uniqueness);
+  int rivals = 0;
+  for (int d = 0; d < count; ++d) rivals += cost[d] <= limit;
+  for (int d = std::max(best - 1, 0); d <= std::min(best + 1, count - 1); ++d) rivals -= cost[d] <= limit;
+  if (rivals > 0) return -1;
+  if (best == 0 || best == count - 1) return static_cast<int16_t>(best * CensusSgm::kDispScale);
+  return Parabola(best, cost[best - 1], best_cost, cost[best + 1]);
+}
+
+// Right view: right pixel x − d sees left pixel x at disparity d, so one pass over the row's
+// volume keeps each right pixel's cheapest disparity. Indexed by j = W − 1 − (x − d), which runs
+// forwards with d and so vectorises. No uniqueness test: the right view only feeds the left-right
+// consistency term, where a wrong right disparity lowers the confidence rather than adding a point.
+CONFMAP_ROW_KERNEL void RightWinners(const int16_t* __restrict sums, int width, int disparities,
+                                     int16_t* __restrict best_cost, int16_t* __restrict best_d, int16_t* out) {
+  std::fill(best_cost, best_cost + width, kSentinel);
+  std::fill(best_d, best_d + width, int16_t{0});
+  for (int x = 0; x < width; ++x) {
+    const int16_t* __restrict at = sums + static_cast<std::size_t>(x) * disparities;
+    const int count = std::min(disparities, x + 1);
+    int16_t* __restrict bc = best_cost + (width - 1 - x);
+    int16_t* __restrict bd = best_d + (width - 1 - x);
+    CONFMAP_IVDEP
+    for (int d = 0; d < count; ++d) {
+      const bool better = at[d] < bc[d];
+      bc[d] = better ? at[d] : bc[d];
+      bd[d] = better ? static_cast<int16_t>(d) : bd[d];
+    }
+  }
+  for (int xr = 0; xr < width; ++xr) {
+    const int j = width - 1 - xr, d = best_d[j], count = std::min(disparities, width - xr);
+    const auto cost = [&](int k) { return sums[static_cast<std::size_t>(xr + k) * disparities + k]; };
+    out[xr] = d == 0 || d >= count - 1 ? static_cast<int16_t>(d * CensusSgm::kDispScale)
+                                        : Parabola(d, cost(d - 1), best_cost[j], cost(d + 1));
+  }
+}
+
+}  // namespace
+
+CensusSgm::CensusSgm(const CensusSgmParams& params) : params_(params) {
+  const int n = params.num_disparities;
+  if (n < 16 || n % 16 != 0 || n > 1024)
+    Fail("sgbm.num_disparities: expected a multiple of 16 in [16, 1024], got {}", n);
+  // Eight paths of at most 62 + p2 each must add up within int16.
+  if (params.p1 < 1 || params.p2 <= params.p1 || params.p2 > 1000)
+    Fail("sgbm.p2: census mode expects 1 ≤ p1 < p2 ≤ 1000, got p1 = {}, p2 = {}", params.p1, params.p2);
+  if (params.uniqueness < 0 || params.uniqueness > 100)
+    Fail("sgbm.uniqueness: expected 0..100 percent, got {}", params.uniqueness);
+}
+
+void CensusSgm::Match(const cv::Mat& left, const cv::Mat& right, int threads, cv::Mat& left_disparity,
+                      cv::Mat* right_disparity) const {
+  if (left.type() != CV_8UC1 || right.type() != CV_8UC1 || left.size() != right.size())
+    Fail("census matcher: expected two 8-bit grey images of one size");
+  std::lock_guard<std::mutex> lock(mutex_);
+  const int height = left.rows, width = left.cols, disparities = params_.num_disparities;
+  const std::size_t row_volume = static_cast<std::size_t>(width) * disparities;
+  threads = ResolveThreadCount(threads);
+
+  CensusTransform(left, threads, census_left_);
+  CensusTransform(right, threads, census_right_);
+  cost_.resize(row_volume * height);
+  partial_.resize(row_volume * height);
+  ParallelFor(height, threads, [&](std::size_t y) {
+    CostRow(census_left_.data() + y * width, census_right_.data() + y * width, width, disparities,
+            cost_.data() + y * row_volume);
+  });
+
+  left_disparity.create(left.size(), CV_16S);
+  if (right_disparity != nullptr) right_disparity->create(left.size(), CV_16S);
+  // The top-down sweep stores rows [0, split) for the bottom-up one to complete, and completes
+  // rows [split, height) from what that one stored; each row is completed once, by the sweep that
+  // reaches it second. On two threads the sweeps meet in the middle and neither waits long.
+  const int split = threads >= 2 ? height / 2 : height;
+  std::atomic<int> rows_down{0}, rows_up{0};
+  SweepState down_state(width, disparities), up_state(width, disparities);
+  const int16_t p1 = static_cast<int16_t>(params_.p1), p2 = static_cast<int16_t>(params_.p2);
+  auto sweep = [&](bool down) {
+    SweepState& s = down ? down_state : up_state;
+    std::atomic<int>& done = down ? rows_down : rows_up;
+    const std::atomic<int>& other_done = down ? rows_up : rows_down;
+    for (int i = 0; i < height; ++i) {
+      const int y = down ? i : height - 1 - i;
+      const uint8_t* cost_row = cost_.data() + row_volume * y;
+      int16_t* partial_row = partial_.data() + row_volume * y;
+      const bool complete = down ? y >= split : y < split;
+      if (!complete) {
+        SweepRowStore(s, cost_row, down ? 1 : -1, p1, p2, partial_row);
+      } else {
+        const int needed = down ? height - y : y + 1;
+        while (other_done.load(std::memory_order_acquire) < needed) std::this_thread::yield();
+        SweepRowCombine(s, cost_row, down ? 1 : -1, p1, p2, partial_row);
+        int16_t* left_row = left_disparity.ptr<int16_t>(y);
+        for (int x = 0; x < width; ++x) {
+          // The search covers every disparity, also those whose match leaves the right image: near
+          // the left edge the paths carry the true disparity in from the right, and a winner off
+          // the image is no match at all rather than the best of the wrong ones.
+          const int16_t d = LeftWinner(s.row_sum.data() + static_cast<std::size_t>(x) * disparities, disparities,
+                                       params_.uniqueness);
+          left_row[x] = d > x * kDispScale ? int16_t{-1} : d;
+        }
+        if (right_disparity != nullptr)
+          RightWinners(s.row_sum.data(), width, disparities, s.right_cost.data(), s.right_d.data(),
+                       right_disparity->ptr<int16_t>(y));
+      }
+      s.NextRow();
+      done.store(i + 1, std::memory_order_release);
+    }
+  };
+  if (split < height) {
+    std::thread up([&] { sweep(false); });
+    sweep(true);
+    up.join();
+  } else {
+    sweep(true);
+    sweep(false);
+  }
+}
+
+}  // namespace confmap
