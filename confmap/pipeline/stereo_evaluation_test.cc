@@ -156,39 +156,43 @@ TEST(RealStereoSuite, BothScanDirectionsLowerTheEndPointErrorAtTheSameDensity) {
   EXPECT_LT(epe, one_sided_epe - 0.008);
 }
 
-// The census mode (confmap's own SGM, both views from one volume) on the real pairs: its bounds
-// hold it near the figures measured when it was added, so a change that breaks the matcher or its
-// right view shows. Mean end-point error 0.89 px (SGBM: 0.60), density 0.939 (0.960);
-// sparsification with the default confidence 0.199 of random (0.195). Disparity agreement alone
-// ranks census matches better, 0.160 (SGBM's: 0.203): the right view read from the same volume
-// makes a weaker left-right check than an independent match does.
-TEST(RealStereoSuite, CensusModeStaysNearSgbmWithBothViewsFromOnePass) {
+// The census mode (confmap's own SGM, both views from one volume) against OpenCV's 3-way SGBM
+// run from both scan directions (the default) on the real pairs. Measured: mean end-point error
+// 0.585 against 0.596 px, density 0.963 against 0.960. Its confidences rank 0.176 of random with
+// the default combination and 0.161 with disparity agreement alone (SGBM's default: 0.195); the
+// right view read from the same volume makes a weaker left-right check than an independent match.
+TEST(RealStereoSuite, CensusModeMatchesAsWellAsSgbmWithBothViewsFromOnePass) {
   CONFMAP_REQUIRE_REAL_DATA("stereo/pairs.tsv");
   const auto pairs = ReadStereoManifest(testing::RealDataPath("stereo/pairs.tsv"));
-  StereoOptions census;
-  census.threads = 2;
+  StereoOptions sgbm;
+  sgbm.threads = 2;
+  sgbm.confidence.mode = ConfidenceMode::kAgreement;
+  StereoOptions census = sgbm;
   census.sgbm.mode = SgbmMode::kCensus;
-  ASSERT_TRUE(NeedsRightDisparity(census.confidence.mode));
-  StereoOptions agreement = census;
-  agreement.confidence.mode = ConfidenceMode::kAgreement;
-  double epe = 0, density = 0, auc = 0, agreement_auc = 0;
+  StereoOptions census_combined = census;
+  census_combined.confidence.mode = ConfidenceMode::kCombined;  // the default, with the right view
+  double epe = 0, density = 0, sgbm_epe = 0, sgbm_density = 0, auc = 0, combined_auc = 0;
   for (const auto& pair : pairs) {
-    const StereoPairScores a = EvaluateStereoPair(pair, census), b = EvaluateStereoPair(pair, agreement);
-    std::printf("%-20s census epe %.3f density %.3f auc/random %.3f (agreement alone %.3f)\n", pair.name.c_str(),
-                a.metrics.epe, a.metrics.density, a.metrics.auc / a.metrics.auc_random,
-                b.metrics.auc / b.metrics.auc_random);
-    EXPECT_EQ(a.metrics.bad2, b.metrics.bad2) << pair.name;  // the confidence does not change the match
-    epe += a.metrics.epe / pairs.size();
-    density += a.metrics.density / pairs.size();
-    auc += a.metrics.auc / a.metrics.auc_random / pairs.size();
-    agreement_auc += b.metrics.auc / b.metrics.auc_random / pairs.size();
+    const StereoPairScores a = EvaluateStereoPair(pair, census), b = EvaluateStereoPair(pair, sgbm);
+    const StereoPairScores c = EvaluateStereoPair(pair, census_combined);
+    std::printf("%-20s census epe %.3f density %.3f auc/random %.3f (combined %.3f); sgbm epe %.3f density %.3f\n",
+                pair.name.c_str(), a.metrics.epe, a.metrics.density, a.metrics.auc / a.metrics.auc_random,
+                c.metrics.auc / c.metrics.auc_random, b.metrics.epe, b.metrics.density);
+    EXPECT_EQ(a.metrics.bad2, c.metrics.bad2) << pair.name;  // the confidence does not change the match
+    const double n = static_cast<double>(pairs.size());
+    epe += a.metrics.epe / n;
+    density += a.metrics.density / n;
+    sgbm_epe += b.metrics.epe / n;
+    sgbm_density += b.metrics.density / n;
+    auc += a.metrics.auc / a.metrics.auc_random / n;
+    combined_auc += c.metrics.auc / c.metrics.auc_random / n;
   }
-  std::printf("census mean epe %.3f, density %.4f, auc/random %.4f (agreement alone %.4f)\n", epe, density, auc,
-              agreement_auc);
-  EXPECT_LT(epe, 0.95);
-  EXPECT_GT(density, 0.93);
-  EXPECT_LT(auc, 0.21);
-  EXPECT_LT(agreement_auc, 0.17);
+  std::printf("census: epe %.3f density %.4f auc/random %.4f (combined %.4f); sgbm: epe %.3f density %.4f\n", epe,
+              density, auc, combined_auc, sgbm_epe, sgbm_density);
+  EXPECT_LT(epe, sgbm_epe + 0.005);
+  EXPECT_GT(density, sgbm_density - 0.002);
+  EXPECT_LT(auc, 0.175);
+  EXPECT_LT(combined_auc, 0.19);
 }
 
 }  // namespace

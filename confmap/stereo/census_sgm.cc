@@ -7,36 +7,11 @@
 #include <exception>
 #include <thread>
 
+#include <opencv2/imgproc.hpp>
+
 #include "confmap/core/error.h"
 #include "confmap/core/parallel.h"
-
-// The row kernels are compiled twice, for AVX2 (16 costs a vector, hardware popcount) and for the
-// x86-64 baseline, and the loader picks one for the CPU at hand. Sanitizer builds keep one version:
-// the loader's resolver runs before the sanitizer runtime is up.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define CONFMAP_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define CONFMAP_SANITIZED 1
-#endif
-#endif
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(CONFMAP_SANITIZED)
-#define CONFMAP_ROW_KERNEL __attribute__((target_clones("avx2", "default")))
-#else
-#define CONFMAP_ROW_KERNEL
-#endif
-// The path buffers never overlap; inlining drops the restrict qualifiers that say so. (Only GCC
-// builds the release binaries; clang builds the sanitizer ones.)
-#if defined(__GNUC__) && !defined(__clang__)
-#define CONFMAP_IVDEP _Pragma("GCC ivdep")
-#else
-#define CONFMAP_IVDEP
-#endif
-#if defined(__GNUC__)
-#define CONFMAP_INLINE inline __attribute__((always_inline))
-#else
-#define CONFMAP_INLINE inline
-#endif
+#include "confmap/core/simd.h"
 
 namespace confmap {
 
@@ -45,6 +20,10 @@ namespace {
 constexpr int kRadiusX = CensusSgm::kCensusWidth / 2, kRadiusY = CensusSgm::kCensusHeight / 2;
 constexpr int kCensusBits = CensusSgm::kCensusWidth * CensusSgm::kCensusHeight - 1;
 constexpr int16_t kSentinel = 0x3fff;  // above any path cost, so d − 1 < 0 and d + 1 = D never win
+// Hirschmüller's intensity-adaptive jump penalty: P2 · k / (k + |ΔI|) between neighbours whose
+// grey levels differ by ΔI, at least P1 + 1. Depth edges mostly sit on intensity edges, so jumps are
+// cheaper there; on the real suite it lowers the end-point error from 0.58 to 0.54 px.
+constexpr int kAdaptiveP2Levels = 20;
 
 // Bit k of a pixel's word: whether its k-th neighbour in the 9×7 window is darker than it.
 void CensusTransform(const cv::Mat& grey, int threads, std::vector<uint64_t>& out) {
@@ -66,17 +45,63 @@ void CensusTransform(const cv::Mat& grey, int threads, std::vector<uint64_t>& ou
   });
 }
 
-// Hamming distances of left pixel x against right pixel x − d. A match outside the right image
-// costs what a random one does, half the bits: charged every bit, it would lose to any wrong match
-// inside, and the left edge would fill with them (the real suite's mean end-point error is then
-// 1.06 px rather than 0.89).
-CONFMAP_ROW_KERNEL void CostRow(const uint64_t* left, const uint64_t* right, int width, int disparities,
-                                uint8_t* cost) {
+// Horizontal Sobel response clipped to ±kGradientCap and offset to 0..2·kGradientCap, as OpenCV's
+// SGBM prefilters its input.
+constexpr int kGradientCap = 31;
+cv::Mat ClippedGradient(const cv::Mat& grey) {
+  cv::Mat sobel, out;
+  cv::Sobel(grey, sobel, CV_16S, 1, 0, 3, 1, 0, cv::BORDER_REPLICATE);
+  sobel = cv::max(cv::min(sobel, kGradientCap), -kGradientCap);
+  sobel.convertTo(out, CV_8U, 1, kGradientCap);
+  return out;
+}
+
+// The matching cost of left pixel x against right pixel x − d: the Hamming distance of their
+// census words plus the absolute difference of their clipped gradients. The gradient term gives
+// the cost the slope that census, a count of flipped bits, lacks between whole pixels: on the real
+// suite it takes the mean end-point error from 0.89 to 0.64 px. A match outside the right image
+// costs what a random one's census does, half the bits: charged every bit, it would lose to any
+// wrong match inside, and the left edge would fill with them (census alone: 1.06 px rather than 0.89).
+// The right rows are stored back to front, so that right pixel x − d is element W − 1 − x + d:
+// forwards in d, which vectorises (popcounts too, where the CPU has AVX-512's).
+CONFMAP_INLINE void CostRowBody(const uint64_t* __restrict left, const uint64_t* __restrict right_reversed,
+                                const uint8_t* __restrict left_gradient, const uint8_t* __restrict right_gradient_reversed,
+                                int width, int disparities, uint8_t* __restrict cost) {
   for (int x = 0; x < width; ++x, cost += disparities) {
     const int last = std::min(disparities - 1, x);
-    for (int d = 0; d <= last; ++d) cost[d] = static_cast<uint8_t>(__builtin_popcountll(left[x] ^ right[x - d]));
+    const uint64_t census = left[x];
+    const uint8_t g = left_gradient[x];
+    const uint64_t* __restrict rc = right_reversed + (width - 1 - x);
+    const uint8_t* __restrict rg = right_gradient_reversed + (width - 1 - x);
+    for (int d = 0; d <= last; ++d) {
+      const uint8_t diff = g > rg[d] ? static_cast<uint8_t>(g - rg[d]) : static_cast<uint8_t>(rg[d] - g);
+      cost[d] = static_cast<uint8_t>(__builtin_popcountll(census ^ rc[d]) + diff);
+    }
     for (int d = last + 1; d < disparities; ++d) cost[d] = kCensusBits / 2;
   }
+}
+
+CONFMAP_ROW_KERNEL void CostRowPortable(const uint64_t* left, const uint64_t* right_reversed, const uint8_t* left_gradient,
+                                        const uint8_t* right_gradient_reversed, int width, int disparities,
+                                        uint8_t* cost) {
+  CostRowBody(left, right_reversed, left_gradient, right_gradient_reversed, width, disparities, cost);
+}
+
+#ifdef CONFMAP_HAS_AVX512_KERNELS
+// AVX-512's vector popcount counts 8 census words an instruction.
+CONFMAP_AVX512_KERNEL void CostRowAvx512(
+    const uint64_t* left, const uint64_t* right_reversed, const uint8_t* left_gradient,
+    const uint8_t* right_gradient_reversed, int width, int disparities, uint8_t* cost) {
+  CostRowBody(left, right_reversed, left_gradient, right_gradient_reversed, width, disparities, cost);
+}
+#endif
+
+void CostRow(const uint64_t* left, const uint64_t* right_reversed, const uint8_t* left_gradient,
+             const uint8_t* right_gradient_reversed, int width, int disparities, uint8_t* cost) {
+#ifdef CONFMAP_HAS_AVX512_KERNELS
+  if (CpuHasAvx512Kernels()) return CostRowAvx512(left, right_reversed, left_gradient, right_gradient_reversed, width, disparities, cost);
+#endif
+  CostRowPortable(left, right_reversed, left_gradient, right_gradient_reversed, width, disparities, cost);
 }
 
 // One sweep's path state: for the three paths that come from the previous row (from the column
@@ -89,6 +114,9 @@ struct SweepState {
   std::vector<int16_t> horizontal[2];
   std::vector<int16_t> row_sum;  // the final sums of a row this sweep completes, W × D
   std::vector<int16_t> right_cost, right_d;  // the right view's winners along that row
+  const uint8_t* grey = nullptr;           // this row of the left image
+  const uint8_t* grey_previous = nullptr;  // the row the vertical paths come from
+  const int16_t* jump_penalty = nullptr;   // P2 by |ΔI|, 256 entries
 
   SweepState(int w, int d)
       : width(w), disparities(d), stride(d + 2), row_sum(static_cast<std::size_t>(w) * d), right_cost(w), right_d(w) {
@@ -127,7 +155,8 @@ CONFMAP_INLINE int16_t PathCost(const int16_t* __restrict previous, int d, int16
 template <bool kCombine>
 CONFMAP_INLINE void PathStep(const uint8_t* __restrict cost, const int16_t* __restrict pa, const int16_t* __restrict pb,
                              const int16_t* __restrict pc, const int16_t* __restrict ph, int16_t ma, int16_t mb,
-                             int16_t mc, int16_t mh, int16_t p1, int16_t p2, int16_t* __restrict na,
+                             int16_t mc, int16_t mh, int16_t p1, int16_t p2a, int16_t p2b, int16_t p2c,
+                             int16_t p2h, int16_t* __restrict na,
                              int16_t* __restrict nb, int16_t* __restrict nc, int16_t* __restrict nh,
                              const int16_t* __restrict in, int16_t* __restrict out, int disparities, int16_t& min_a,
                              int16_t& min_b, int16_t& min_c, int16_t& min_h) {
@@ -135,8 +164,8 @@ CONFMAP_INLINE void PathStep(const uint8_t* __restrict cost, const int16_t* __re
   CONFMAP_IVDEP
   for (int d = 0; d < disparities; ++d) {
     const int16_t cd = cost[d];
-    const int16_t a = PathCost(pa, d, ma, p1, p2, cd), b = PathCost(pb, d, mb, p1, p2, cd);
-    const int16_t e = PathCost(pc, d, mc, p1, p2, cd), h = PathCost(ph, d, mh, p1, p2, cd);
+    const int16_t a = PathCost(pa, d, ma, p1, p2a, cd), b = PathCost(pb, d, mb, p1, p2b, cd);
+    const int16_t e = PathCost(pc, d, mc, p1, p2c, cd), h = PathCost(ph, d, mh, p1, p2h, cd);
     na[d] = a;
     nb[d] = b;
     nc[d] = e;
@@ -158,8 +187,8 @@ CONFMAP_INLINE void PathStep(const uint8_t* __restrict cost, const int16_t* __re
 // L(p, d) = C(p, d) + min(L(p − r, d), L(p − r, d ± 1) + P1, min L(p − r) + P2) − min L(p − r)),
 // and either stores their sum (`other` null) or adds the other sweep's stored sum into row_sum.
 template <bool kCombine>
-CONFMAP_INLINE void SweepRowImpl(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, int16_t p2,
-                                 const int16_t* other, int16_t* store) {
+CONFMAP_INLINE void SweepRowImpl(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, const int16_t* other,
+                                 int16_t* store) {
   const int width = s.width, disparities = s.disparities, stride = s.stride;
   int16_t* h_prev = s.horizontal[0].data() + 1;
   int16_t* h_next = s.horizontal[1].data() + 1;
@@ -182,7 +211,11 @@ CONFMAP_INLINE void SweepRowImpl(SweepState& s, const uint8_t* cost_row, int dx,
     // A stored row is laid out in the order the other sweep visits its pixels, so that the reader,
     // which has the more memory to wait for, walks forwards (a third faster on one core).
     const int16_t* in = kCombine ? other + static_cast<std::size_t>(i) * disparities : nullptr;
-    PathStep<kCombine>(c, pa, pb, pc, h_prev, ma, mb, mc, h_min, p1, p2, na, nb, nc, h_next, in, out, disparities, min_a, min_b,
+    const uint8_t centre = s.grey[x];
+    const auto jump = [&](uint8_t other) { return s.jump_penalty[centre > other ? centre - other : other - centre]; };
+    const int16_t p2a = jump(s.grey_previous[std::max(x - 1, 0)]), p2b = jump(s.grey_previous[x]);
+    const int16_t p2c = jump(s.grey_previous[std::min(x + 1, width - 1)]), p2h = jump(s.grey[i > 0 ? x - dx : x]);
+    PathStep<kCombine>(c, pa, pb, pc, h_prev, ma, mb, mc, h_min, p1, p2a, p2b, p2c, p2h, na, nb, nc, h_next, in, out, disparities, min_a, min_b,
              min_c, min_h);
     s.current_min[0][xi] = min_a;
     s.current_min[1][xi] = min_b;
@@ -192,13 +225,36 @@ CONFMAP_INLINE void SweepRowImpl(SweepState& s, const uint8_t* cost_row, int dx,
   }
 }
 
-CONFMAP_ROW_KERNEL void SweepRowStore(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, int16_t p2,
-                                      int16_t* store) {
-  SweepRowImpl<false>(s, cost_row, dx, p1, p2, nullptr, store);
+CONFMAP_ROW_KERNEL void SweepRowStorePortable(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1,
+                                              int16_t* store) {
+  SweepRowImpl<false>(s, cost_row, dx, p1, nullptr, store);
 }
-CONFMAP_ROW_KERNEL void SweepRowCombine(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, int16_t p2,
-                                        const int16_t* other) {
-  SweepRowImpl<true>(s, cost_row, dx, p1, p2, other, nullptr);
+CONFMAP_ROW_KERNEL void SweepRowCombinePortable(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1,
+                                                const int16_t* other) {
+  SweepRowImpl<true>(s, cost_row, dx, p1, other, nullptr);
+}
+#ifdef CONFMAP_HAS_AVX512_KERNELS
+CONFMAP_AVX512_KERNEL void SweepRowStoreAvx512(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1,
+                                               int16_t* store) {
+  SweepRowImpl<false>(s, cost_row, dx, p1, nullptr, store);
+}
+CONFMAP_AVX512_KERNEL void SweepRowCombineAvx512(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1,
+                                                 const int16_t* other) {
+  SweepRowImpl<true>(s, cost_row, dx, p1, other, nullptr);
+}
+#endif
+
+void SweepRowStore(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, int16_t* store) {
+#ifdef CONFMAP_HAS_AVX512_KERNELS
+  if (CpuHasAvx512Kernels()) return SweepRowStoreAvx512(s, cost_row, dx, p1, store);
+#endif
+  SweepRowStorePortable(s, cost_row, dx, p1, store);
+}
+void SweepRowCombine(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, const int16_t* other) {
+#ifdef CONFMAP_HAS_AVX512_KERNELS
+  if (CpuHasAvx512Kernels()) return SweepRowCombineAvx512(s, cost_row, dx, p1, other);
+#endif
+  SweepRowCombinePortable(s, cost_row, dx, p1, other);
 }
 
 // Sub-pixel disparity in 1/16 px from the parabola through the costs at best − 1, best, best + 1
@@ -211,7 +267,7 @@ CONFMAP_INLINE int16_t Parabola(int best, int before, int at, int after) {
 // Left view: winner-take-all over cost[0, count) with OpenCV's uniqueness test (no disparity
 // further than one pixel from the winner may cost less than best·100/(100 − uniqueness)) and the
 // parabola fit; −1 when the winner is not unique. Each pass is one vectorisable loop.
-CONFMAP_ROW_KERNEL int16_t LeftWinner(const int16_t* __restrict cost, int count, int uniqueness) {
+CONFMAP_INLINE int16_t LeftWinner(const int16_t* __restrict cost, int count, int uniqueness) {
   int32_t key = INT32_MAX;  // cost · 1024 + d: the minimum is the first cheapest disparity
   for (int d = 0; d < count; ++d) key = std::min(key, (static_cast<int32_t>(cost[d]) << 10) | d);
   const int best = key & 1023, best_cost = key >> 10;
@@ -253,13 +309,37 @@ CONFMAP_ROW_KERNEL void RightWinners(const int16_t* __restrict sums, int width, 
   }
 }
 
+// Every disparity is searched, also those whose match leaves the right image: near the left edge
+// the paths carry the true disparity in from the right, as OpenCV's matcher does on the padded
+// pair (on the real suite, at uniqueness 10: density 0.937 → 0.952, error 0.535 → 0.545 px).
+CONFMAP_INLINE void LeftWinnersBody(const int16_t* sums, int width, int disparities, int uniqueness, int16_t* out) {
+  for (int x = 0; x < width; ++x)
+    out[x] = LeftWinner(sums + static_cast<std::size_t>(x) * disparities, disparities, uniqueness);
+}
+CONFMAP_ROW_KERNEL void LeftWinnersPortable(const int16_t* sums, int width, int disparities, int uniqueness,
+                                            int16_t* out) {
+  LeftWinnersBody(sums, width, disparities, uniqueness, out);
+}
+#ifdef CONFMAP_HAS_AVX512_KERNELS
+CONFMAP_AVX512_KERNEL void LeftWinnersAvx512(const int16_t* sums, int width, int disparities, int uniqueness,
+                                             int16_t* out) {
+  LeftWinnersBody(sums, width, disparities, uniqueness, out);
+}
+#endif
+void LeftWinners(const int16_t* sums, int width, int disparities, int uniqueness, int16_t* out) {
+#ifdef CONFMAP_HAS_AVX512_KERNELS
+  if (CpuHasAvx512Kernels()) return LeftWinnersAvx512(sums, width, disparities, uniqueness, out);
+#endif
+  LeftWinnersPortable(sums, width, disparities, uniqueness, out);
+}
+
 }  // namespace
 
 CensusSgm::CensusSgm(const CensusSgmParams& params) : params_(params) {
   const int n = params.num_disparities;
   if (n < 16 || n % 16 != 0 || n > 1024)
     Fail("sgbm.num_disparities: expected a multiple of 16 in [16, 1024], got {}", n);
-  // Eight paths of at most 62 + p2 each must add up within int16.
+  // Eight paths of at most 124 + p2 each (census bits, gradient, jump) must add up within int16.
   if (params.p1 < 1 || params.p2 <= params.p1 || params.p2 > 1000)
     Fail("sgbm.p2: census mode expects 1 ≤ p1 < p2 ≤ 1000, got p1 = {}, p2 = {}", params.p1, params.p2);
   if (params.uniqueness < 0 || params.uniqueness > 100)
@@ -277,11 +357,18 @@ void CensusSgm::Match(const cv::Mat& left, const cv::Mat& right, int threads, cv
 
   CensusTransform(left, threads, census_left_);
   CensusTransform(right, threads, census_right_);
+  ParallelFor(height, threads, [&](std::size_t y) {
+    std::reverse(census_right_.begin() + y * width, census_right_.begin() + (y + 1) * width);
+  });
   cost_.resize(row_volume * height);
   partial_.resize(row_volume * height);
+  const cv::Mat left_gradient = ClippedGradient(left);
+  cv::Mat right_gradient_reversed;
+  cv::flip(ClippedGradient(right), right_gradient_reversed, 1);
   ParallelFor(height, threads, [&](std::size_t y) {
-    CostRow(census_left_.data() + y * width, census_right_.data() + y * width, width, disparities,
-            cost_.data() + y * row_volume);
+    const int row = static_cast<int>(y);
+    CostRow(census_left_.data() + y * width, census_right_.data() + y * width, left_gradient.ptr<uint8_t>(row),
+            right_gradient_reversed.ptr<uint8_t>(row), width, disparities, cost_.data() + y * row_volume);
   });
 
   left_disparity.create(left.size(), CV_16S);
@@ -292,31 +379,30 @@ void CensusSgm::Match(const cv::Mat& left, const cv::Mat& right, int threads, cv
   const int split = threads >= 2 ? height / 2 : height;
   std::atomic<int> rows_down{0}, rows_up{0};
   SweepState down_state(width, disparities), up_state(width, disparities);
-  const int16_t p1 = static_cast<int16_t>(params_.p1), p2 = static_cast<int16_t>(params_.p2);
+  const int16_t p1 = static_cast<int16_t>(params_.p1);
+  int16_t jump_penalty[256];
+  for (int diff = 0; diff < 256; ++diff)
+    jump_penalty[diff] = static_cast<int16_t>(
+        std::max(params_.p1 + 1, params_.p2 * kAdaptiveP2Levels / (kAdaptiveP2Levels + diff)));
+  down_state.jump_penalty = up_state.jump_penalty = jump_penalty;
   auto sweep = [&](bool down) {
     SweepState& s = down ? down_state : up_state;
     std::atomic<int>& done = down ? rows_down : rows_up;
     const std::atomic<int>& other_done = down ? rows_up : rows_down;
     for (int i = 0; i < height; ++i) {
       const int y = down ? i : height - 1 - i;
+      s.grey = left.ptr<uint8_t>(y);
+      s.grey_previous = left.ptr<uint8_t>(i > 0 ? y - (down ? 1 : -1) : y);
       const uint8_t* cost_row = cost_.data() + row_volume * y;
       int16_t* partial_row = partial_.data() + row_volume * y;
       const bool complete = down ? y >= split : y < split;
       if (!complete) {
-        SweepRowStore(s, cost_row, down ? 1 : -1, p1, p2, partial_row);
+        SweepRowStore(s, cost_row, down ? 1 : -1, p1, partial_row);
       } else {
         const int needed = down ? height - y : y + 1;
         while (other_done.load(std::memory_order_acquire) < needed) std::this_thread::yield();
-        SweepRowCombine(s, cost_row, down ? 1 : -1, p1, p2, partial_row);
-        int16_t* left_row = left_disparity.ptr<int16_t>(y);
-        for (int x = 0; x < width; ++x) {
-          // The search covers every disparity, also those whose match leaves the right image: near
-          // the left edge the paths carry the true disparity in from the right, and a winner off
-          // the image is no match at all rather than the best of the wrong ones.
-          const int16_t d = LeftWinner(s.row_sum.data() + static_cast<std::size_t>(x) * disparities, disparities,
-                                       params_.uniqueness);
-          left_row[x] = d > x * kDispScale ? int16_t{-1} : d;
-        }
+        SweepRowCombine(s, cost_row, down ? 1 : -1, p1, partial_row);
+        LeftWinners(s.row_sum.data(), width, disparities, params_.uniqueness, left_disparity.ptr<int16_t>(y));
         if (right_disparity != nullptr)
           RightWinners(s.row_sum.data(), width, disparities, s.right_cost.data(), s.right_d.data(),
                        right_disparity->ptr<int16_t>(y));

@@ -1,5 +1,6 @@
 // confmap's own semi-global matcher, the classical matcher's `census` mode. Owns: the 9×7 census
-// transform, the Hamming cost volume, aggregation along eight symmetric paths, and the winner-take-all
+// transform and gradient term of the cost volume, aggregation along eight symmetric paths with an
+// intensity-adaptive jump penalty, and the winner-take-all
 // with uniqueness check and parabola fit for both views, taken from the one aggregated volume (the
 // right view's disparity costs nothing but its winner search). Does not own: padding, speckle
 // filtering, features or the confidence (sgbm_matcher.cc and confidence.h).
@@ -19,9 +20,9 @@ namespace confmap {
 
 struct CensusSgmParams {
   int num_disparities = 128;  // the search range is [0, num_disparities), a multiple of 16
-  int p1 = 10;                // penalty for a one-pixel disparity step along a path, in census bits
-  int p2 = 120;               // penalty for larger steps
-  int uniqueness = 10;        // percent: the best cost must beat every other by this margin
+  int p1 = 20;                // penalty for a one-pixel disparity step along a path, in cost units
+  int p2 = 240;               // penalty for larger steps where the grey level does not change
+  int uniqueness = 7;         // percent: the best cost must beat every other by this margin
 };
 
 class CensusSgm {

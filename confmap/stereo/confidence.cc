@@ -6,6 +6,7 @@
 
 #include "confmap/core/error.h"
 #include "confmap/core/parallel.h"
+#include "confmap/core/simd.h"
 
 namespace confmap {
 
@@ -153,29 +154,42 @@ cv::Mat LeftRightConsistency(const cv::Mat& disparity, const cv::Mat& disparity_
   return out;
 }
 
+namespace {
+
+// a[x] = how many of the window's neighbours of row y agree with centre[x]; `padded` holds the
+// disparity with radius_y rows and radius_x columns of NaN around it.
+CONFMAP_ROW_KERNEL void CountAgreeing(const cv::Mat& padded, int y, int radius_x, int radius_y, float tolerance,
+                                      int width, const float* __restrict centre, float* __restrict a) {
+  for (int x = 0; x < width; ++x) a[x] = 0.0f;
+  for (int yy = y - radius_y; yy <= y + radius_y; ++yy) {
+    const float* r = padded.ptr<float>(yy + radius_y) + radius_x;
+    for (int dx = -radius_x; dx <= radius_x; ++dx) {
+      const float* __restrict q = r + dx;
+      for (int x = 0; x < width; ++x) a[x] += std::abs(q[x] - centre[x]) <= tolerance ? 1.0f : 0.0f;  // NaN: false
+    }
+  }
+}
+
+}  // namespace
+
 cv::Mat DisparityAgreement(const cv::Mat& disparity, int radius_x, int radius_y, float tolerance, int threads) {
   if (disparity.empty() || disparity.type() != CV_32F) Fail("confidence: expected a CV_32F disparity map");
   if (radius_x < 0 || radius_y < 0) Fail("confidence: agreement radii must not be negative");
   const int width = disparity.cols, height = disparity.rows;
+  // Padded with NaN, which agrees with nothing, so that every window offset is one pass over a
+  // whole row (vectorised) and the borders need no test; the share counts in-image pixels only.
+  cv::Mat padded;
+  cv::copyMakeBorder(disparity, padded, radius_y, radius_y, radius_x, radius_x, cv::BORDER_CONSTANT, cv::Scalar(kNaN));
   cv::Mat out(disparity.size(), CV_32F);
   ParallelFor(height, threads, [&](std::size_t row) {
     const int y = static_cast<int>(row);
     const int y0 = std::max(0, y - radius_y), y1 = std::min(height - 1, y + radius_y);
     const float* centre = disparity.ptr<float>(y);
     float* a = out.ptr<float>(y);
+    CountAgreeing(padded, y, radius_x, radius_y, tolerance, width, centre, a);
     for (int x = 0; x < width; ++x) {
-      const float d = centre[x];
-      if (std::isnan(d)) {
-        a[x] = kNaN;
-        continue;
-      }
       const int x0 = std::max(0, x - radius_x), x1 = std::min(width - 1, x + radius_x);
-      int agree = 0;
-      for (int yy = y0; yy <= y1; ++yy) {
-        const float* r = disparity.ptr<float>(yy);
-        for (int xx = x0; xx <= x1; ++xx) agree += std::abs(r[xx] - d) <= tolerance;  // NaN compares false
-      }
-      a[x] = static_cast<float>(agree) / static_cast<float>((y1 - y0 + 1) * (x1 - x0 + 1));
+      a[x] = std::isnan(centre[x]) ? kNaN : a[x] / static_cast<float>((y1 - y0 + 1) * (x1 - x0 + 1));
     }
   });
   return out;
@@ -189,14 +203,15 @@ cv::Mat AgreementConfidence(const cv::Mat& disparity, const ConfidenceOptions& o
   const cv::Mat square =
       DisparityAgreement(disparity, o.agreement_radius, o.agreement_radius, o.agreement_tolerance, threads);
   cv::Mat out(disparity.size(), CV_32F);
-  const float e = o.square_agreement_exponent;
+  cv::Mat square_weight;
+  cv::pow(square, o.square_agreement_exponent, square_weight);  // vectorised; NaN stays NaN
   for (int y = 0; y < disparity.rows; ++y) {
     const float *d = disparity.ptr<float>(y), *a = row.ptr<float>(y), *b = column.ptr<float>(y),
-                *c = square.ptr<float>(y);
+                *c = square_weight.ptr<float>(y);
     float* out_row = out.ptr<float>(y);
     for (int x = 0; x < disparity.cols; ++x) {
       const float xr = x - d[x];
-      out_row[x] = xr >= 0.0f ? std::max(a[x], b[x]) * std::pow(c[x], e) : kNaN;  // NaN d fails the test too
+      out_row[x] = xr >= 0.0f ? std::max(a[x], b[x]) * c[x] : kNaN;  // NaN d fails the test too
     }
   }
   return out;

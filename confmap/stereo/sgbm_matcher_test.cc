@@ -155,12 +155,13 @@ TEST(SgbmMatcher, CensusModeRecoversAConstantShiftInBothViews) {
     }
   EXPECT_GT(good_left, 0.95 * total);
   EXPECT_GT(good_right, 0.95 * total);
-  // Left of column 9 the true match lies outside the right image: most such pixels get none.
-  int unmatched = 0, band = 0;
+  // Left of column 9 the true match lies outside the right image; the paths carry the shift in
+  // from the right, as OpenCV's matcher finds it on a padded pair.
+  int carried = 0, band = 0;
   for (int y = 10; y < 110; ++y)
-    for (int x = 0; x < 9; ++x, ++band) unmatched += std::isnan(match.disparity.at<float>(y, x));
-  std::printf("unmatched %d of %d left of the shift\n", unmatched, band);
-  EXPECT_GT(unmatched, 0.7 * band);  // 81% measured
+    for (int x = 0; x < 9; ++x, ++band) carried += std::abs(match.disparity.at<float>(y, x) - 9.0f) < 0.5f;
+  std::printf("%d of %d pixels left of the shift carry it\n", carried, band);
+  EXPECT_GT(carried, 0.9 * band);  // 97% measured
 }
 
 // The two sweeps run on two threads and meet in the middle; the rows each completes differ with the
@@ -239,7 +240,7 @@ TEST(SgbmMatcher, RejectsMismatchedPairsAndBadOptions) {
   options = StereoOptions();
   options.sgbm.mode = SgbmMode::kCensus;
   options.sgbm.p2 = 5000;  // eight paths of it would overflow the 16-bit sums
-  EXPECT_EQ(message(options), "sgbm.p2: census mode expects 1 ≤ p1 < p2 ≤ 1000, got p1 = 10, p2 = 5000");
+  EXPECT_EQ(message(options), "sgbm.p2: census mode expects 1 ≤ p1 < p2 ≤ 1000, got p1 = 20, p2 = 5000");
   options.sgbm.p2 = 1000;
   EXPECT_EQ(message(options), "(accepted)");
 }

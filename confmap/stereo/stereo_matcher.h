@@ -58,9 +58,9 @@ struct EnumNames<FeatureKind> {
 struct SgbmOptions {
   int num_disparities = 128;         // pixels, multiple of 16; the search range is [0, num_disparities)
   int block_size = 5;                // odd, pixels; census mode uses its fixed 9×7 window
-  int p1 = 0;                        // smoothness penalty; 0 = 8·channels·block_size² (census: 10 bits)
-  int p2 = 0;                        // 0 = 32·channels·block_size² (census: 120 bits)
-  int uniqueness = 10;               // percent
+  int p1 = 0;                        // smoothness penalty; 0 = 8·channels·block_size² (census: 20)
+  int p2 = 0;                        // 0 = 32·channels·block_size² (census: 240)
+  int uniqueness = -1;               // percent; -1 = 10 for OpenCV's modes, 7 for census
   int speckle_window = 100;          // pixels; 0 disables speckle filtering
   int speckle_range = 2;             // pixels of disparity
   int disp12_max_diff = -1;          // OpenCV's internal left-right check; -1 disables it
