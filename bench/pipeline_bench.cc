@@ -2,7 +2,8 @@
 // with the Mapper's defaults on 2 threads (rendering excluded: frames are rendered first). The mesh
 // is kept up to date after every frame as a live view would (changed blocks only, outside `total`)
 // and compared with one full re-mesh of the final map.
-//   build/bench/pipeline_bench [--frames N] [--threads T]
+//   build/bench/pipeline_bench [--frames N] [--threads T] [--sgbm-mode M] [--confidence C]
+// (--sgbm-mode census --confidence agreement: the real-time configuration, docs/configuration.md)
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -16,19 +17,23 @@
 #include "confmap/sim/simulator.h"
 
 int main(int argc, char** argv) {
+  using namespace confmap;
   int frames = 40, threads = 2;
+  MapperOptions options;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--sgbm-mode"))
+      options.stereo.sgbm.mode = EnumFromString<SgbmMode>(argv[i + 1], "--sgbm-mode");
+    if (!std::strcmp(argv[i], "--confidence"))
+      options.stereo.confidence.mode = EnumFromString<ConfidenceMode>(argv[i + 1], "--confidence");
   }
-  using namespace confmap;
   sim::SimulatorOptions so;
   so.trajectory.frames = 150;  // frame spacing of a full lap; the first `frames` of it are mapped
   const sim::Simulation sim = sim::MakeSimulation(so);
   std::vector<sim::StereoFrame> pairs;
   for (int k = 0; k < frames; ++k) pairs.push_back(sim.Render(k));
 
-  MapperOptions options;
   options.threads = threads;
   Mapper mapper(options, sim.rig.camera, sim.rig.baseline);
   double stereo = 0, confidence = 0, depth = 0, integration = 0, mesh_update = 0, mesh_update_max = 0, meshing = 0;
@@ -56,6 +61,8 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; same && i < mesh.triangles.size(); ++i) same = incremental.triangles[i] == mesh.triangles[i];
   const nlohmann::json out = {{"frames", frames},
                               {"threads", threads},
+                              {"sgbm_mode", EnumToString(options.stereo.sgbm.mode)},
+                              {"confidence", EnumToString(options.stereo.confidence.mode)},
                               {"resolution", {sim.rig.camera.width, sim.rig.camera.height}},
                               {"ms_per_frame",
                                {{"stereo", stereo / frames},
