@@ -2,9 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
-#include <climits>
 #include <cstdint>
-#include <exception>
 #include <thread>
 
 #include <opencv2/imgproc.hpp>

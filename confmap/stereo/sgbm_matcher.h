@@ -1,7 +1,9 @@
-// The classical matcher: OpenCV's semi-global block matching, with handcrafted features for the
-// confidence. Owns: padding the pair on the left so every column is searched, converting OpenCV's
-// fixed-point output to float pixels with NaN for invalid, the right-view disparity (by matching the
-// mirrored pair) when a confidence mode needs it. Does not own: the confidence formula or depth.
+// The classical matcher: OpenCV's semi-global block matching, or confmap's own census SGM
+// (census_sgm.h), with handcrafted features for the confidence. Owns: padding the pair on the left
+// so every column is searched, converting fixed-point output to float pixels with NaN for invalid,
+// the right-view disparity (by matching the mirrored pair, or from the census volume) when a
+// confidence mode needs it, the census mode's median and speckle filtering. Does not own: the
+// confidence formula or depth.
 #pragma once
 
 #include <memory>
