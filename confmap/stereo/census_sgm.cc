@@ -213,8 +213,8 @@ CONFMAP_INLINE void SweepRowImpl(SweepState& s, const uint8_t* cost_row, int dx,
     const auto jump = [&](uint8_t other) { return s.jump_penalty[centre > other ? centre - other : other - centre]; };
     const int16_t p2a = jump(s.grey_previous[std::max(x - 1, 0)]), p2b = jump(s.grey_previous[x]);
     const int16_t p2c = jump(s.grey_previous[std::min(x + 1, width - 1)]), p2h = jump(s.grey[i > 0 ? x - dx : x]);
-    PathStep<kCombine>(c, pa, pb, pc, h_prev, ma, mb, mc, h_min, p1, p2a, p2b, p2c, p2h, na, nb, nc, h_next, in, out, disparities, min_a, min_b,
-             min_c, min_h);
+    PathStep<kCombine>(c, pa, pb, pc, h_prev, ma, mb, mc, h_min, p1, p2a, p2b, p2c, p2h, na, nb, nc, h_next, in, out,
+                       disparities, min_a, min_b, min_c, min_h);
     s.current_min[0][xi] = min_a;
     s.current_min[1][xi] = min_b;
     s.current_min[2][xi] = min_c;
@@ -223,36 +223,30 @@ CONFMAP_INLINE void SweepRowImpl(SweepState& s, const uint8_t* cost_row, int dx,
   }
 }
 
-CONFMAP_ROW_KERNEL void SweepRowStorePortable(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1,
-                                              int16_t* store) {
-  SweepRowImpl<false>(s, cost_row, dx, p1, nullptr, store);
+// One row of a sweep, for each instruction set: stores its sums when `other` is null, else
+// completes the row with them.
+CONFMAP_INLINE void SweepRowBody(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, const int16_t* other,
+                                 int16_t* store) {
+  if (other == nullptr)
+    SweepRowImpl<false>(s, cost_row, dx, p1, nullptr, store);
+  else
+    SweepRowImpl<true>(s, cost_row, dx, p1, other, nullptr);
 }
-CONFMAP_ROW_KERNEL void SweepRowCombinePortable(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1,
-                                                const int16_t* other) {
-  SweepRowImpl<true>(s, cost_row, dx, p1, other, nullptr);
+CONFMAP_ROW_KERNEL void SweepRowPortable(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1,
+                                         const int16_t* other, int16_t* store) {
+  SweepRowBody(s, cost_row, dx, p1, other, store);
 }
 #ifdef CONFMAP_HAS_AVX512_KERNELS
-CONFMAP_AVX512_KERNEL void SweepRowStoreAvx512(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1,
-                                               int16_t* store) {
-  SweepRowImpl<false>(s, cost_row, dx, p1, nullptr, store);
-}
-CONFMAP_AVX512_KERNEL void SweepRowCombineAvx512(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1,
-                                                 const int16_t* other) {
-  SweepRowImpl<true>(s, cost_row, dx, p1, other, nullptr);
+CONFMAP_AVX512_KERNEL void SweepRowAvx512(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1,
+                                          const int16_t* other, int16_t* store) {
+  SweepRowBody(s, cost_row, dx, p1, other, store);
 }
 #endif
-
-void SweepRowStore(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, int16_t* store) {
+void SweepRow(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, const int16_t* other, int16_t* store) {
 #ifdef CONFMAP_HAS_AVX512_KERNELS
-  if (CpuHasAvx512Kernels()) return SweepRowStoreAvx512(s, cost_row, dx, p1, store);
+  if (CpuHasAvx512Kernels()) return SweepRowAvx512(s, cost_row, dx, p1, other, store);
 #endif
-  SweepRowStorePortable(s, cost_row, dx, p1, store);
-}
-void SweepRowCombine(SweepState& s, const uint8_t* cost_row, int dx, int16_t p1, const int16_t* other) {
-#ifdef CONFMAP_HAS_AVX512_KERNELS
-  if (CpuHasAvx512Kernels()) return SweepRowCombineAvx512(s, cost_row, dx, p1, other);
-#endif
-  SweepRowCombinePortable(s, cost_row, dx, p1, other);
+  SweepRowPortable(s, cost_row, dx, p1, other, store);
 }
 
 // Sub-pixel disparity in 1/16 px from the parabola through the costs at best − 1, best, best + 1
@@ -395,11 +389,11 @@ void CensusSgm::Match(const cv::Mat& left, const cv::Mat& right, int threads, cv
       int16_t* partial_row = partial_.data() + row_volume * y;
       const bool complete = down ? y >= split : y < split;
       if (!complete) {
-        SweepRowStore(s, cost_row, down ? 1 : -1, p1, partial_row);
+        SweepRow(s, cost_row, down ? 1 : -1, p1, nullptr, partial_row);
       } else {
         const int needed = down ? height - y : y + 1;
         while (other_done.load(std::memory_order_acquire) < needed) std::this_thread::yield();
-        SweepRowCombine(s, cost_row, down ? 1 : -1, p1, partial_row);
+        SweepRow(s, cost_row, down ? 1 : -1, p1, partial_row, nullptr);
         LeftWinners(s.row_sum.data(), width, disparities, params_.uniqueness, left_disparity.ptr<int16_t>(y));
         if (right_disparity != nullptr)
           RightWinners(s.row_sum.data(), width, disparities, s.right_cost.data(), s.right_d.data(),
