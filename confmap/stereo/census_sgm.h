@@ -1,8 +1,8 @@
 // confmap's own semi-global matcher, the classical matcher's `census` mode. Owns: the 9×7 census
 // transform and gradient term of the cost volume, aggregation along eight symmetric paths with an
-// intensity-adaptive jump penalty, and the winner-take-all
-// with uniqueness check and parabola fit for both views, taken from the one aggregated volume (the
-// right view's disparity costs nothing but its winner search). Does not own: padding, speckle
+// intensity-adaptive jump penalty, and the winner-take-all with uniqueness check and parabola fit
+// for both views, taken from the one aggregated volume (the right view's disparity costs nothing but
+// its winner search). Does not own: the median and speckle
 // filtering, features or the confidence (sgbm_matcher.cc and confidence.h).
 //
 // Why eight symmetric paths: OpenCV's single-pass modes aggregate vertical paths from above only and

@@ -152,14 +152,10 @@ void SgbmMatcher::RunCensus(const cv::Mat& left, const cv::Mat& right, cv::Mat& 
   }
   cv::Mat fixed_left, fixed_right;
   census_->Match(l, r, threads_, fixed_left, disparity_right != nullptr ? &fixed_right : nullptr);
-  const auto speckles = [&](cv::Mat& fixed) {
-    if (sgbm_.speckle_window > 0)
-      cv::filterSpeckles(fixed, -CensusSgm::kDispScale, sgbm_.speckle_window,
-                         sgbm_.speckle_range * CensusSgm::kDispScale);
-  };
-  // A 3×3 median, as SGM implementations apply, takes single-pixel outliers out; a pixel keeps
-  // its own value where it or the median is unmatched (real suite: 0.58 px error rather than 0.62).
-  const auto median = [](cv::Mat& fixed) {
+  // Each view: a 3×3 median, as SGM implementations apply, takes single-pixel outliers out (a pixel
+  // keeps its own value where it or the median is unmatched; real suite: 0.58 px error rather than
+  // 0.62), then the speckle filter, then float pixels.
+  const auto finish = [&](cv::Mat& fixed) {
     cv::Mat filtered;
     cv::medianBlur(fixed, filtered, 3);
     for (int y = 0; y < fixed.rows; ++y) {
@@ -167,15 +163,13 @@ void SgbmMatcher::RunCensus(const cv::Mat& left, const cv::Mat& right, cv::Mat& 
       const int16_t* m = filtered.ptr<int16_t>(y);
       for (int x = 0; x < fixed.cols; ++x) d[x] = d[x] >= 0 && m[x] >= 0 ? m[x] : d[x];
     }
+    if (sgbm_.speckle_window > 0)
+      cv::filterSpeckles(fixed, -CensusSgm::kDispScale, sgbm_.speckle_window,
+                         sgbm_.speckle_range * CensusSgm::kDispScale);
+    return FixedToFloat(fixed);
   };
-  median(fixed_left);
-  speckles(fixed_left);
-  disparity = FixedToFloat(fixed_left);
-  if (disparity_right != nullptr) {
-    median(fixed_right);
-    speckles(fixed_right);
-    *disparity_right = FixedToFloat(fixed_right);
-  }
+  disparity = finish(fixed_left);
+  if (disparity_right != nullptr) *disparity_right = finish(fixed_right);
 }
 
 cv::Mat SgbmMatcher::MatchDisparity(const cv::Mat& left, const cv::Mat& right) const {
