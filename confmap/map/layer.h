@@ -127,6 +127,13 @@ class Layer {
     return block ? &block->voxel(geometry_.LinearIndex(geometry_.LocalOf(v))) : nullptr;
   }
 
+  // Calls visit(block) for every block in the table's own order: for work whose result does not
+  // depend on the order, where SortedIndices' sort and look-ups would cost more than the work.
+  template <class Visit>
+  void ForEachBlockUnordered(Visit&& visit) {
+    for (auto& [index, block] : blocks_) visit(*block);
+  }
+
   // All block indices in a fixed (sorted) order, so parallel loops and outputs are reproducible.
   std::vector<BlockIndex> SortedIndices() const {
     std::vector<BlockIndex> out;

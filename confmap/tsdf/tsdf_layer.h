@@ -28,4 +28,16 @@ inline void FinishBlockUpdate(TsdfBlock& block) {
     }
 }
 
+// The same, for a caller that knows whether a voxel it changed now holds Φ < 0 (`gained_inside`):
+// then the block holds inside, and one that held none before and gained none still holds none,
+// both without a scan. Only a block that held inside and gained none is scanned.
+inline void FinishBlockUpdate(TsdfBlock& block, bool gained_inside) {
+  if (gained_inside || !block.summary.holds_inside) {
+    block.MarkChanged();
+    block.summary.holds_inside = gained_inside;
+    return;
+  }
+  FinishBlockUpdate(block);
+}
+
 }  // namespace confmap

@@ -46,12 +46,35 @@ struct WeightInputs {
   float confidence_point;  // C₂: confidence of the pixel of the measured point q
 };
 
-// ω for one voxel; 0 behind the truncation band (ρ ≤ −τ).
-float ComputeWeight(Weighting weighting, const WeightInputs& in);
-
 // The paper's confidence weight alone (C₁ in front of −η, C₂ behind, 0 past −τ): what the
 // `decoupled` update averages into the voxel's confidence.
-float ConfidenceWeight(const WeightInputs& in);
+inline float ConfidenceWeight(const WeightInputs& in) {
+  if (in.sdf <= -in.truncation) return 0.0f;
+  return in.sdf > -in.drop_off ? in.confidence_voxel : in.confidence_point;
+}
+
+// Voxblox's quadratic weight: 1/z² in front of −η, falling linearly to 0 at −τ.
+inline float InverseSquareWeight(const WeightInputs& in) {
+  const float w = 1.0f / (in.depth * in.depth);
+  if (in.sdf > -in.drop_off) return w;
+  return w * (in.sdf + in.truncation) / (in.truncation - in.drop_off);
+}
+
+// ω for one voxel; 0 behind the truncation band (ρ ≤ −τ). Inline: it runs once per voxel update.
+inline float ComputeWeight(Weighting weighting, const WeightInputs& in) {
+  if (in.sdf <= -in.truncation) return 0.0f;
+  switch (weighting) {
+    case Weighting::kConstant:
+      return 1.0f;
+    case Weighting::kInverseSquare:
+      return InverseSquareWeight(in);
+    case Weighting::kConfidence:
+      return ConfidenceWeight(in);
+    case Weighting::kConfidenceInverseSquare:
+      return ConfidenceWeight(in) * InverseSquareWeight(in);
+  }
+  return 0.0f;
+}
 
 // Fuses one measurement: truncated distance `sdf` with weight ω, confidence weight ω_C, intensity.
 // The averaging rules start from the first measurement (Ω₁ = ω, confidence₁ = ω_C): averaging

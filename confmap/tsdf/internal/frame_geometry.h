@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
@@ -63,6 +64,8 @@ class DepthTiles {
   void Bounds(int tile, float& lo, float& hi) const { lo = bounds_[2 * tile], hi = bounds_[2 * tile + 1]; }
   // The same over the tile and its eight neighbours: every pixel within kTile of the tile's own.
   void NeighbourhoodBounds(int tile, float& lo, float& hi) const { lo = near_[2 * tile], hi = near_[2 * tile + 1]; }
+  int tiles_x() const { return tiles_x_; }
+  const float* bounds() const { return bounds_.data(); }
 
  private:
   int tiles_x_;
@@ -78,61 +81,42 @@ class VoxelProjector {
   // Calls visit(voxel, p, inv_z, u, v, depth) for each voxel of `block` that `skip(voxel)` does not
   // rule out, whose centre p (camera frame, inv_z = 1/p.z) lies in front of the camera and lands
   // on pixel (u, v) — or within half its footprint of the image, (u, v) then the nearest pixel —
-  // with a depth in [min_depth, max_depth]. Voxels are visited in storage order. A voxel more than
-  // τ behind its pixel's depth is left out, and so is one more than τ in front of it unless
-  // `in_front_matters` (carving, free-space marks): neither could change.
+  // with a depth in [min_depth, max_depth]. A voxel more than τ behind its pixel's depth is left
+  // out, and so is one more than τ in front of it unless `in_front_matters` (carving, free-space
+  // marks): neither could change. Each voxel is visited at most once, brick by brick.
   template <class Skip, class Visit>
   void ForEachProjectedVoxel(TsdfBlock& block, bool in_front_matters, Skip&& skip, Visit&& visit) const {
     const int n = geometry_.voxels_per_side();
     const float mu = geometry_.voxel_size();
     const Eigen::Vector3f origin = geometry_.BlockOrigin(block.index());
-    const Eigen::Vector3f dx = R_.col(0) * mu;
+    const Eigen::Matrix3f steps = R_ * mu;  // camera-frame step of one voxel along each block axis
     // Without carving or free-space marks a voxel more than τ in front of every depth of its
     // pixel's tile cannot change either.
     const float front_limit = in_front_matters ? INFINITY : truncation_;
-    const float u_clamp = static_cast<float>(width_ - 1), v_clamp = static_cast<float>(height_ - 1);
-    // A row is walked in chunks: first the projection of every voxel of the chunk, branch-free so
-    // that it runs on vector lanes, then the voxels that land in the image, one by one.
-    constexpr int kChunk = 16;
-    float z_of[kChunk], inv_z_of[kChunk];
-    int u_of[kChunk], v_of[kChunk], tile_of[kChunk], in_image[kChunk];
-    for (int z = 0; z < n; ++z)
-      for (int y = 0; y < n; ++y) {
-        const Eigen::Vector3f row_start = R_ * (origin + Eigen::Vector3f(0.5f * mu, (y + 0.5f) * mu, (z + 0.5f) * mu)) + t_;
-        TsdfVoxel* row = &block.voxel(n * (y + n * z));
-        for (int x0 = 0; x0 < n; x0 += kChunk) {
-          const int m = std::min(kChunk, n - x0);
-          for (int i = 0; i < m; ++i) {
-            const float xf = static_cast<float>(x0 + i);
-            const float px = row_start.x() + dx.x() * xf, py = row_start.y() + dx.y() * xf, pz = row_start.z() + dx.z() * xf;
-            const float inv_z = 1.0f / pz;  // used only where pz > 1e-3 (a plain division keeps the loop on vector lanes)
-            const float uf = fx_ * px * inv_z + cx_, vf = fy_ * py * inv_z + cy_;
-            // A voxel whose footprint reaches into the image takes the nearest border pixel: else a
-            // surface seen only at the image's edge (the floor below a tilted camera, the whole lap
-            // long) never gets the voxels on both sides of it and stays unmeshed.
-            const float reach = half_footprint_ * inv_z;
-            in_image[i] = (pz > 1e-3f) & (uf >= -0.5f - reach) & (vf >= -0.5f - reach) & (uf < u_max_ + reach) &
-                          (vf < v_max_ + reach);
-            z_of[i] = pz, inv_z_of[i] = inv_z;
-            u_of[i] = static_cast<int>(std::min(u_clamp, std::max(0.0f, uf + 0.5f)));  // NaN → 0
-            v_of[i] = static_cast<int>(std::min(v_clamp, std::max(0.0f, vf + 0.5f)));
-            tile_of[i] = tiles_.TileOf(u_of[i], v_of[i]);
-          }
-          for (int i = 0; i < m; ++i) {
-            if (!in_image[i] || skip(row[x0 + i])) continue;
-            const int u = u_of[i], v = v_of[i];
-            // The tile's depth bounds (small enough to stay in cache) settle most voxels before the
-            // depth image is read: behind the band of every pixel of the tile, or in front of it.
-            float lo, hi;
-            tiles_.Bounds(tile_of[i], lo, hi);
-            if (!(hi - z_of[i] > -truncation_ && lo - z_of[i] <= front_limit)) continue;
+    // The block is walked in bricks of kBrickSide³ voxels: one look at a brick's corners and the
+    // depth tiles under it rules out most bricks (outside the image, wholly behind or in front of
+    // the band) before any of its voxels is projected.
+    ProjectedBrick brick;
+    constexpr int kSide = ProjectedBrick::kSide;
+    for (int bz = 0; bz < n; bz += kSide)
+      for (int by = 0; by < n; by += kSide)
+        for (int bx = 0; bx < n; bx += kSide) {
+          const Eigen::Vector3i extent(std::min(kSide, n - bx), std::min(kSide, n - by), std::min(kSide, n - bz));
+          const Eigen::Vector3f first = R_ * (origin + (Eigen::Vector3f(bx, by, bz) + Eigen::Vector3f::Constant(0.5f)) * mu) + t_;
+          std::uint64_t candidates = ProjectBrick(first, steps, extent, front_limit, brick);
+          while (candidates) {
+            const int i = __builtin_ctzll(candidates);
+            candidates &= candidates - 1;
+            const int x = i % kSide, y = i / kSide % kSide, z = i / (kSide * kSide);
+            TsdfVoxel& voxel = block.voxel((bx + x) + n * ((by + y) + n * (bz + z)));
+            if (skip(voxel)) continue;
+            const int u = brick.u[i], v = brick.v[i];
             const float depth = reinterpret_cast<const float*>(depth_data_ + v * depth_step_)[u];
             if (!(depth >= min_depth_ && depth <= max_depth_)) continue;
-            const Eigen::Vector3f p = row_start + dx * static_cast<float>(x0 + i);
-            visit(row[x0 + i], p, inv_z_of[i], u, v, depth);
+            const Eigen::Vector3f p = first + steps * Eigen::Vector3f(x, y, z);
+            visit(voxel, p, brick.inv_z[i], u, v, depth);
           }
         }
-      }
   }
 
   const DepthTiles& tiles() const { return tiles_; }
@@ -144,12 +128,34 @@ class VoxelProjector {
   float cy() const { return cy_; }
 
  private:
+  // The voxels of one brick, projected: the nearest pixel (u, v) and 1/z of each, x fastest.
+  struct ProjectedBrick {
+    static constexpr int kSide = 4;
+    static constexpr int kVoxels = kSide * kSide * kSide;
+    static_assert(kVoxels <= 64, "the candidates of a brick are the bits of one word");
+    float inv_z[kVoxels];
+    int u[kVoxels], v[kVoxels];
+  };
+  // The candidates among the extent.x × extent.y × extent.z voxels of the brick whose first voxel
+  // centre is `first` (camera frame, `steps` the step along each block axis), one bit each: in
+  // front of the camera, the footprint reaching into the image, and the pixel's depth tile holding
+  // a depth that puts the voxel within τ behind and `front_limit` in front of it. The brick as a
+  // whole is tested first, from its corners; `out` holds the projections of the candidates.
+  std::uint64_t ProjectBrick(const Eigen::Vector3f& first, const Eigen::Matrix3f& steps, const Eigen::Vector3i& extent,
+                             float front_limit, ProjectedBrick& out) const;
+  // Whether any voxel centre of a brick may be a candidate: the box of those centres, projected
+  // from its corners, against the image and the depth tiles it covers.
+  bool BrickMayMatter(const Eigen::Vector3f& first, const Eigen::Matrix3f& steps, const Eigen::Vector3i& extent,
+                      float front_limit) const;
+
   GridGeometry geometry_;
   Eigen::Matrix3f R_;
   Eigen::Vector3f t_;
   float fx_, fy_, cx_, cy_, u_max_, v_max_, min_depth_, max_depth_, truncation_;
   float half_footprint_;  // half a voxel's width in pixels at 1 m
   int width_, height_;
+  int tiles_x_;
+  const float* tile_bounds_;  // DepthTiles::Bounds of every tile: lo, hi side by side
   const uchar* depth_data_;
   std::size_t depth_step_;
   DepthTiles tiles_;

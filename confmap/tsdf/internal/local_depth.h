@@ -29,17 +29,21 @@ class LocalDepth {
     if (pairs) *pairs = 0;
     if (radius_ <= 0) return z;
     const float tolerance = 0.05f * z;
-    auto usable = [&](int x, int y, float& d) {
-      if (x < 0 || y < 0 || x >= depth_.cols || y >= depth_.rows) return false;
-      d = depth_.ptr<float>(y)[x];
-      return d >= lo_ && d <= hi_ && std::abs(d - z) < tolerance;
-    };
+    auto usable = [&](float d) { return d >= lo_ && d <= hi_ && std::abs(d - z) < tolerance; };
+    const bool inside = u >= radius_ && v >= radius_ && u + radius_ < depth_.cols && v + radius_ < depth_.rows;
+    const std::size_t step = depth_.step1();
+    const float* centre = depth_.ptr<float>(v) + u;
     float inverse_sum = 1.0f / z;
     int count = 1;
     for (int dy = 0; dy <= radius_; ++dy)
       for (int dx = dy == 0 ? 1 : -radius_; dx <= radius_; ++dx) {
-        float a, b;
-        if (usable(u + dx, v + dy, a) && usable(u - dx, v - dy, b)) {
+        // Inside the image (nearly every call) the pair is read by offset, without bounds checks.
+        if (!inside && (u + dx < 0 || u - dx < 0 || u + dx >= depth_.cols || u - dx >= depth_.cols ||
+                        v + dy >= depth_.rows || v - dy < 0))
+          continue;
+        const std::ptrdiff_t offset = static_cast<std::ptrdiff_t>(dy) * static_cast<std::ptrdiff_t>(step) + dx;
+        const float a = centre[offset], b = centre[-offset];
+        if (usable(a) && usable(b)) {
           inverse_sum += 1.0f / a + 1.0f / b;
           count += 2;
         }

@@ -47,13 +47,14 @@ std::vector<Candidate> SelectBlocks(const DepthFrame& frame, TsdfLayer& layer, c
   auto listed = [](const std::vector<BlockIndex>& sorted, const BlockIndex& index) {
     return std::binary_search(sorted.begin(), sorted.end(), index);
   };
-  for (const BlockIndex& index : layer.SortedIndices()) {
-    TsdfBlock* block = layer.Find(index);
-    if (!block->summary.holds_inside || listed(touched.near_indices, index) || listed(touched.free_indices, index)) continue;
-    const Eigen::Vector3f center = g.BlockOrigin(index) + Eigen::Vector3f::Constant(half);
-    if (BlockMayBeVisible(R * center + t, radius, frame.camera, o.max_depth + o.truncation))
-      blocks.push_back({block, false, false});
-  }
+  // Each block is updated on its own, so the order they are listed in changes nothing.
+  layer.ForEachBlockUnordered([&](TsdfBlock& block) {
+    if (!block.summary.holds_inside) return;
+    const Eigen::Vector3f center = g.BlockOrigin(block.index()) + Eigen::Vector3f::Constant(half);
+    if (!BlockMayBeVisible(R * center + t, radius, frame.camera, o.max_depth + o.truncation)) return;
+    if (listed(touched.near_indices, block.index()) || listed(touched.free_indices, block.index())) return;
+    blocks.push_back({&block, false, false});
+  });
   return blocks;
 }
 
@@ -202,14 +203,17 @@ IntegrationStats ProjectiveIntegrator::Integrate(const DepthFrame& frame, TsdfLa
              !(candidate.free_space && voxel.weight <= 0.0f);
     };
     std::size_t updated = 0;
+    bool gained_inside = false;
     // In front of the band only carving and free-space marks change a voxel.
     const bool in_front_matters = (o.carving && candidate.block->summary.holds_inside) || o.allocate_free_space;
     projector.ForEachProjectedVoxel(*candidate.block, in_front_matters, skip,
                                     [&](TsdfVoxel& voxel, const Eigen::Vector3f& p, float inv_z, int u, int v, float depth) {
-                                      updated += updater.Update(voxel, p, inv_z, u, v, depth);
+                                      if (!updater.Update(voxel, p, inv_z, u, v, depth)) return;
+                                      ++updated;
+                                      gained_inside |= voxel.weight > 0.0f && voxel.distance < 0.0f;
                                     });
     if (updated > 0) {
-      FinishBlockUpdate(*candidate.block);
+      FinishBlockUpdate(*candidate.block, gained_inside);
       voxels_updated += updated;
       ++blocks_updated;
     }

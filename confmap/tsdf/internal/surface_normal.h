@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -13,10 +14,14 @@ namespace confmap::internal {
 class DepthNormals {
  public:
   DepthNormals(const cv::Mat& depth, const PinholeCamera& cam, float min_depth, float max_depth)
-      : depth_(depth),
-        fx_(static_cast<float>(cam.fx)), fy_(static_cast<float>(cam.fy)),
-        cx_(static_cast<float>(cam.cx)), cy_(static_cast<float>(cam.cy)),
-        width_(cam.width), height_(cam.height), lo_(min_depth), hi_(max_depth) {}
+      : depth_(depth), a_(cam.width), b_(cam.height), width_(cam.width), height_(cam.height), lo_(min_depth), hi_(max_depth) {
+    // The back-projection's per-column and per-row factors, divided once per frame rather than
+    // six times per normal.
+    const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy);
+    const float cx = static_cast<float>(cam.cx), cy = static_cast<float>(cam.cy);
+    for (int u = 0; u < width_; ++u) a_[u] = (u - cx) / fx;
+    for (int v = 0; v < height_; ++v) b_[v] = (v - cy) / fy;
+  }
 
   // Unit normal at pixel (u, v), camera frame, facing the camera. Central differences where both
   // neighbours are usable, one-sided where one is; a neighbour is usable if valid and within 5% of
@@ -48,11 +53,11 @@ class DepthNormals {
 
  private:
   bool Usable(float zn, float z) const { return zn >= lo_ && zn <= hi_ && std::abs(zn - z) < 0.05f * z; }
-  float A(int u) const { return (u - cx_) / fx_; }
-  float B(int v) const { return (v - cy_) / fy_; }
+  float A(int u) const { return a_[u]; }
+  float B(int v) const { return b_[v]; }
 
   const cv::Mat& depth_;
-  float fx_, fy_, cx_, cy_;
+  std::vector<float> a_, b_;  // (u − cx)/fx, (v − cy)/fy
   int width_, height_;
   float lo_, hi_;
 };
