@@ -23,6 +23,62 @@ constexpr int16_t kSentinel = 0x3fff;  // above any path cost, so d − 1 < 0 an
 // cheaper there; on the real suite it lowers the end-point error from 0.58 to 0.54 px.
 constexpr int kAdaptiveP2Levels = 20;
 
+}  // namespace
+
+namespace census_internal {
+
+// One sweep's path state: for the three paths that come from the previous row (from the column
+// before, the same column and the column after) their costs along that row and the one being
+// written, and the horizontal path's costs at the previous pixel. Every cost vector has a sentinel
+// on either side (stride D + 2); the rows have a column of zeros on either side, where paths start.
+struct SweepState {
+  int width, disparities, stride;
+  std::vector<int16_t> previous[3], current[3], previous_min[3], current_min[3];
+  std::vector<int16_t> horizontal[2];
+  std::vector<int16_t> row_sum;  // the final sums of a row this sweep completes, W × D
+  std::vector<int16_t> right_cost, right_d;  // the right view's winners along that row
+  const uint8_t* grey = nullptr;           // this row of the left image
+  const uint8_t* grey_previous = nullptr;  // the row the vertical paths come from
+  const int16_t* jump_penalty = nullptr;   // P2 by |ΔI|, 256 entries
+
+  SweepState(int w, int d)
+      : width(w), disparities(d), stride(d + 2), row_sum(static_cast<std::size_t>(w) * d), right_cost(w), right_d(w) {
+    const std::size_t n = static_cast<std::size_t>(w + 2) * stride;
+    for (int j = 0; j < 3; ++j) {
+      previous[j].resize(n), current[j].resize(n);
+      previous_min[j].resize(w + 2), current_min[j].resize(w + 2);
+    }
+    horizontal[0].resize(stride), horizontal[1].resize(stride);
+    Reset();
+  }
+  // Back to the state before the first row, in the buffers the last frame used: a frame allocates
+  // nothing.
+  void Reset() {
+    for (int j = 0; j < 3; ++j) {
+      Blank(previous[j]), Blank(current[j]);
+      std::fill(previous_min[j].begin(), previous_min[j].end(), 0);
+      std::fill(current_min[j].begin(), current_min[j].end(), 0);
+    }
+    Blank(horizontal[0]), Blank(horizontal[1]);
+  }
+  void Blank(std::vector<int16_t>& v) const {
+    std::fill(v.begin(), v.end(), 0);
+    for (std::size_t i = 0; i < v.size(); i += stride) v[i] = v[i + stride - 1] = kSentinel;
+  }
+  void NextRow() {
+    for (int j = 0; j < 3; ++j) {
+      previous[j].swap(current[j]);
+      previous_min[j].swap(current_min[j]);
+    }
+  }
+};
+
+}  // namespace census_internal
+
+namespace {
+
+using census_internal::SweepState;
+
 // Bit k of a pixel's word: whether its k-th neighbour in the 9×7 window is darker than it.
 void CensusTransform(const cv::Mat& grey, int threads, std::vector<uint64_t>& out) {
   cv::Mat padded;
@@ -101,42 +157,6 @@ void CostRow(const uint64_t* left, const uint64_t* right_reversed, const uint8_t
 #endif
   CostRowPortable(left, right_reversed, left_gradient, right_gradient_reversed, width, disparities, cost);
 }
-
-// One sweep's path state: for the three paths that come from the previous row (from the column
-// before, the same column and the column after) their costs along that row and the one being
-// written, and the horizontal path's costs at the previous pixel. Every cost vector has a sentinel
-// on either side (stride D + 2); the rows have a column of zeros on either side, where paths start.
-struct SweepState {
-  int width, disparities, stride;
-  std::vector<int16_t> previous[3], current[3], previous_min[3], current_min[3];
-  std::vector<int16_t> horizontal[2];
-  std::vector<int16_t> row_sum;  // the final sums of a row this sweep completes, W × D
-  std::vector<int16_t> right_cost, right_d;  // the right view's winners along that row
-  const uint8_t* grey = nullptr;           // this row of the left image
-  const uint8_t* grey_previous = nullptr;  // the row the vertical paths come from
-  const int16_t* jump_penalty = nullptr;   // P2 by |ΔI|, 256 entries
-
-  SweepState(int w, int d)
-      : width(w), disparities(d), stride(d + 2), row_sum(static_cast<std::size_t>(w) * d), right_cost(w), right_d(w) {
-    const std::size_t n = static_cast<std::size_t>(w + 2) * stride;
-    for (int j = 0; j < 3; ++j) {
-      previous[j] = current[j] = Blank(n);
-      previous_min[j] = current_min[j] = std::vector<int16_t>(w + 2, 0);
-    }
-    horizontal[0] = horizontal[1] = Blank(stride);
-  }
-  std::vector<int16_t> Blank(std::size_t n) const {
-    std::vector<int16_t> v(n, 0);
-    for (std::size_t i = 0; i < n; i += stride) v[i] = v[i + stride - 1] = kSentinel;
-    return v;
-  }
-  void NextRow() {
-    for (int j = 0; j < 3; ++j) {
-      previous[j].swap(current[j]);
-      previous_min[j].swap(current_min[j]);
-    }
-  }
-};
 
 CONFMAP_INLINE int16_t Min16(int16_t a, int16_t b) { return a < b ? a : b; }
 
@@ -327,6 +347,8 @@ void LeftWinners(const int16_t* sums, int width, int disparities, int uniqueness
 
 }  // namespace
 
+CensusSgm::~CensusSgm() = default;
+
 CensusSgm::CensusSgm(const CensusSgmParams& params) : params_(params) {
   const int n = params.num_disparities;
   if (n < 16 || n % 16 != 0 || n > 1024)
@@ -370,7 +392,12 @@ void CensusSgm::Match(const cv::Mat& left, const cv::Mat& right, int threads, cv
   // reaches it second. On two threads the sweeps meet in the middle and neither waits long.
   const int split = threads >= 2 ? height / 2 : height;
   std::atomic<int> rows_down{0}, rows_up{0};
-  SweepState down_state(width, disparities), up_state(width, disparities);
+  for (auto& state : sweep_states_)
+    if (!state || state->width != width || state->disparities != disparities)
+      state = std::make_unique<SweepState>(width, disparities);
+    else
+      state->Reset();
+  SweepState &down_state = *sweep_states_[0], &up_state = *sweep_states_[1];
   const int16_t p1 = static_cast<int16_t>(params_.p1);
   int16_t jump_penalty[256];
   for (int diff = 0; diff < 256; ++diff)

@@ -11,12 +11,17 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
 namespace confmap {
+
+namespace census_internal {
+struct SweepState;  // one sweep's path buffers (census_sgm.cc)
+}  // namespace census_internal
 
 struct CensusSgmParams {
   int num_disparities = 128;  // the search range is [0, num_disparities), a multiple of 16
@@ -32,6 +37,7 @@ class CensusSgm {
 
   // Throws confmap::Error naming the sgbm.* field that is out of range.
   explicit CensusSgm(const CensusSgmParams& params);
+  ~CensusSgm();
 
   // left, right: 8-bit grey, same size. Fills left_disparity (and right_disparity unless null) with
   // CV_16S disparities in 1/16 px, −1 where there is none. Uses two threads when `threads` ≥ 2.
@@ -45,6 +51,7 @@ class CensusSgm {
   mutable std::vector<uint8_t> cost_;      // H × W × D Hamming distances
   mutable std::vector<int16_t> partial_;   // H × W × D: one sweep's four paths, for the other to add
   mutable std::vector<uint64_t> census_left_, census_right_;
+  mutable std::unique_ptr<census_internal::SweepState> sweep_states_[2];  // top-down, bottom-up
 };
 
 }  // namespace confmap

@@ -180,6 +180,25 @@ TEST(SgbmMatcher, CensusModeMatchesTheSameOnOneThreadAndTwo) {
   EXPECT_GT(cv::countNonZero(one.disparity > 0), one.disparity.total() / 2);
 }
 
+// The census mode keeps its volumes and path buffers from one frame to the next: a matcher that
+// has matched another pair first gives what a fresh one gives.
+TEST(SgbmMatcher, CensusModeReusedAcrossFramesMatchesAFreshMatcher) {
+  const SlantedPair pair = VerticallySlantedTexture(10.0f, 0.03f);
+  const SlantedPair other = VerticallySlantedTexture(20.0f, -0.02f);  // the same size, other disparities
+  SgbmOptions sgbm;
+  sgbm.mode = SgbmMode::kCensus;
+  sgbm.num_disparities = 32;
+  SgbmMatcher reused(sgbm, FeatureOptions(), true, 2, false);
+  StereoMatch first, fresh, again;
+  reused.Match(other.left, other.right, first);
+  reused.Match(pair.left, pair.right, again);
+  SgbmMatcher(sgbm, FeatureOptions(), true, 2, false).Match(pair.left, pair.right, fresh);
+  for (cv::Mat* m : {&fresh.disparity, &fresh.disparity_right, &again.disparity, &again.disparity_right}) cv::patchNaNs(*m, -1);
+  EXPECT_EQ(cv::norm(fresh.disparity, again.disparity, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(fresh.disparity_right, again.disparity_right, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::countNonZero(fresh.disparity > 0), fresh.disparity.total() / 2);
+}
+
 // A confidence without the cosine needs no feature maps, so the matcher skips them; the disparity
 // is the same, and a mode that compares features still gets them.
 TEST(SgbmMatcher, BuildsFeaturesOnlyForConfidencesThatCompareThem) {
