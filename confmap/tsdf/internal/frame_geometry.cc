@@ -18,12 +18,16 @@ constexpr int kRayStride = 8;
 template <class Visit>
 void ForEachSampledRay(const DepthFrame& frame, const TsdfOptions& options, Visit&& visit) {
   const PinholeCamera& cam = frame.camera;
+  // The rays' x components, one per sampled column, divided once per frame.
+  std::vector<float> ray_x;
+  for (int u = kRayStride / 2; u < cam.width; u += kRayStride) ray_x.push_back(static_cast<float>((u - cam.cx) / cam.fx));
   for (int v = kRayStride / 2; v < cam.height; v += kRayStride) {
     const float* row = frame.depth.ptr<float>(v);
-    for (int u = kRayStride / 2; u < cam.width; u += kRayStride) {
+    const float ray_y = static_cast<float>((v - cam.cy) / cam.fy);
+    for (int u = kRayStride / 2, i = 0; u < cam.width; u += kRayStride, ++i) {
       const float z = row[u];
       if (!(z >= options.min_depth && z <= options.max_depth)) continue;
-      visit(z, Eigen::Vector3f(static_cast<float>((u - cam.cx) / cam.fx), static_cast<float>((v - cam.cy) / cam.fy), 1.0f));
+      visit(z, Eigen::Vector3f(ray_x[i], ray_y, 1.0f));
     }
   }
 }
@@ -70,13 +74,15 @@ std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeo
   const Eigen::Matrix3f R = frame.T_world_cam.rotation().cast<float>();
   const Eigen::Vector3f t = frame.T_world_cam.translation().cast<float>();
   const float fmin = static_cast<float>(std::min(frame.camera.fx, frame.camera.fy));
+  const float margin_per_metre = 0.71f * kRayStride / fmin, margin_voxel = 0.87f * geometry.voxel_size();
   BlockSet set;
   BoxInserter boxes(set, geometry.block_size());
   ForEachSampledRay(frame, options, [&](float z, const Eigen::Vector3f& ray) {
-    const Eigen::Vector3f dir = R * ray.normalized();
-    const Eigen::Vector3f q = R * (ray * z) + t;
-    const float margin = 0.71f * kRayStride * z / fmin + 0.87f * geometry.voxel_size();
-    const Eigen::Vector3f a = q - options.truncation * dir, b = q + options.truncation * dir;
+    const Eigen::Vector3f ray_world = R * ray;
+    const Eigen::Vector3f q = ray_world * z + t;
+    const Eigen::Vector3f half_band = ray_world * (options.truncation / ray.norm());  // τ along the ray
+    const float margin = margin_per_metre * z + margin_voxel;
+    const Eigen::Vector3f a = q - half_band, b = q + half_band;
     boxes.Insert(a.cwiseMin(b).array() - margin, a.cwiseMax(b).array() + margin);
   });
   return set.Sorted();
