@@ -186,12 +186,14 @@ VoxelProjector::VoxelProjector(const DepthFrame& frame, const GridGeometry& geom
 bool VoxelProjector::BrickMayMatter(const Eigen::Vector3f& first, const Eigen::Matrix3f& steps, const Eigen::Vector3i& extent,
                                     float front_limit) const {
   float z_lo = INFINITY, z_hi = -INFINITY, u_lo = INFINITY, u_hi = -INFINITY, v_lo = INFINITY, v_hi = -INFINITY;
+  // Corner c is `first` plus the brick's edge along each axis whose bit c has.
+  const Eigen::Vector3f edge_x = steps.col(0) * static_cast<float>(extent.x() - 1);
+  const Eigen::Vector3f edge_y = steps.col(1) * static_cast<float>(extent.y() - 1);
+  const Eigen::Vector3f edge_z = steps.col(2) * static_cast<float>(extent.z() - 1);
   Eigen::Vector3f corners[8];
-  for (int c = 0; c < 8; ++c) {
-    corners[c] = first + steps * Eigen::Vector3f((c & 1) ? extent.x() - 1 : 0, (c & 2) ? extent.y() - 1 : 0,
-                                                 (c & 4) ? extent.z() - 1 : 0);
-    z_lo = std::min(z_lo, corners[c].z()), z_hi = std::max(z_hi, corners[c].z());
-  }
+  corners[0] = first, corners[1] = first + edge_x, corners[2] = first + edge_y, corners[3] = corners[1] + edge_y;
+  for (int c = 0; c < 4; ++c) corners[c + 4] = corners[c] + edge_z;
+  for (const Eigen::Vector3f& p : corners) z_lo = std::min(z_lo, p.z()), z_hi = std::max(z_hi, p.z());
   if (z_hi <= 1e-3f) return false;  // wholly behind the camera
   // Every depth a voxel of the brick could meet lies in [lo, hi] of the tiles under it.
   float lo = INFINITY, hi = -INFINITY;

@@ -35,6 +35,19 @@ class LocalDepth {
     const float* centre = depth_.ptr<float>(v) + u;
     float inverse_sum = 1.0f / z;
     int count = 1;
+    if (inside && radius_ == 1) {
+      // The default window, unrolled and without branches: a pair counts or adds nothing.
+      const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(step);
+      for (const std::ptrdiff_t offset : {std::ptrdiff_t{1}, row - 1, row, row + 1}) {
+        const float a = centre[offset], b = centre[-offset];
+        const bool ok = Usable(a, z, tolerance) & Usable(b, z, tolerance);
+        const float sum = 1.0f / a + 1.0f / b;  // not finite where a depth is 0: then ok is false
+        inverse_sum += ok ? sum : 0.0f;
+        count += ok ? 2 : 0;
+      }
+      if (pairs) *pairs = (count - 1) / 2;
+      return count / inverse_sum;
+    }
     for (int dy = 0; dy <= radius_; ++dy)
       for (int dx = dy == 0 ? 1 : -radius_; dx <= radius_; ++dx) {
         // Inside the image (nearly every call) the pair is read by offset, without bounds checks.
@@ -53,6 +66,10 @@ class LocalDepth {
   }
 
  private:
+  bool Usable(float d, float z, float tolerance) const {
+    return (d >= lo_) & (d <= hi_) & (std::abs(d - z) < tolerance);
+  }
+
   const cv::Mat& depth_;
   int radius_;
   float lo_, hi_;
