@@ -103,6 +103,28 @@ TEST(EurocRealData, MapsTheViconRoomWithALevelFloor) {
   EXPECT_LT(DegreesFromVertical(floor), 4.0);
 }
 
+// The census mode on the same real frames: its map's floor must be the Vicon room's too, level
+// and at the origin's height, and within a few centimetres of where the default matcher puts it.
+TEST(EurocRealData, CensusModeMapsTheSameLevelFloor) {
+  CONFMAP_REQUIRE_REAL_DATA(kEuroc);
+  const std::string sgbm_out = testing::FreshTempDir("euroc_sgbm"), census_out = testing::FreshTempDir("euroc_census");
+  RunDataset(EurocRun(), sgbm_out);
+  RunOptions census = EurocRun();
+  census.mapper.stereo.sgbm.mode = SgbmMode::kCensus;
+  const nlohmann::json m = RunDataset(census, census_out);
+  EXPECT_GT(m.at("map").at("mesh_triangles").get<int>(), 5000);
+  const std::vector<Eigen::Vector3f> sgbm_vertices = MeshVertices(sgbm_out), census_vertices = MeshVertices(census_out);
+  ASSERT_GT(census_vertices.size(), 3000u);
+  const Plane a = FloorPlane(sgbm_vertices, 0.03), b = FloorPlane(census_vertices, 0.03);
+  const double za = a.offset / a.normal.z(), zb = b.offset / b.normal.z();
+  std::printf("floor at z = %.3f m (3way) and %.3f m (census), %.2f° and %.2f° from level; %zu of %zu census vertices\n",
+              za, zb, DegreesFromVertical(a), DegreesFromVertical(b), b.inliers, census_vertices.size());
+  EXPECT_GT(b.inliers, census_vertices.size() / 5);
+  EXPECT_NEAR(zb, 0.0, 0.08);
+  EXPECT_LT(DegreesFromVertical(b), 4.0);
+  EXPECT_NEAR(za, zb, 0.03);
+}
+
 // Two calibrations of the same rig — EuRoC's radtan sensor.yaml and Kalibr's equidistant camchain
 // (a separate calibration) — must put the floor at the same height. Control: the camchain with
 // T_cam_imu replaced by the identity (the body-to-camera rotation dropped) tilts the floor.

@@ -40,7 +40,7 @@ class LocalDepth {
       const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(step);
       for (const std::ptrdiff_t offset : {std::ptrdiff_t{1}, row - 1, row, row + 1}) {
         const float a = centre[offset], b = centre[-offset];
-        const bool ok = Usable(a, z, tolerance) & Usable(b, z, tolerance);
+        const bool ok = UsablePair(a, b, z, tolerance);
         const float sum = 1.0f / a + 1.0f / b;  // not finite where a depth is 0: then ok is false
         inverse_sum += ok ? sum : 0.0f;
         count += ok ? 2 : 0;
@@ -66,8 +66,10 @@ class LocalDepth {
   }
 
  private:
-  bool Usable(float d, float z, float tolerance) const {
-    return (d >= lo_) & (d <= hi_) & (std::abs(d - z) < tolerance);
+  // Both depths valid and on the centre's surface; evaluated whole, without branches.
+  bool UsablePair(float a, float b, float z, float tolerance) const {
+    return (a >= lo_) & (a <= hi_) & (a - z < tolerance) & (z - a < tolerance) & (b >= lo_) & (b <= hi_) &
+           (b - z < tolerance) & (z - b < tolerance);
   }
 
   const cv::Mat& depth_;
