@@ -314,7 +314,13 @@ StereoCalibration LoadAnyFormat(const std::string& path) {
   std::string line;
   bool first = true;
   bool xml = false;
+  std::size_t offset = 0;
   while (std::getline(in, line)) {
+    // A calibration is text. OpenCV 4.6's XML parser dereferences a null pointer on some files
+    // holding NUL bytes, so those are refused here, before any parser sees them.
+    if (const std::size_t nul = line.find('\0'); nul != std::string::npos)
+      Fail("{}: not a text file (NUL byte at offset {})", path, offset + nul);
+    offset += line.size() + 1;
     if (first) {
       // OpenCV picks its parser from the first characters too, so only a file that starts as XML
       // reaches it (and it then parses XML, not YAML).

@@ -167,6 +167,11 @@ TEST_F(CalibrationFiles, OpenCvSampleNamesAndErrors) {
                                   "<T type_id=\"opencv-matrix\"><rows>2</rows><cols>1</cols><dt>d</dt><data>-0.1 0.</data></T>\n"
                                   "</opencv_storage>\n");
   EXPECT_NE(ErrorOf(bad_t).find("badt.xml: T: expected 3x1"), std::string::npos) << ErrorOf(bad_t);
+  // OpenCV 4.6's XML parser crashes on some files holding NUL bytes (the fuzz corpus keeps one):
+  // they are refused before it runs.
+  const char with_nul[] = "<?xml version=\n\0\0\0<opencv_storage>\n</opencv_storage>\n";
+  const std::string nul = Write("nul.xml", std::string(with_nul, sizeof(with_nul) - 1));
+  EXPECT_NE(ErrorOf(nul).find("nul.xml: not a text file (NUL byte at offset 15)"), std::string::npos) << ErrorOf(nul);
 }
 
 // OpenVINS writes Kalibr's layout behind an OpenCV `%YAML:1.0` line, with T_imu_cam (the inverse
