@@ -179,8 +179,6 @@ VoxelProjector::VoxelProjector(const DepthFrame& frame, const GridGeometry& geom
   truncation_ = options.truncation;
   depth_data_ = frame.depth.data;
   depth_step_ = frame.depth.step;
-  tiles_x_ = tiles_.tiles_x();
-  tile_bounds_ = tiles_.bounds();
 }
 
 bool VoxelProjector::BrickMayMatter(const Eigen::Vector3f& first, const Eigen::Matrix3f& steps, const Eigen::Vector3i& extent,
@@ -216,8 +214,9 @@ bool VoxelProjector::BrickMayMatter(const Eigen::Vector3f& first, const Eigen::M
     for (int ty = first_y;; ty = std::min(ty + stride, ty1)) {
       for (int tx = first_x;; tx = std::min(tx + stride, tx1)) {
         float a, b;
-        if (wide) tiles_.NeighbourhoodBounds(ty * tiles_x_ + tx, a, b);
-        else tiles_.Bounds(ty * tiles_x_ + tx, a, b);
+        const int tile = ty * tiles_.tiles_x() + tx;
+        if (wide) tiles_.NeighbourhoodBounds(tile, a, b);
+        else tiles_.Bounds(tile, a, b);
         lo = std::min(lo, a), hi = std::max(hi, b);
         if (tx == tx1) break;
       }
@@ -234,7 +233,7 @@ CONFMAP_ROW_KERNEL std::uint64_t VoxelProjector::ProjectBrick(const Eigen::Vecto
   constexpr int kSide = ProjectedBrick::kSide, kVoxels = ProjectedBrick::kVoxels;
   const float u_clamp = static_cast<float>(width_ - 1), v_clamp = static_cast<float>(height_ - 1);
   const float fx = fx_, fy = fy_, cx = cx_, cy = cy_, u_max = u_max_, v_max = v_max_, reach_1m = half_footprint_;
-  const int tiles_x = tiles_x_, ex = extent.x(), ey = extent.y(), ez = extent.z();
+  const int tiles_x = tiles_.tiles_x(), ex = extent.x(), ey = extent.y(), ez = extent.z();
   float z_of[kVoxels];
   int tile_of[kVoxels];
   uint8_t in_image_of[kVoxels];
@@ -265,7 +264,7 @@ CONFMAP_ROW_KERNEL std::uint64_t VoxelProjector::ProjectBrick(const Eigen::Vecto
   // own: the compiler does not gather on vector lanes.
   std::uint64_t candidates = 0;
   const float tau = truncation_;
-  const float* bounds = tile_bounds_;
+  const float* bounds = tiles_.bounds();
   for (int i = 0; i < kVoxels; ++i) {
     const float lo = bounds[2 * tile_of[i]], hi = bounds[2 * tile_of[i] + 1], pz = z_of[i];
     const bool candidate = in_image_of[i] & (hi - pz > -tau) & (lo - pz <= front_limit);

@@ -154,8 +154,6 @@ class VoxelProjector {
   float fx_, fy_, cx_, cy_, u_max_, v_max_, min_depth_, max_depth_, truncation_;
   float half_footprint_;  // half a voxel's width in pixels at 1 m
   int width_, height_;
-  int tiles_x_;
-  const float* tile_bounds_;  // DepthTiles::Bounds of every tile: lo, hi side by side
   const uchar* depth_data_;
   std::size_t depth_step_;
   DepthTiles tiles_;

@@ -6,8 +6,7 @@
 // hundred thousand reads per frame, not a filtered image.
 #pragma once
 
-#include <algorithm>
-#include <cmath>
+#include <cstddef>
 
 #include <opencv2/core.hpp>
 
@@ -29,25 +28,11 @@ class LocalDepth {
     if (pairs) *pairs = 0;
     if (radius_ <= 0) return z;
     const float tolerance = 0.05f * z;
-    auto usable = [&](float d) { return d >= lo_ && d <= hi_ && std::abs(d - z) < tolerance; };
     const bool inside = u >= radius_ && v >= radius_ && u + radius_ < depth_.cols && v + radius_ < depth_.rows;
     const std::size_t step = depth_.step1();
     const float* centre = depth_.ptr<float>(v) + u;
     float inverse_sum = 1.0f / z;
     int count = 1;
-    if (inside && radius_ == 1) {
-      // The default window, unrolled and without branches: a pair counts or adds nothing.
-      const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(step);
-      for (const std::ptrdiff_t offset : {std::ptrdiff_t{1}, row - 1, row, row + 1}) {
-        const float a = centre[offset], b = centre[-offset];
-        const bool ok = UsablePair(a, b, z, tolerance);
-        const float sum = 1.0f / a + 1.0f / b;  // not finite where a depth is 0: then ok is false
-        inverse_sum += ok ? sum : 0.0f;
-        count += ok ? 2 : 0;
-      }
-      if (pairs) *pairs = (count - 1) / 2;
-      return count / inverse_sum;
-    }
     for (int dy = 0; dy <= radius_; ++dy)
       for (int dx = dy == 0 ? 1 : -radius_; dx <= radius_; ++dx) {
         // Inside the image (nearly every call) the pair is read by offset, without bounds checks.
@@ -56,10 +41,11 @@ class LocalDepth {
           continue;
         const std::ptrdiff_t offset = static_cast<std::ptrdiff_t>(dy) * static_cast<std::ptrdiff_t>(step) + dx;
         const float a = centre[offset], b = centre[-offset];
-        if (usable(a) && usable(b)) {
-          inverse_sum += 1.0f / a + 1.0f / b;
-          count += 2;
-        }
+        // Without branches: a pair counts or adds nothing.
+        const bool ok = UsablePair(a, b, z, tolerance);
+        const float sum = 1.0f / a + 1.0f / b;  // not finite where a depth is 0: then ok is false
+        inverse_sum += ok ? sum : 0.0f;
+        count += ok ? 2 : 0;
       }
     if (pairs) *pairs = (count - 1) / 2;
     return count / inverse_sum;
