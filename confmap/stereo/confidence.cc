@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "confmap/core/error.h"
 #include "confmap/core/parallel.h"
 #include "confmap/core/simd.h"
+#include "confmap/stereo/features.h"
 
 namespace confmap {
 
@@ -86,11 +88,133 @@ inline Taps Bilinear(const FeatureMap& map, float u, float v) {
           {(1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b}};
 }
 
+// The cosine of feature rows computed on demand (FeatureMap::rows, stride 1), from planar rows:
+// kLanes neighbouring left pixels at a time. The lanes whose right matches lie within kTaps
+// columns of one another share one pass of contiguous loads per channel, rather than a gather per
+// pixel: over a surface one pass takes all of them, across a depth edge one pass takes each side.
+constexpr int kLanes = 16, kTaps = 4;
+constexpr int kPasses = 3;            // per group; lanes left after these (scattered outliers) go one at a time
+constexpr int kPad = kLanes + kTaps;  // zero columns after each left plane and either side of each right plane
+
+// Lane i's right feature is Σ_t w[t][i] · right[c·right_plane + i + t]; left[c·left_plane + i] is its own.
+CONFMAP_ROW_KERNEL void GroupCosines(const float* __restrict left, const float* __restrict right, int left_plane,
+                                     int right_plane, int channels, const float (&w)[kTaps][kLanes],
+                                     float (&dot_out)[kLanes], float (&nl_out)[kLanes], float (&nr_out)[kLanes]) {
+  float w0[kLanes], w1[kLanes], w2[kLanes], w3[kLanes], dot[kLanes], nl[kLanes], nr[kLanes];
+  for (int i = 0; i < kLanes; ++i) {
+    w0[i] = w[0][i], w1[i] = w[1][i], w2[i] = w[2][i], w3[i] = w[3][i];
+    dot[i] = nl[i] = nr[i] = 0.0f;
+  }
+  for (int c = 0; c < channels; ++c) {
+    const float* l = left + static_cast<std::size_t>(c) * left_plane;
+    const float* r = right + static_cast<std::size_t>(c) * right_plane;
+#pragma omp simd
+    for (int i = 0; i < kLanes; ++i) {
+      const float b = w0[i] * r[i] + w1[i] * r[i + 1] + w2[i] * r[i + 2] + w3[i] * r[i + 3];
+      dot[i] += l[i] * b;
+      nl[i] += l[i] * l[i];
+      nr[i] += b * b;
+    }
+  }
+  for (int i = 0; i < kLanes; ++i) dot_out[i] = dot[i], nl_out[i] = nl[i], nr_out[i] = nr[i];
+}
+
+inline float FinishCosine(float dot, float nl, float nr) {
+  const float denom = nl * nr;
+  if (!(denom > 1e-20f)) return 0.0f;
+  return std::clamp(dot / std::sqrt(denom), 0.0f, 1.0f);
+}
+
+// One row: `left` holds planes of width + kPad floats, `right` planes of width + 2·kPad with the
+// row at kPad; the pads are zero.
+void PlanarCosineRow(const float* left, const float* right, int channels, int width, const float* d, float* out) {
+  const int left_plane = width + kPad, right_plane = width + 2 * kPad;
+  const int last = std::max(width - 2, 0);
+  for (int x0 = 0; x0 < width; x0 += kLanes) {
+    const int n = std::min(kLanes, width - x0);
+    int offset[kLanes];
+    float a[kLanes];
+    bool pending[kLanes] = {};  // valid and not yet computed
+    int remaining = 0;
+    for (int i = 0; i < n; ++i) {
+      const int x = x0 + i;
+      const float xr = x - d[x];
+      out[x] = kNaN;
+      if (!(xr >= 0.0f && xr <= static_cast<float>(width - 1))) continue;  // also NaN
+      const int j = std::min(static_cast<int>(xr), last);
+      a[i] = xr - j;
+      offset[i] = j - x;
+      pending[i] = true;
+      ++remaining;
+    }
+    for (int pass = 0; pass < kPasses && remaining > 1; ++pass) {
+      int lo = width;
+      for (int i = 0; i < n; ++i)
+        if (pending[i]) lo = std::min(lo, offset[i]);
+      float w[kTaps][kLanes] = {};
+      bool taken[kLanes] = {};
+      for (int i = 0; i < n; ++i) {
+        if (!pending[i] || offset[i] - lo > kTaps - 2) continue;
+        w[offset[i] - lo][i] = 1.0f - a[i];
+        w[offset[i] - lo + 1][i] = a[i];
+        taken[i] = true;
+      }
+      float dot[kLanes], nl[kLanes], nr[kLanes];
+      GroupCosines(left + x0, right + kPad + x0 + lo, left_plane, right_plane, channels, w, dot, nl, nr);
+      for (int i = 0; i < n; ++i) {
+        if (!taken[i]) continue;
+        out[x0 + i] = FinishCosine(dot[i], nl[i], nr[i]);
+        pending[i] = false;
+        --remaining;
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      if (!pending[i]) continue;
+      const int x = x0 + i, j = x + offset[i];
+      float dot = 0, nl = 0, nr = 0;
+      for (int c = 0; c < channels; ++c) {
+        const float l = left[static_cast<std::size_t>(c) * left_plane + x];
+        const float* r = right + static_cast<std::size_t>(c) * right_plane + kPad + j;
+        const float b = (1.0f - a[i]) * r[0] + a[i] * r[1];
+        dot += l * b;
+        nl += l * l;
+        nr += b * b;
+      }
+      out[x] = FinishCosine(dot, nl, nr);
+    }
+  }
+}
+
+cv::Mat CosineOfFeatureRows(const cv::Mat& disparity, const FeatureRows& left, const FeatureRows& right, int threads) {
+  const int width = disparity.cols, height = disparity.rows, channels = left.channels();
+  if (left.stride() != 1 || right.stride() != 1 || left.width() != width || right.width() != width ||
+      left.height() != height || right.height() != height || right.channels() != channels)
+    Fail("confidence: feature rows ({}x{} and {}x{}, stride {} / {}) do not match the {}x{} disparity at stride 1",
+         left.width(), left.height(), right.width(), right.height(), left.stride(), right.stride(), width, height);
+  cv::Mat out(disparity.size(), CV_32F);
+  const int workers = std::min(ResolveThreadCount(threads), height);
+  // Each worker takes every workers-th row and keeps its two planar rows (about 0.4 MB at the
+  // defaults) in cache from building to use.
+  ParallelFor(workers, workers, [&](std::size_t worker) {
+    std::vector<float> l(static_cast<std::size_t>(channels) * (width + kPad), 0.0f);  // the pads stay 0
+    std::vector<float> r(static_cast<std::size_t>(channels) * (width + 2 * kPad), 0.0f);
+    for (int y = static_cast<int>(worker); y < height; y += workers) {
+      left.PlanarRow(y, l.data(), width + kPad);
+      right.PlanarRow(y, r.data() + kPad, width + 2 * kPad);
+      PlanarCosineRow(l.data(), r.data(), channels, width, disparity.ptr<float>(y), out.ptr<float>(y));
+    }
+  });
+  return out;
+}
+
 }  // namespace
 
 cv::Mat CosineConfidence(const cv::Mat& disparity, const FeatureMap& left, const FeatureMap& right, int threads) {
   if (disparity.empty() || disparity.type() != CV_32F) Fail("confidence: expected a CV_32F disparity map");
   if (left.Empty() || right.Empty()) Fail("confidence: the matcher returned no feature maps");
+  if ((left.rows != nullptr) != (right.rows != nullptr))
+    Fail("confidence: one feature map is materialised and the other computed on demand");
+  if (left.rows != nullptr) return CosineOfFeatureRows(disparity, *left.rows, *right.rows, threads);
   if (left.channels != right.channels || left.stride != right.stride || left.data.size() != right.data.size())
     Fail("confidence: left and right feature maps differ (channels {} / {}, stride {} / {}, size {}x{} / {}x{})",
          left.channels, right.channels, left.stride, right.stride, left.Width(), left.Height(), right.Width(),

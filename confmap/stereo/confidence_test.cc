@@ -101,6 +101,69 @@ TEST(CosineConfidence, ZeroMeanPatchesGiveTheZncc) {
   EXPECT_NEAR(c, std::max(0.0, num / std::sqrt(vl * vr)), 1e-5);
 }
 
+// The rows computed on demand give the cosine of the materialised maps: over smooth surfaces
+// (neighbouring matches within a few columns, the vector path), across depth edges and outliers
+// (the per-pixel path), at the row's last pixels, and where matches are invalid or leave the image.
+TEST(CosineConfidence, FeatureRowsGiveTheMaterialisedMapsCosine) {
+  cv::Mat left(23, 93, CV_8UC3), right(23, 93, CV_8UC3);
+  cv::RNG rng(11);
+  rng.fill(left, cv::RNG::UNIFORM, 0, 256);
+  rng.fill(right, cv::RNG::UNIFORM, 0, 256);
+  cv::Mat d(left.size(), CV_32F);
+  for (int y = 0; y < d.rows; ++y)
+    for (int x = 0; x < d.cols; ++x) {
+      float v = 6.3f + 0.07f * x + 0.1f * y;                         // a slanted surface
+      if (y % 5 == 1) v = rng.uniform(0.0f, 40.0f);                  // outliers everywhere
+      if (y % 7 == 3 && x % 3 == 0) v = std::nanf("");               // holes
+      if (y == 9) v = x < 40 ? 2.5f : 30.25f;                        // a depth edge
+      if (y == 11) v = -3.0f + 0.01f * x;                            // matches right of the image
+      d.at<float>(y, x) = v;
+    }
+  for (const FeatureKind kind : {FeatureKind::kPatchGradient, FeatureKind::kZeroMeanPatch}) {
+    FeatureOptions options;
+    options.kind = kind;
+    StereoMatch materialised, on_demand;
+    ComputeFeatures(left, options, 1, materialised.left_features);
+    ComputeFeatures(right, options, 1, materialised.right_features);
+    PrepareFeatureRows(left, options, on_demand.left_features);
+    PrepareFeatureRows(right, options, on_demand.right_features);
+    ASSERT_TRUE(on_demand.left_features.data.empty());
+    ASSERT_EQ(on_demand.left_features.Width(), 93);
+    const cv::Mat want = CosineConfidence(d, materialised.left_features, materialised.right_features, 1);
+    const cv::Mat got = CosineConfidence(d, on_demand.left_features, on_demand.right_features, 2);
+    int compared = 0;
+    for (int y = 0; y < d.rows; ++y)
+      for (int x = 0; x < d.cols; ++x) {
+        const float a = want.at<float>(y, x), b = got.at<float>(y, x);
+        ASSERT_EQ(std::isnan(a), std::isnan(b)) << x << "," << y;
+        if (std::isnan(a)) continue;
+        ASSERT_NEAR(a, b, 2e-5f) << x << "," << y;
+        compared += a > 0.0f;
+      }
+    EXPECT_GT(compared, 600);  // the comparison is not over zeros
+    EXPECT_THROW(CosineConfidence(d, on_demand.left_features, materialised.right_features, 1), Error);
+  }
+}
+
+TEST(PrepareFeatureRows, ReusesItsRowsUnlessACopySharesThem) {
+  cv::Mat a(12, 16, CV_8U, cv::Scalar(0)), b(12, 16, CV_8U);
+  cv::randu(b, 0, 256);
+  FeatureMap map;
+  PrepareFeatureRows(a, FeatureOptions(), map);
+  const FeatureRows* first = map.rows.get();
+  PrepareFeatureRows(b, FeatureOptions(), map);
+  EXPECT_EQ(map.rows.get(), first);
+  const FeatureMap kept = map;
+  PrepareFeatureRows(a, FeatureOptions(), map);
+  EXPECT_NE(map.rows.get(), kept.rows.get());
+  // The copy still describes b: its rows are not all zero, while a's flat image gives zeros.
+  std::vector<float> row(static_cast<std::size_t>(kept.channels) * 16);
+  kept.rows->PlanarRow(6, row.data(), 16);
+  EXPECT_GT(cv::norm(cv::Mat(row), cv::NORM_INF), 0.1);
+  map.rows->PlanarRow(6, row.data(), 16);
+  EXPECT_EQ(cv::norm(cv::Mat(row), cv::NORM_INF), 0.0);
+}
+
 TEST(CosineConfidence, RejectsFeatureMapsThatDisagree) {
   const FeatureMap left = Row({1, 0, 1, 0});
   FeatureMap right = Row({1, 0, 1, 0});

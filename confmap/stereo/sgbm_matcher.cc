@@ -202,7 +202,11 @@ void SgbmMatcher::Match(const cv::Mat& left, const cv::Mat& right, StereoMatch& 
     }
   }
   Timer feature_timer;
-  if (compute_features_) {
+  if (compute_features_ && features_.stride == 1) {
+    // Rows on demand: the confidence builds them in cache (see FeatureMap).
+    PrepareFeatureRows(left, features_, match.left_features);
+    PrepareFeatureRows(right, features_, match.right_features);
+  } else if (compute_features_) {
     ComputeFeatures(left, features_, threads_, match.left_features);
     ComputeFeatures(right, features_, threads_, match.right_features);
   } else {

@@ -17,9 +17,9 @@ class CensusSgm;
 class SgbmMatcher : public StereoMatcher {
  public:
   // compute_right: also match the mirrored pair to return disparity_right (doubles the time).
-  // compute_features: build the feature maps (a third of the time at 720×540); a confidence without
-  // the cosine does not need them. OpenCV's own threads are whatever cv::setNumThreads last set;
-  // `threads` drives feature building.
+  // compute_features: hand over feature maps; a confidence without the cosine does not need them.
+  // At stride 1 they are rows computed on demand (FeatureMap::rows), otherwise materialised.
+  // OpenCV's own threads are whatever cv::setNumThreads last set; `threads` drives the rest.
   SgbmMatcher(const SgbmOptions& sgbm, const FeatureOptions& features, bool compute_right, int threads,
               bool compute_features = true);
   ~SgbmMatcher() override;

@@ -20,15 +20,24 @@ namespace confmap {
 // `data` (CV_32F, rows = ceil(H/stride), cols = ceil(W/stride)·channels) holds feature pixels
 // (r, 0..) back to back. Feature pixel (i, j) describes image pixel (stride·j, stride·i); the
 // pixel-major layout keeps the C floats compared by the confidence contiguous, which vectorises.
+//
+// A classical matcher may hand over `rows` instead of `data`: what computes each row of its
+// handcrafted features (features.h). At 720×540 the default 75-channel map is 117 MB an image;
+// the confidence then builds every row where it needs it, in cache, rather than reading both maps
+// back from memory. Copies of a map share its `rows`.
+class FeatureRows;
+
 struct FeatureMap {
-  cv::Mat data;
+  cv::Mat data;  // empty when `rows` is set
   int channels = 0;
   int stride = 1;
+  std::shared_ptr<FeatureRows> rows;
 
-  int Width() const { return channels > 0 ? data.cols / channels : 0; }
-  int Height() const { return data.rows; }
+  int Width() const;
+  int Height() const;
+  // Materialised maps only (`data`).
   const float* Pixel(int row, int col) const { return data.ptr<float>(row) + static_cast<std::size_t>(col) * channels; }
-  bool Empty() const { return data.empty() || channels <= 0; }
+  bool Empty() const { return (data.empty() && rows == nullptr) || channels <= 0; }
 };
 
 // What a matcher returns for a rectified pair. Disparities are in pixels of the input image,
