@@ -61,8 +61,9 @@ void ValidateConfidenceOptions(const ConfidenceOptions& options);
 
 // The paper's cosine similarity, CV_32F of the disparity's size, in [0, 1]; NaN where the
 // disparity is NaN or the match x − d leaves the right image [0, W − 1]. Feature maps at stride s are sampled bilinearly at (x/s, y/s) and ((x − d)/s, y/s).
-// A zero feature vector (a flat patch) gives 0. Throws confmap::Error if the maps disagree in
-// channels or stride or do not cover the image.
+// A zero feature vector (a flat patch) gives 0. Maps computed on demand (FeatureMap::rows) give
+// the same cosine up to rounding. Throws confmap::Error if the maps disagree in channels or
+// stride, do not cover the image, or only one of them is computed on demand.
 cv::Mat CosineConfidence(const cv::Mat& disparity, const FeatureMap& left, const FeatureMap& right, int threads);
 
 // exp(−|d_L(x) − d_R(round(x − d_L(x)))| / scale); NaN where d_L is invalid or the match leaves

@@ -101,10 +101,10 @@ TEST(CosineConfidence, ZeroMeanPatchesGiveTheZncc) {
   EXPECT_NEAR(c, std::max(0.0, num / std::sqrt(vl * vr)), 1e-5);
 }
 
-// The rows computed on demand give the cosine of the materialised maps: over smooth surfaces
+// Features computed on demand give the cosine of the materialised maps: over smooth surfaces
 // (neighbouring matches within a few columns, the vector path), across depth edges and outliers
 // (the per-pixel path), at the row's last pixels, and where matches are invalid or leave the image.
-TEST(CosineConfidence, FeatureRowsGiveTheMaterialisedMapsCosine) {
+TEST(CosineConfidence, OnDemandFeaturesGiveTheMaterialisedMapsCosine) {
   cv::Mat left(23, 93, CV_8UC3), right(23, 93, CV_8UC3);
   cv::RNG rng(11);
   rng.fill(left, cv::RNG::UNIFORM, 0, 256);

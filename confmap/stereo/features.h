@@ -1,6 +1,7 @@
 // Handcrafted dense features that classical matchers hand to the confidence stage in place of a
 // learned encoder. Owns: zero-mean grey-level patches (their cosine similarity is the ZNCC) and a
-// patch-plus-gradient descriptor, both written into FeatureMap's pixel-major layout.
+// patch-plus-gradient descriptor, written into FeatureMap's pixel-major layout or built a row at
+// a time, in planar order, where the confidence needs them (FeatureRows).
 // Does not own: matching, the confidence formula (confidence.h).
 #pragma once
 
