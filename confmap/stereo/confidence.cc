@@ -255,13 +255,14 @@ cv::Mat CosineConfidence(const cv::Mat& disparity, const FeatureMap& left, const
   return out;
 }
 
-cv::Mat LeftRightConsistency(const cv::Mat& disparity, const cv::Mat& disparity_right, float scale) {
+cv::Mat LeftRightConsistency(const cv::Mat& disparity, const cv::Mat& disparity_right, float scale, int threads) {
   if (disparity.type() != CV_32F || disparity_right.type() != CV_32F || disparity.size() != disparity_right.size())
     Fail("confidence: left-right consistency needs left and right CV_32F disparities of one size");
   if (!(scale > 0)) Fail("confidence.lr_scale: expected a positive number, got {}", scale);
   const float inv = 1.0f / scale;
   cv::Mat out(disparity.size(), CV_32F);
-  for (int y = 0; y < disparity.rows; ++y) {
+  ParallelFor(disparity.rows, threads, [&](std::size_t row) {
+    const int y = static_cast<int>(row);
     const float* dl = disparity.ptr<float>(y);
     const float* dr = disparity_right.ptr<float>(y);
     float* c = out.ptr<float>(y);
@@ -274,7 +275,7 @@ cv::Mat LeftRightConsistency(const cv::Mat& disparity, const cv::Mat& disparity_
       const float other = dr[static_cast<int>(std::lround(xr))];
       c[x] = std::isnan(other) ? 0.0f : std::exp(-std::abs(dl[x] - other) * inv);
     }
-  }
+  });
   return out;
 }
 
@@ -329,7 +330,8 @@ cv::Mat AgreementConfidence(const cv::Mat& disparity, const ConfidenceOptions& o
   cv::Mat out(disparity.size(), CV_32F);
   cv::Mat square_weight;
   cv::pow(square, o.square_agreement_exponent, square_weight);  // vectorised; NaN stays NaN
-  for (int y = 0; y < disparity.rows; ++y) {
+  ParallelFor(disparity.rows, threads, [&](std::size_t r) {
+    const int y = static_cast<int>(r);
     const float *d = disparity.ptr<float>(y), *a = row.ptr<float>(y), *b = column.ptr<float>(y),
                 *c = square_weight.ptr<float>(y);
     float* out_row = out.ptr<float>(y);
@@ -337,7 +339,7 @@ cv::Mat AgreementConfidence(const cv::Mat& disparity, const ConfidenceOptions& o
       const float xr = x - d[x];
       out_row[x] = xr >= 0.0f ? std::max(a[x], b[x]) * c[x] : kNaN;  // NaN d fails the test too
     }
-  }
+  });
   return out;
 }
 
@@ -350,10 +352,10 @@ cv::Mat ComputeConfidence(const StereoMatch& match, const ConfidenceOptions& opt
     case ConfidenceMode::kCosine:
       return CosineConfidence(match.disparity, match.left_features, match.right_features, threads);
     case ConfidenceMode::kLr:
-      return LeftRightConsistency(match.disparity, match.disparity_right, options.lr_scale);
+      return LeftRightConsistency(match.disparity, match.disparity_right, options.lr_scale, threads);
     case ConfidenceMode::kCosineTimesLr: {
       cv::Mat cosine = CosineConfidence(match.disparity, match.left_features, match.right_features, threads);
-      const cv::Mat lr = LeftRightConsistency(match.disparity, match.disparity_right, options.lr_scale);
+      const cv::Mat lr = LeftRightConsistency(match.disparity, match.disparity_right, options.lr_scale, threads);
       cosine = cosine.mul(lr);  // NaN stays NaN
       return cosine;
     }
@@ -361,7 +363,7 @@ cv::Mat ComputeConfidence(const StereoMatch& match, const ConfidenceOptions& opt
       return AgreementConfidence(match.disparity, options, threads);
     case ConfidenceMode::kCombined: {
       cv::Mat out = AgreementConfidence(match.disparity, options, threads);
-      out = out.mul(LeftRightConsistency(match.disparity, match.disparity_right, options.lr_scale));
+      out = out.mul(LeftRightConsistency(match.disparity, match.disparity_right, options.lr_scale, threads));
       if (options.cosine_exponent > 0) {
         cv::Mat cosine = CosineConfidence(match.disparity, match.left_features, match.right_features, threads);
         cv::pow(cosine, options.cosine_exponent, cosine);  // NaN stays NaN

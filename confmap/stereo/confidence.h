@@ -68,7 +68,7 @@ cv::Mat CosineConfidence(const cv::Mat& disparity, const FeatureMap& left, const
 
 // exp(−|d_L(x) − d_R(round(x − d_L(x)))| / scale); NaN where d_L is invalid or the match leaves
 // the right image, 0 where d_R there is invalid.
-cv::Mat LeftRightConsistency(const cv::Mat& disparity, const cv::Mat& disparity_right, float scale);
+cv::Mat LeftRightConsistency(const cv::Mat& disparity, const cv::Mat& disparity_right, float scale, int threads);
 
 // Disparity agreement (Hu and Mordohai's DA): the share of the in-image pixels of the
 // (2·radius_x + 1) × (2·radius_y + 1) window around x whose disparity lies within `tolerance` of

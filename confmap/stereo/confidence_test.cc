@@ -177,7 +177,7 @@ TEST(LeftRightConsistency, IsExpOfDisparityDisagreementAtTheRoundedMatch) {
   const float nan = std::nanf("");
   cv::Mat dl = (cv::Mat_<float>(1, 4) << 0.0f, 0.0f, 1.6f, 5.0f);
   cv::Mat dr = (cv::Mat_<float>(1, 4) << 1.5f, nan, 0.5f, 0.0f);
-  const cv::Mat c = LeftRightConsistency(dl, dr, 2.0f);
+  const cv::Mat c = LeftRightConsistency(dl, dr, 2.0f, 1);
   EXPECT_NEAR(c.at<float>(0, 0), std::exp(-1.5 / 2.0), 1e-6);        // right x = 0
   EXPECT_EQ(c.at<float>(0, 1), 0.0f);                                // right x = 1 has no disparity
   EXPECT_NEAR(c.at<float>(0, 2), std::exp(-(1.6 - 1.5) / 2.0), 1e-6);  // right x = 0.4 → 0
