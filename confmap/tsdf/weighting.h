@@ -85,8 +85,9 @@ inline void FuseVoxel(TsdfVoxel& voxel, WeightUpdate update, float max_weight, f
   const float total = voxel.weight + weight;
   if (total <= 0.0f) return;
   const bool first = voxel.weight <= 0.0f;
-  voxel.distance = (voxel.weight * voxel.distance + weight * sdf) / total;
-  const float fused_intensity = (voxel.weight * voxel.intensity + weight * intensity) / total;
+  const float inv_total = 1.0f / total;
+  voxel.distance = (voxel.weight * voxel.distance + weight * sdf) * inv_total;
+  const float fused_intensity = (voxel.weight * voxel.intensity + weight * intensity) * inv_total;
   voxel.intensity = static_cast<uint8_t>(fused_intensity + 0.5f);
   switch (update) {
     case WeightUpdate::kAccumulate:

@@ -93,29 +93,39 @@ class VoxelProjector {
     // Without carving or free-space marks a voxel more than τ in front of every depth of its
     // pixel's tile cannot change either.
     const float front_limit = in_front_matters ? INFINITY : truncation_;
-    // The block is walked in bricks of kBrickSide³ voxels: one look at a brick's corners and the
+    // The block is walked in bricks of kSide³ voxels: one look at a brick's corners and the
     // depth tiles under it rules out most bricks (outside the image, wholly behind or in front of
-    // the band) before any of its voxels is projected.
+    // the band) before any of its voxels is projected. Three in four bricks fail that look, so
+    // groups of 2³ bricks take it first and a failed group rules out its eight bricks at once.
     ProjectedBrick brick;
-    constexpr int kSide = ProjectedBrick::kSide;
-    for (int bz = 0; bz < n; bz += kSide)
-      for (int by = 0; by < n; by += kSide)
-        for (int bx = 0; bx < n; bx += kSide) {
-          const Eigen::Vector3i extent(std::min(kSide, n - bx), std::min(kSide, n - by), std::min(kSide, n - bz));
-          const Eigen::Vector3f first = R_ * (origin + (Eigen::Vector3f(bx, by, bz) + Eigen::Vector3f::Constant(0.5f)) * mu) + t_;
-          std::uint64_t candidates = ProjectBrick(first, steps, extent, front_limit, brick);
-          while (candidates) {
-            const int i = __builtin_ctzll(candidates);
-            candidates &= candidates - 1;
-            const int x = i % kSide, y = i / kSide % kSide, z = i / (kSide * kSide);
-            TsdfVoxel& voxel = block.voxel((bx + x) + n * ((by + y) + n * (bz + z)));
-            if (skip(voxel)) continue;
-            const int u = brick.u[i], v = brick.v[i];
-            const float depth = reinterpret_cast<const float*>(depth_data_ + v * depth_step_)[u];
-            if (!(depth >= min_depth_ && depth <= max_depth_)) continue;
-            const Eigen::Vector3f p = first + steps * Eigen::Vector3f(x, y, z);
-            visit(voxel, p, brick.inv_z[i], u, v, depth);
-          }
+    constexpr int kSide = ProjectedBrick::kSide, kGroup = 2 * kSide;
+    auto corner = [&](int x, int y, int z) {
+      return Eigen::Vector3f(R_ * (origin + (Eigen::Vector3f(x, y, z) + Eigen::Vector3f::Constant(0.5f)) * mu) + t_);
+    };
+    for (int gz = 0; gz < n; gz += kGroup)
+      for (int gy = 0; gy < n; gy += kGroup)
+        for (int gx = 0; gx < n; gx += kGroup) {
+          const Eigen::Vector3i group(std::min(kGroup, n - gx), std::min(kGroup, n - gy), std::min(kGroup, n - gz));
+          if (!BrickMayMatter(corner(gx, gy, gz), steps, group, front_limit)) continue;
+          for (int bz = gz; bz < gz + group.z(); bz += kSide)
+            for (int by = gy; by < gy + group.y(); by += kSide)
+              for (int bx = gx; bx < gx + group.x(); bx += kSide) {
+                const Eigen::Vector3i extent(std::min(kSide, n - bx), std::min(kSide, n - by), std::min(kSide, n - bz));
+                const Eigen::Vector3f first = corner(bx, by, bz);
+                std::uint64_t candidates = ProjectBrick(first, steps, extent, front_limit, brick);
+                while (candidates) {
+                  const int i = __builtin_ctzll(candidates);
+                  candidates &= candidates - 1;
+                  const int x = i % kSide, y = i / kSide % kSide, z = i / (kSide * kSide);
+                  TsdfVoxel& voxel = block.voxel((bx + x) + n * ((by + y) + n * (bz + z)));
+                  if (skip(voxel)) continue;
+                  const int u = brick.u[i], v = brick.v[i];
+                  const float depth = reinterpret_cast<const float*>(depth_data_ + v * depth_step_)[u];
+                  if (!(depth >= min_depth_ && depth <= max_depth_)) continue;
+                  const Eigen::Vector3f p = first + steps * Eigen::Vector3f(x, y, z);
+                  visit(voxel, p, brick.inv_z[i], u, v, depth);
+                }
+              }
         }
   }
 

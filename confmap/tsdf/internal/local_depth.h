@@ -31,6 +31,7 @@ class LocalDepth {
     const bool inside = u >= radius_ && v >= radius_ && u + radius_ < depth_.cols && v + radius_ < depth_.rows;
     const std::size_t step = depth_.step1();
     const float* centre = depth_.ptr<float>(v) + u;
+    if (radius_ == 1 && inside) return AtRadiusOne(centre, static_cast<std::ptrdiff_t>(step), z, tolerance, pairs);
     float inverse_sum = 1.0f / z;
     int count = 1;
     for (int dy = 0; dy <= radius_; ++dy)
@@ -52,6 +53,28 @@ class LocalDepth {
   }
 
  private:
+  // The default window (3 × 3, four mirrored pairs) away from the border, the four pairs on the
+  // lanes of one vector: one division for the eight inverse depths. The same sum as the loop.
+  float AtRadiusOne(const float* centre, std::ptrdiff_t step, float z, float tolerance, int* pairs) const {
+    typedef float Lanes __attribute__((vector_size(16)));
+    typedef int Mask __attribute__((vector_size(16)));
+    const float* up = centre - step;
+    const float* down = centre + step;
+    const Lanes a = {centre[1], down[-1], down[0], down[1]};
+    const Lanes b = {centre[-1], up[1], up[0], up[-1]};
+    const Lanes lo = {lo_, lo_, lo_, lo_}, hi = {hi_, hi_, hi_, hi_}, zz = {z, z, z, z};
+    const Lanes tol = {tolerance, tolerance, tolerance, tolerance};
+    const Mask ok = (a >= lo) & (a <= hi) & (a - zz < tol) & (zz - a < tol) & (b >= lo) & (b <= hi) & (b - zz < tol) &
+                    (zz - b < tol);
+    const Lanes one = {1.0f, 1.0f, 1.0f, 1.0f};
+    // Not finite where a depth is 0; masked off there, as in the loop. (A cast between vector
+    // types of one size keeps the bits.)
+    const Lanes kept = (Lanes)((Mask)(one / a + one / b) & ok);
+    const int usable = -(ok[0] + ok[1] + ok[2] + ok[3]);  // each lane of ok is 0 or −1
+    if (pairs) *pairs = usable;
+    return (1 + 2 * usable) / (1.0f / z + ((kept[0] + kept[1]) + (kept[2] + kept[3])));
+  }
+
   // Both depths valid and on the centre's surface; evaluated whole, without branches.
   bool UsablePair(float a, float b, float z, float tolerance) const {
     return (a >= lo_) & (a <= hi_) & (a - z < tolerance) & (z - a < tolerance) & (b >= lo_) & (b <= hi_) &

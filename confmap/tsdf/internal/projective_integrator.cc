@@ -114,11 +114,13 @@ class VoxelUpdater {
       depth = local_depth_.At(u, v, depth);
       along = (depth - p.z()) * ray_scale;
       if (along <= -tau || along > tau) return false;
-      const float fx = projector_.fx(), fy = projector_.fy(), cx = projector_.cx(), cy = projector_.cy();
-      const Eigen::Vector3f q(depth * (u - cx) / fx, depth * (v - cy) / fy, depth);
+      sdf = along;
       float normal[3];
-      const bool has_normal = plane_model_ && normals_.At(u, v, normal);
-      sdf = StoredDistance(p, q, along, has_normal ? normal : nullptr, tau);
+      if (plane_model_ && normals_.At(u, v, normal)) {
+        const float fx = projector_.fx(), fy = projector_.fy(), cx = projector_.cx(), cy = projector_.cy();
+        const Eigen::Vector3f q(depth * (u - cx) / fx, depth * (v - cy) / fy, depth);
+        sdf = StoredDistance(p, q, along, normal, tau);
+      }
     }
     const float c = has_confidence_ ? frame_.confidence.ptr<float>(v)[u] : 1.0f;
     if (!(c >= 0.0f)) return false;  // NaN: the pixel has no confidence
