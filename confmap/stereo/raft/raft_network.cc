@@ -256,6 +256,29 @@ class Network {
       w_[p + ".convzr.weight"] = at::cat({W(p + ".convz.weight"), W(p + ".convr.weight")}, 0).contiguous();
       w_[p + ".convzr.bias"] = at::cat({W(p + ".convz.bias"), W(p + ".convr.bias")}, 0).contiguous();
     }
+    // In test mode a batch norm is a per-channel scale and shift: folded into the convolution
+    // before it (X.normK follows X.convK, X.norm3 the shortcut's X.downsample.0), it costs no pass
+    // over the activations of its own.
+    if (c_.context_norm == RaftNorm::kBatch) {
+      std::vector<std::string> norms;
+      for (const auto& [name, w] : w_)
+        if (name.size() > 13 && name.compare(name.size() - 13, 13, ".running_mean") == 0)
+          norms.push_back(name.substr(0, name.size() - 13));
+      for (const std::string& norm : norms) {
+        if (norm.find(".downsample.") != std::string::npos) continue;  // norm3 under its other name
+        const std::size_t dot = norm.rfind('.');
+        const std::string block = norm.substr(0, dot), which = norm.substr(dot + 1);
+        const std::string conv = block + (which == "norm3" ? ".downsample.0" : ".conv" + which.substr(4));
+        if (!Has(conv + ".weight")) Fail("internal: raft batch norm {} has no convolution {}", norm, conv);
+        const at::Tensor scale = W(norm + ".weight") / at::sqrt(W(norm + ".running_var") + 1e-5);
+        w_[conv + ".weight"] = W(conv + ".weight") * scale.view({-1, 1, 1, 1});
+        w_[conv + ".bias"] = (W(conv + ".bias") - W(norm + ".running_mean")) * scale + W(norm + ".bias");
+      }
+      batch_norm_folded_ = true;
+    }
+    // Filters in the activations' channels-last order, so no convolution converts them per call.
+    for (auto& [name, w] : w_)
+      if (w.dim() == 4) w = w.contiguous(at::MemoryFormat::ChannelsLast);
   }
 
   const RaftModelConfig& config() const { return c_; }
@@ -270,8 +293,10 @@ class Network {
   // image1, image2: [1,3,H,W] float 0..255, H and W multiples of 2^(n_downsample+? ) (padded by the caller).
   Result Forward(at::Tensor image1, at::Tensor image2) const {
     Timer timer;
-    image1 = (2 * (image1 / 255.0) - 1.0).contiguous();
-    image2 = (2 * (image2 / 255.0) - 1.0).contiguous();
+    // Channels-last (NHWC) activations: oneDNN's convolutions read and write them as they are,
+    // where NCHW ones are reordered to its blocked layout and back around every convolution.
+    image1 = (2 * (image1 / 255.0) - 1.0).contiguous(at::MemoryFormat::ChannelsLast);
+    image2 = (2 * (image2 / 255.0) - 1.0).contiguous(at::MemoryFormat::ChannelsLast);
     const int n = c_.n_gru_layers;
     std::vector<std::array<at::Tensor, 2>> cnet;  // per GRU level: (hidden, context) outputs
     Result r;
@@ -336,6 +361,7 @@ class Network {
   at::Tensor Norm(const at::Tensor& x, const std::string& p, RaftNorm norm, int64_t groups) const {
     switch (norm) {
       case RaftNorm::kBatch:
+        if (batch_norm_folded_) return x;
         return at::batch_norm(x, W(p + ".weight"), W(p + ".bias"), W(p + ".running_mean"), W(p + ".running_var"),
                               false, 0.1, 1e-5, true);
       case RaftNorm::kGroup:
@@ -351,11 +377,12 @@ class Network {
 
   at::Tensor Residual(const at::Tensor& x, const std::string& p, RaftNorm norm, int64_t stride) const {
     const int64_t planes = W(p + ".conv1.weight").size(0);
-    at::Tensor y = at::relu(Norm(Conv(x, p + ".conv1", stride), p + ".norm1", norm, planes / 8));
-    y = at::relu(Norm(Conv(y, p + ".conv2"), p + ".norm2", norm, planes / 8));
+    // Every tensor changed in place here is a fresh output of this block, never x.
+    at::Tensor y = Norm(Conv(x, p + ".conv1", stride), p + ".norm1", norm, planes / 8).relu_();
+    y = Norm(Conv(y, p + ".conv2"), p + ".norm2", norm, planes / 8).relu_();
     if (Has(p + ".downsample.0.weight"))
-      return at::relu(Norm(Conv(x, p + ".downsample.0", stride), p + ".norm3", norm, planes / 8) + y);
-    return at::relu(x + y);
+      return Norm(Conv(x, p + ".downsample.0", stride), p + ".norm3", norm, planes / 8).add_(y).relu_();
+    return y.add_(x).relu_();
   }
 
   at::Tensor Layer(const at::Tensor& x, const std::string& p, RaftNorm norm, int64_t stride) const {
@@ -364,7 +391,7 @@ class Network {
 
   at::Tensor Trunk(const at::Tensor& image, const std::string& p, RaftNorm norm) const {
     const int nd = c_.n_downsample;
-    at::Tensor x = at::relu(Norm(Conv(image, p + ".conv1", 1 + (nd > 2)), p + ".norm1", norm, 8));
+    at::Tensor x = Norm(Conv(image, p + ".conv1", 1 + (nd > 2)), p + ".norm1", norm, 8).relu_();
     x = Layer(x, p + ".layer1", norm, 1);
     x = Layer(x, p + ".layer2", norm, 1 + (nd > 1));
     return Layer(x, p + ".layer3", norm, 1 + (nd > 0));
@@ -492,7 +519,7 @@ class Network {
   at::Tensor UpsampleFlow(const at::Tensor& flow, const at::Tensor& mask) const {
     const int64_t N = flow.size(0), D = flow.size(1), H = flow.size(2), Wd = flow.size(3);
     const int64_t f = c_.Stride();
-    const at::Tensor m = at::softmax(mask.view({N, 1, 9, f, f, H, Wd}), 2);
+    const at::Tensor m = at::softmax(mask.contiguous().view({N, 1, 9, f, f, H, Wd}), 2);
     at::Tensor up = at::im2col(f * flow, {3, 3}, {1, 1}, {1, 1}, {1, 1});
     up = up.view({N, D, 9, 1, 1, H, Wd});
     up = at::sum(m * up, 2);
@@ -501,6 +528,7 @@ class Network {
 
   RaftModelConfig c_;
   std::unordered_map<std::string, at::Tensor> w_;
+  bool batch_norm_folded_ = false;  // every batch norm is part of its convolution's filters
 };
 
 // ---------------------------------------------------------------------------------------------
