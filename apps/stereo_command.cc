@@ -207,6 +207,8 @@ std::function<void()> Setup(CLI::App& app) {
       "RAFT-Stereo checkpoint in the official format; selects --matcher raft");
   AddEnumOption(app, "--raft-config", o.raft.config, "RAFT-Stereo preset; auto reads it from the checkpoint");
   app.add_option("--iters", o.raft.iters, "RAFT-Stereo GRU iterations (0 = the preset's)")->capture_default_str();
+  AddEnumOption(app, "--raft-precision", o.raft.precision,
+                "RAFT-Stereo convolutions: float32, or bfloat16 (faster where the CPU has AVX512-BF16)");
   app.add_flag("--save-network-outputs", o.raft.save_network_outputs,
                "Also write the raw RAFT-Stereo outputs as NumPy files: flow.npy, fmap_left.npy, fmap_right.npy");
   app.add_option("--z-min", o.depth.z_min, "Nearest depth kept, metres")->capture_default_str();

@@ -1,7 +1,8 @@
 // RAFT-Stereo inference timings: the real-time configuration with 7 iterations and the default one
 // with 32, at 640×480 and 720×544, random weights (the arithmetic does not depend on their values).
 // Prints one JSON object with the median of the repeats per case.
-//   raft_bench [--threads N] [--repeats R] [--cases realtime,default] [--left L --right R]
+//   raft_bench [--threads N] [--repeats R] [--cases realtime,default] [--precision float32|bfloat16]
+//              [--left L --right R]
 // Default input: the Middlebury Aloe pair from opencv-doc, resized to each size.
 #include <algorithm>
 #include <cstdio>
@@ -34,12 +35,14 @@ double Median(std::vector<double> v) {
 int main(int argc, char** argv) {
   int threads = 2, repeats = 3;
   std::string cases = "realtime,default";
+  RaftPrecision precision = RaftPrecision::kFloat32;
   std::string left_path = std::string(CONFMAP_OPENCV_SAMPLES_DIR) + "/aloeL.jpg";
   std::string right_path = std::string(CONFMAP_OPENCV_SAMPLES_DIR) + "/aloeR.jpg";
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--repeats")) repeats = std::max(1, std::atoi(argv[i + 1]));
     else if (!std::strcmp(argv[i], "--cases")) cases = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--precision")) precision = EnumFromString<RaftPrecision>(argv[i + 1], "--precision");
     else if (!std::strcmp(argv[i], "--left")) left_path = argv[i + 1];
     else if (!std::strcmp(argv[i], "--right")) right_path = argv[i + 1];
   }
@@ -52,10 +55,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "raft_bench: confmap was built without libtorch\n");
     return 1;
   }
-  nlohmann::json out = {{"threads", threads}, {"repeats", repeats}, {"cases", nlohmann::json::array()}};
+  nlohmann::json out = {{"threads", threads},
+                        {"repeats", repeats},
+                        {"precision", EnumToString(precision)},
+                        {"cases", nlohmann::json::array()}};
   for (RaftPreset preset : {RaftPreset::kRealtime, RaftPreset::kDefault}) {
     if (cases.find(EnumToString(preset)) == std::string::npos) continue;
-    const RaftModelConfig config = RaftPresetConfig(preset);
+    RaftModelConfig config = RaftPresetConfig(preset);
+    config.precision = precision;
     const auto matcher = MakeRandomRaftMatcher(config, 0, threads);
     for (const cv::Size size : {cv::Size(640, 480), cv::Size(720, 544)}) {
       cv::Mat left, right;
@@ -76,8 +83,8 @@ int main(int argc, char** argv) {
                               {"median_s", Median(total)},
                               {"features_s", match.features_ms / 1e3},
                               {"all_s", total}});
-      std::fprintf(stderr, "raft_bench: %s %d iters %dx%d: %.2f s\n", EnumToString(preset).c_str(), config.iters,
-                   size.width, size.height, Median(total));
+      std::fprintf(stderr, "raft_bench: %s %d iters %dx%d %s: %.2f s\n", EnumToString(preset).c_str(), config.iters,
+                   size.width, size.height, EnumToString(precision).c_str(), Median(total));
     }
   }
   std::printf("%s\n", out.dump(2).c_str());

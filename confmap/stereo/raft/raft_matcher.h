@@ -26,6 +26,10 @@ enum class RaftPreset { kAuto, kDefault, kRealtime };
 enum class RaftNorm { kAuto, kBatch, kGroup, kInstance, kNone };
 // A yes/no option that can also be left to the preset or the checkpoint.
 enum class RaftSwitch { kAuto, kTrue, kFalse };
+// The convolutions' arithmetic: float32 as the official test mode, or bfloat16, the CPU's
+// counterpart of the official --mixed_precision that the real-time release is run with (the
+// accumulation stays float32; everything between the convolutions is float32).
+enum class RaftPrecision { kFloat32, kBFloat16 };
 
 template <>
 struct EnumNames<RaftPreset> {
@@ -38,6 +42,10 @@ struct EnumNames<RaftNorm> {
 template <>
 struct EnumNames<RaftSwitch> {
   static const std::vector<std::pair<RaftSwitch, std::string>>& Get();
+};
+template <>
+struct EnumNames<RaftPrecision> {
+  static const std::vector<std::pair<RaftPrecision, std::string>>& Get();
 };
 
 // The architecture, with the official option names. hidden_dims are in the official order: [0] the
@@ -52,6 +60,7 @@ struct RaftModelConfig {
   int corr_radius = 4;
   RaftNorm context_norm = RaftNorm::kBatch;  // never kAuto here
   int iters = 32;
+  RaftPrecision precision = RaftPrecision::kFloat32;
 
   int Stride() const { return 1 << n_downsample; }
   std::string Describe() const;  // one line, official option names
@@ -75,6 +84,9 @@ struct RaftOptions {
   RaftSwitch slow_fast_gru = RaftSwitch::kAuto;    // auto = the preset's (realtime: true)
   RaftNorm context_norm = RaftNorm::kAuto;         // auto = from the checkpoint (instance if it has no norm tensors)
   bool save_network_outputs = false;               // keep the raw flow and feature maps of the last frame
+  // float32, or bfloat16: about 1.5x as fast where the CPU has AVX512-BF16, the flow within about
+  // 0.1 px of float32's (docs/configuration.md)
+  RaftPrecision precision = RaftPrecision::kFloat32;
 };
 
 template <class V>
@@ -90,6 +102,7 @@ void VisitFields(V& v, RaftOptions& o) {
   v("slow_fast_gru", o.slow_fast_gru);
   v("context_norm", o.context_norm);
   v("save_network_outputs", o.save_network_outputs);
+  v("precision", o.precision);
 }
 
 // The network's raw outputs for one pair, as the official code returns them (test mode).

@@ -217,6 +217,7 @@ RaftModelConfig ResolveConfig(const RaftOptions& o, const StateDict& state) {
   if (o.n_gru_layers > 0) c.n_gru_layers = o.n_gru_layers;
   if (o.context_norm != RaftNorm::kAuto) c.context_norm = o.context_norm;
   if (o.iters > 0) c.iters = o.iters;
+  c.precision = o.precision;
   if (o.corr_levels > 0) c.corr_levels = o.corr_levels;
   if (o.corr_radius > 0) c.corr_radius = o.corr_radius;
   // One of corr_levels / corr_radius given: the other from the checkpoint's motion encoder.
@@ -279,6 +280,12 @@ class Network {
     // Filters in the activations' channels-last order, so no convolution converts them per call.
     for (auto& [name, w] : w_)
       if (w.dim() == 4) w = w.contiguous(at::MemoryFormat::ChannelsLast);
+    if (c_.precision == RaftPrecision::kBFloat16)
+      for (const auto& [name, w] : w_)
+        if (w.dim() == 4) {
+          const std::string p = name.substr(0, name.size() - 7);  // without ".weight"
+          bf16_[p] = {w.to(at::kBFloat16), W(p + ".bias").to(at::kBFloat16)};
+        }
   }
 
   const RaftModelConfig& config() const { return c_; }
@@ -355,6 +362,10 @@ class Network {
   at::Tensor Conv(const at::Tensor& x, const std::string& p, int64_t stride = 1) const {
     const at::Tensor& weight = W(p + ".weight");
     const int64_t k = weight.size(2);
+    if (c_.precision == RaftPrecision::kBFloat16) {
+      const auto& [w, b] = bf16_.at(p);
+      return at::conv2d(x.to(at::kBFloat16), w, b, {stride, stride}, {k / 2, k / 2}).to(at::kFloat);
+    }
     return at::conv2d(x, weight, W(p + ".bias"), {stride, stride}, {k / 2, k / 2});
   }
 
@@ -529,6 +540,7 @@ class Network {
   RaftModelConfig c_;
   std::unordered_map<std::string, at::Tensor> w_;
   bool batch_norm_folded_ = false;  // every batch norm is part of its convolution's filters
+  std::unordered_map<std::string, std::array<at::Tensor, 2>> bf16_;  // per convolution: filters and bias, bfloat16
 };
 
 // ---------------------------------------------------------------------------------------------

@@ -26,6 +26,12 @@ const std::vector<std::pair<RaftSwitch, std::string>>& EnumNames<RaftSwitch>::Ge
   return names;
 }
 
+const std::vector<std::pair<RaftPrecision, std::string>>& EnumNames<RaftPrecision>::Get() {
+  static const std::vector<std::pair<RaftPrecision, std::string>> names = {{RaftPrecision::kFloat32, "float32"},
+                                                                           {RaftPrecision::kBFloat16, "bfloat16"}};
+  return names;
+}
+
 RaftModelConfig RaftPresetConfig(RaftPreset preset) {
   RaftModelConfig c;  // the official defaults: demo.py / evaluate_stereo.py arguments
   if (preset == RaftPreset::kRealtime) {
@@ -42,9 +48,9 @@ RaftModelConfig RaftPresetConfig(RaftPreset preset) {
 std::string RaftModelConfig::Describe() const {
   return fmt::format(
       "shared_backbone={} n_downsample={} n_gru_layers={} slow_fast_gru={} hidden_dims=[{},{},{}] corr_levels={} "
-      "corr_radius={} context_norm={} iters={}",
+      "corr_radius={} context_norm={} iters={} precision={}",
       shared_backbone, n_downsample, n_gru_layers, slow_fast_gru, hidden_dims[0], hidden_dims[1], hidden_dims[2],
-      corr_levels, corr_radius, EnumToString(context_norm), iters);
+      corr_levels, corr_radius, EnumToString(context_norm), iters, EnumToString(precision));
 }
 
 }  // namespace confmap

@@ -50,6 +50,7 @@ const std::string kReference = CONFMAP_RAFT_REFERENCE_DIR;
 
 struct Diff {
   double max_abs = 0, max_ref = 0, max_rel = 0;  // max_rel: max |a − b| / max |b| over the array
+  double mean_abs = 0;
 };
 
 Diff Compare(const NpyArray& got, const NpyArray& want) {
@@ -62,6 +63,7 @@ Diff Compare(const NpyArray& got, const NpyArray& want) {
   for (std::size_t i = 0; i < got.data.size(); ++i) {
     d.max_abs = std::max(d.max_abs, static_cast<double>(std::abs(got.data[i] - want.data[i])));
     d.max_ref = std::max(d.max_ref, static_cast<double>(std::abs(want.data[i])));
+    d.mean_abs += std::abs(got.data[i] - want.data[i]) / static_cast<double>(got.data.size());
   }
   d.max_rel = d.max_ref > 0 ? d.max_abs / d.max_ref : d.max_abs;
   return d;
@@ -73,10 +75,11 @@ cv::Mat ReadPng(const std::string& name) {
   return image;
 }
 
-std::unique_ptr<RaftMatcher> ReferenceMatcher(bool keep = false) {
+std::unique_ptr<RaftMatcher> ReferenceMatcher(bool keep = false, RaftPrecision precision = RaftPrecision::kFloat32) {
   RaftOptions options;
   options.weights = kReference + "/ckpt_realtime.pth";
   options.save_network_outputs = keep;
+  options.precision = precision;
   return MakeRaftMatcher(options, false, 2);
 }
 
@@ -111,6 +114,24 @@ TEST(RaftStereo, ReproducesTheOfficialRealtimeOutputs) {
   EXPECT_LT(f2.max_rel, 1e-4);
   EXPECT_LT(up.max_abs, 1e-2);
   EXPECT_LT(low.max_abs, 1e-2);
+}
+
+// bfloat16 convolutions against the official float32 outputs: near them, and (the control) not
+// equal to them, or the option would not have changed the arithmetic.
+TEST(RaftStereo, BFloat16ConvolutionsStayNearTheOfficialFloat32Outputs) {
+  REQUIRE_REFERENCE();
+  const auto matcher = ReferenceMatcher(false, RaftPrecision::kBFloat16);
+  EXPECT_EQ(matcher->config().precision, RaftPrecision::kBFloat16);
+  const RaftOutputs out = matcher->Infer(ReadPng("left.png"), ReadPng("right.png"));
+  const Diff f1 = Compare(out.fmap_left, ReadNpy(kReference + "/fmap1_realtime.npy"));
+  const Diff up = Compare(out.flow, ReadNpy(kReference + "/flow_up_realtime.npy"));
+  std::printf("bfloat16: fmap1 max rel %.3g; flow_up max abs %.3g px, mean abs %.3g px\n", f1.max_rel, up.max_abs,
+              up.mean_abs);
+  EXPECT_LT(f1.max_rel, 0.03);
+  EXPECT_LT(up.max_abs, 0.3);
+  EXPECT_LT(up.mean_abs, 0.05);
+  EXPECT_GT(f1.max_rel, 1e-3);
+  EXPECT_GT(up.max_abs, 1e-3);
 }
 
 TEST(RaftStereo, MatchReturnsMinusFlowAndTheNetworkFeatures) {
