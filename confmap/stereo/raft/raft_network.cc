@@ -452,23 +452,39 @@ class Network {
     return pyramid;
   }
 
+  // corr.py CorrBlock1D.__call__ in one pass: for each pixel and level, the 2r + 1 samples of its
+  // correlation row around x/2^level, linear between neighbours and 0 outside the row (as
+  // utils.py bilinear_sampler's grid_sample, align_corners, zero padding, on rows of height 1).
+  // Out: [B, levels·(2r + 1), H, W], channel level·(2r + 1) + k for the offset k − r.
   at::Tensor CorrLookup(const std::vector<at::Tensor>& pyramid, const at::Tensor& coords) const {
-    const int64_t r = c_.corr_radius;
-    const int64_t B = coords.size(0), H = coords.size(2), Wd = coords.size(3);
-    const at::Tensor x = coords.narrow(1, 0, 1).permute({0, 2, 3, 1}).reshape({B * H * Wd, 1, 1, 1});
-    const at::Tensor dx = at::linspace(-r, r, 2 * r + 1, x.options()).view({1, 1, 2 * r + 1, 1});
-    std::vector<at::Tensor> out;
-    for (int i = 0; i < c_.corr_levels; ++i) {
-      const at::Tensor& corr = pyramid[i];
-      at::Tensor x0 = dx + x / static_cast<double>(1 << i);
-      const int64_t w = corr.size(3);
-      // utils.py bilinear_sampler: only x is normalised; y stays 0 (the row itself, H = 1).
-      at::Tensor xg = 2 * x0 / static_cast<double>(w - 1) - 1;
-      at::Tensor grid = at::cat({xg, at::zeros_like(x0)}, -1);
-      at::Tensor sampled = at::grid_sampler(corr, grid, 0, 0, true);
-      out.push_back(sampled.view({B, H, Wd, -1}));
-    }
-    return at::cat(out, -1).permute({0, 3, 1, 2}).contiguous();
+    const int64_t r = c_.corr_radius, taps = 2 * r + 1, levels = c_.corr_levels;
+    const int64_t B = coords.size(0), H = coords.size(2), Wd = coords.size(3), plane = H * Wd;
+    const at::Tensor x = coords.narrow(1, 0, 1).contiguous();
+    const float* px = x.data_ptr<float>();
+    at::Tensor out = at::empty({B, levels * taps, H, Wd}, coords.options().memory_format(at::MemoryFormat::Contiguous));
+    float* po = out.data_ptr<float>();
+    std::vector<const float*> rows(levels);
+    std::vector<int64_t> widths(levels);
+    for (int64_t i = 0; i < levels; ++i) rows[i] = pyramid[i].data_ptr<float>(), widths[i] = pyramid[i].size(3);
+    at::parallel_for(0, B * plane, 256, [&](int64_t begin, int64_t end) {
+      for (int64_t p = begin; p < end; ++p) {
+        const int64_t b = p / plane, pixel = p % plane;
+        float* o = po + b * levels * taps * plane + pixel;
+        for (int64_t i = 0; i < levels; ++i) {
+          const int64_t w = widths[i];
+          const float* row = rows[i] + p * w;
+          const float centre = px[p] / static_cast<float>(int64_t{1} << i);
+          for (int64_t k = 0; k < taps; ++k) {
+            const float xs = centre + static_cast<float>(k - r);
+            const float x0 = std::floor(xs), f = xs - x0;
+            const int64_t i0 = static_cast<int64_t>(x0), i1 = i0 + 1;
+            const float a = i0 >= 0 && i0 < w ? row[i0] : 0.0f, c = i1 >= 0 && i1 < w ? row[i1] : 0.0f;
+            o[(i * taps + k) * plane] = (1.0f - f) * a + f * c;
+          }
+        }
+      }
+    });
+    return out;
   }
 
   static at::Tensor CoordsGrid(int64_t h, int64_t w) {
