@@ -107,6 +107,47 @@ TEST(TsdfIntegrator, RayDistanceOverestimatesObliqueSurfaces) {
   EXPECT_GT(over, total / 2);
 }
 
+// The projective integrator rules out blocks, groups of bricks and bricks from their corners and
+// the depth tiles under them. Against a brute-force projection of every voxel centre: each voxel
+// that lands on a pixel of a smooth surface, well inside the band of that pixel's depth, must
+// have been updated, whatever the block size.
+TEST(TsdfIntegrator, ProjectiveUpdatesEveryVoxelWellInsideTheBandOfItsPixel) {
+  const sim::Scene scene =
+      testing::RoomScene(Eigen::Vector3d(-2, -2, 0), Eigen::Vector3d(2, 2, 2.5), Eigen::Vector3d(0.4, 0.3, 0.6), 0.5);
+  const PinholeCamera cam = SmallCamera();
+  const Transform pose = testing::LookAt(Eigen::Vector3d(-1.2, -1.0, 1.6), Eigen::Vector3d(0.5, 0.4, 0.5));
+  const DepthFrame frame = RenderFrame(scene, cam, pose);
+  for (int voxels_per_side : {8, 16, 32}) {
+    TsdfOptions o = Options(IntegratorKind::kProjective, DistanceModel::kRay);
+    o.voxels_per_side = voxels_per_side;
+    TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+    MakeTsdfIntegrator(o)->Integrate(frame, layer);
+    const Transform T_cam_world = pose.inverse();
+    int checked = 0, missing = 0;
+    for (double x = -2.0; x <= 2.0; x += kVoxel)
+      for (double y = -2.0; y <= 2.0; y += kVoxel)
+        for (double z = 0.0; z <= 2.5; z += kVoxel) {
+          const GlobalVoxelIndex g = layer.geometry().VoxelOf(Eigen::Vector3f(x, y, z));
+          const Eigen::Vector3d p = T_cam_world * layer.geometry().VoxelCenter(g).cast<double>();
+          if (p.z() < 0.1) continue;
+          const int u = static_cast<int>(std::lround(cam.fx * p.x() / p.z() + cam.cx));
+          const int v = static_cast<int>(std::lround(cam.fy * p.y() / p.z() + cam.cy));
+          if (u < 1 || v < 1 || u + 1 >= cam.width || v + 1 >= cam.height) continue;
+          const float d = frame.depth.at<float>(v, u);
+          bool smooth = d > 0.0f;
+          for (int dv = -1; dv <= 1; ++dv)
+            for (int du = -1; du <= 1; ++du) smooth &= std::abs(frame.depth.at<float>(v + dv, u + du) - d) < 0.02f * d;
+          const double along = (d - p.z()) * p.norm() / p.z();
+          if (!smooth || std::abs(along) > o.truncation - 1.5 * kVoxel) continue;
+          ++checked;
+          const TsdfVoxel* voxel = layer.FindVoxel(g);
+          if (!voxel || !(voxel->weight > 0.0f)) ++missing;
+        }
+    EXPECT_GT(checked, 3000) << voxels_per_side;
+    EXPECT_EQ(missing, 0) << "of " << checked << ", " << voxels_per_side << " voxels a block side";
+  }
+}
+
 TEST(TsdfIntegrator, ProjectiveAndRaycastAgree) {
   const sim::Scene scene = testing::SphereScene(Eigen::Vector3d(0.1, -0.05, 0.02), 0.7);
   const TsdfLayer a = Fuse(scene, SpherePoses(), Options(IntegratorKind::kProjective));
