@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <tuple>
+#include <utility>
 
 #include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
@@ -127,8 +129,8 @@ struct LoopTotals {
 
 // Fuses frames first..n−1; after_frame(i) runs after each (checkpoints). With frames_in_flight
 // k > 1 the stereo of the next k − 1 frames runs on worker threads, each with its own matcher,
-// while this thread fuses the current one; frames are read here, in order, and fused in order,
-// so the map is the one a serial loop makes.
+// while this thread fuses the current one. Frames are read one ahead on a reader thread, in
+// order, and fused in order, so the map is the one a serial loop makes.
 LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const StereoSequence& sequence, std::size_t first,
                       int frames_in_flight, const std::function<void(std::size_t)>& after_frame) {
   LoopTotals totals;
@@ -150,11 +152,22 @@ LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const StereoSeque
     return p;
   };
   std::deque<std::future<Prepared>> queue;
+  // Frame `next`'s images are read (decoded) on a thread of their own while the frames before it
+  // are matched and fused: one read ahead, so the reads stay in order and one at a time.
+  std::future<std::pair<cv::Mat, cv::Mat>> read_ahead;
+  auto start_read = [&](std::size_t i) {
+    read_ahead = std::async(std::launch::async, [&sequence, i] {
+      std::pair<cv::Mat, cv::Mat> pair;
+      sequence.read(i, pair.first, pair.second);
+      return pair;
+    });
+  };
   std::size_t next = first;
+  if (next < n) start_read(next);
   auto launch = [&] {
     cv::Mat left, right;
     try {
-      sequence.read(next, left, right);
+      std::tie(left, right) = read_ahead.get();
     } catch (...) {
       // A frame that cannot be read fails the run when its turn comes, after the frames before it
       // (and their checkpoints); nothing after it is read.
@@ -164,6 +177,7 @@ LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const StereoSeque
       next = n;
       return;
     }
+    if (next + 1 < n) start_read(next + 1);
     const std::size_t slot = next % in_flight;
     queue.push_back(in_flight == 1 ? std::async(std::launch::deferred, prepare, left, right, slot)
                                    : std::async(std::launch::async, prepare, left, right, slot));

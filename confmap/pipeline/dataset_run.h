@@ -108,7 +108,8 @@ struct StereoSequence {
   cv::Size size;                        // raw image size
   std::vector<Transform> T_world_cam0;  // one per frame
   std::vector<double> times;            // seconds, one per frame
-  // Reads frame i's raw pair as 8-bit grey; called for i = 0, 1, … in order, once each.
+  // Reads frame i's raw pair as 8-bit grey; called for i = 0, 1, … in order, once each, one call
+  // at a time, on a reader thread (not the caller's).
   std::function<void(std::size_t i, cv::Mat& left, cv::Mat& right)> read;
   std::string ground_truth_mesh;        // empty: no accuracy figures
 };
