@@ -79,23 +79,56 @@ namespace {
 
 using census_internal::SweepState;
 
-// Bit k of a pixel's word: whether its k-th neighbour in the 9×7 window is darker than it.
+// One image row of census words. The comparisons are gathered eight at a time into byte planes,
+// 64 pixels a vector instruction, and the planes are then packed into each pixel's word: the bits'
+// order differs from the window's, but is the same for both images, and a Hamming distance does not
+// depend on it. `planes` holds 8 × W bytes.
+CONFMAP_INLINE void CensusRowBody(const cv::Mat& padded, int y, int width, uint8_t* __restrict planes,
+                                  uint64_t* __restrict out) {
+  const uint8_t* __restrict centre = padded.ptr<uint8_t>(y + kRadiusY) + kRadiusX;
+  std::fill(planes, planes + 8 * static_cast<std::size_t>(width), uint8_t{0});
+  int k = 0;
+  for (int dy = -kRadiusY; dy <= kRadiusY; ++dy)
+    for (int dx = -kRadiusX; dx <= kRadiusX; ++dx) {
+      if (dy == 0 && dx == 0) continue;
+      const uint8_t* __restrict p = padded.ptr<uint8_t>(y + kRadiusY + dy) + kRadiusX + dx;
+      uint8_t* __restrict plane = planes + static_cast<std::size_t>(k / 8) * width;
+      CONFMAP_IVDEP
+      for (int x = 0; x < width; ++x) plane[x] = static_cast<uint8_t>((plane[x] << 1) | (p[x] < centre[x] ? 1 : 0));
+      ++k;
+    }
+  CONFMAP_IVDEP
+  for (int x = 0; x < width; ++x) {
+    uint64_t word = 0;
+    for (int b = 0; b < 8; ++b) word |= static_cast<uint64_t>(planes[static_cast<std::size_t>(b) * width + x]) << (8 * b);
+    out[x] = word;
+  }
+}
+CONFMAP_ROW_KERNEL void CensusRowPortable(const cv::Mat& padded, int y, int width, uint8_t* planes, uint64_t* out) {
+  CensusRowBody(padded, y, width, planes, out);
+}
+#ifdef CONFMAP_HAS_AVX512_KERNELS
+CONFMAP_AVX512_KERNEL void CensusRowAvx512(const cv::Mat& padded, int y, int width, uint8_t* planes, uint64_t* out) {
+  CensusRowBody(padded, y, width, planes, out);
+}
+#endif
+
+// Each pixel's word has one bit per neighbour in the 9×7 window: whether it is darker than the pixel.
 void CensusTransform(const cv::Mat& grey, int threads, std::vector<uint64_t>& out) {
   cv::Mat padded;
   cv::copyMakeBorder(grey, padded, kRadiusY, kRadiusY, kRadiusX, kRadiusX, cv::BORDER_REPLICATE);
   const int width = grey.cols;
   out.resize(static_cast<std::size_t>(grey.rows) * width);
+  const bool avx512 = CpuHasAvx512Kernels();
   ParallelFor(grey.rows, threads, [&](std::size_t row) {
-    const int y = static_cast<int>(row);
-    uint64_t* o = out.data() + static_cast<std::size_t>(y) * width;
-    std::fill(o, o + width, uint64_t{0});
-    const uint8_t* centre = padded.ptr<uint8_t>(y + kRadiusY) + kRadiusX;
-    for (int dy = -kRadiusY; dy <= kRadiusY; ++dy)
-      for (int dx = -kRadiusX; dx <= kRadiusX; ++dx) {
-        if (dy == 0 && dx == 0) continue;
-        const uint8_t* p = padded.ptr<uint8_t>(y + kRadiusY + dy) + kRadiusX + dx;
-        for (int x = 0; x < width; ++x) o[x] = (o[x] << 1) | static_cast<uint64_t>(p[x] < centre[x]);
-      }
+    thread_local std::vector<uint8_t> planes;
+    planes.resize(8 * static_cast<std::size_t>(width));
+    uint64_t* o = out.data() + row * width;
+#ifdef CONFMAP_HAS_AVX512_KERNELS
+    if (avx512) return CensusRowAvx512(padded, static_cast<int>(row), width, planes.data(), o);
+#endif
+    (void)avx512;
+    CensusRowPortable(padded, static_cast<int>(row), width, planes.data(), o);
   });
 }
 
