@@ -29,6 +29,9 @@ if(CONFMAP_BUILD_TESTS)
   add_test(NAME Python.Example.FuseNetworkDepth COMMAND ${Python_EXECUTABLE} ${example_dir}/fuse_network_depth.py ${small})
   add_test(NAME Python.Example.EsdfPath
            COMMAND ${Python_EXECUTABLE} ${example_dir}/esdf_path.py ${small} --plot ${example_out}/esdf_path.png)
+  add_test(NAME Python.Example.SubpixelLocking COMMAND ${Python_EXECUTABLE} ${example_dir}/subpixel_locking.py
+           --manifest ${CONFMAP_REAL_DATA_DIR}/stereo/pairs.tsv --limit 3)
   set_tests_properties(Python.Example.MapSimulatedLap Python.Example.FuseNetworkDepth Python.Example.EsdfPath
+                       Python.Example.SubpixelLocking
                        PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONPATH=${CONFMAP_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
 endif()
