@@ -36,13 +36,14 @@ struct SweepState {
   std::vector<int16_t> previous[3], current[3], previous_min[3], current_min[3];
   std::vector<int16_t> horizontal[2];
   std::vector<int16_t> row_sum;  // the final sums of a row this sweep completes, W × D
+  std::vector<uint8_t> cost_row;  // the matching costs of the row being swept, W × D
   std::vector<int16_t> right_cost, right_d;  // the right view's winners along that row
   const uint8_t* grey = nullptr;           // this row of the left image
   const uint8_t* grey_previous = nullptr;  // the row the vertical paths come from
   const int16_t* jump_penalty = nullptr;   // P2 by |ΔI|, 256 entries
 
   SweepState(int w, int d)
-      : width(w), disparities(d), stride(d + 2), row_sum(static_cast<std::size_t>(w) * d), right_cost(w), right_d(w) {
+      : width(w), disparities(d), stride(d + 2), row_sum(static_cast<std::size_t>(w) * d), cost_row(static_cast<std::size_t>(w) * d), right_cost(w), right_d(w) {
     const std::size_t n = static_cast<std::size_t>(w + 2) * stride;
     for (int j = 0; j < 3; ++j) {
       previous[j].resize(n), current[j].resize(n);
@@ -407,16 +408,10 @@ void CensusSgm::Match(const cv::Mat& left, const cv::Mat& right, int threads, cv
   ParallelFor(height, threads, [&](std::size_t y) {
     std::reverse(census_right_.begin() + y * width, census_right_.begin() + (y + 1) * width);
   });
-  cost_.resize(row_volume * height);
   partial_.resize(row_volume * height);
   const cv::Mat left_gradient = ClippedGradient(left);
   cv::Mat right_gradient_reversed;
   cv::flip(ClippedGradient(right), right_gradient_reversed, 1);
-  ParallelFor(height, threads, [&](std::size_t y) {
-    const int row = static_cast<int>(y);
-    CostRow(census_left_.data() + y * width, census_right_.data() + y * width, left_gradient.ptr<uint8_t>(row),
-            right_gradient_reversed.ptr<uint8_t>(row), width, disparities, cost_.data() + y * row_volume);
-  });
 
   left_disparity.create(left.size(), CV_16S);
   if (right_disparity != nullptr) right_disparity->create(left.size(), CV_16S);
@@ -445,7 +440,12 @@ void CensusSgm::Match(const cv::Mat& left, const cv::Mat& right, int threads, cv
       const int y = down ? i : height - 1 - i;
       s.grey = left.ptr<uint8_t>(y);
       s.grey_previous = left.ptr<uint8_t>(i > 0 ? y - (down ? 1 : -1) : y);
-      const uint8_t* cost_row = cost_.data() + row_volume * y;
+      // Each sweep computes a row's costs where it needs them: twice the popcounts of one shared
+      // volume, but no H × W × D volume to write and read back twice.
+      const std::size_t offset = static_cast<std::size_t>(y) * width;
+      CostRow(census_left_.data() + offset, census_right_.data() + offset, left_gradient.ptr<uint8_t>(y),
+              right_gradient_reversed.ptr<uint8_t>(y), width, disparities, s.cost_row.data());
+      const uint8_t* cost_row = s.cost_row.data();
       int16_t* partial_row = partial_.data() + row_volume * y;
       const bool complete = down ? y >= split : y < split;
       if (!complete) {

@@ -48,7 +48,6 @@ class CensusSgm {
  private:
   CensusSgmParams params_;
   mutable std::mutex mutex_;
-  mutable std::vector<uint8_t> cost_;      // H × W × D Hamming distances
   mutable std::vector<int16_t> partial_;   // H × W × D: one sweep's four paths, for the other to add
   mutable std::vector<uint64_t> census_left_, census_right_;
   mutable std::unique_ptr<census_internal::SweepState> sweep_states_[2];  // top-down, bottom-up
