@@ -1,5 +1,6 @@
 // confmap's own semi-global matcher, the classical matcher's `census` mode. Owns: the 9×7 census
-// transform and gradient term of the cost volume, aggregation along eight symmetric paths with an
+// transform and gradient term of the matching cost (each sweep computes a row's costs as it reaches
+// it: no cost volume is stored), aggregation along eight symmetric paths with an
 // intensity-adaptive jump penalty, and the winner-take-all with uniqueness check and parabola fit
 // for both views, taken from the one aggregated volume (the right view's disparity costs nothing but
 // its winner search). Does not own: the median and speckle
@@ -41,7 +42,8 @@ class CensusSgm {
 
   // left, right: 8-bit grey, same size. Fills left_disparity (and right_disparity unless null) with
   // CV_16S disparities in 1/16 px, −1 where there is none. Uses two threads when `threads` ≥ 2.
-  // The volumes are kept from one call to the next; calls on one object are serialised.
+  // The buffers (the stored half-sums, the path rows) are kept from one call to the next; calls on
+  // one object are serialised.
   void Match(const cv::Mat& left, const cv::Mat& right, int threads, cv::Mat& left_disparity,
              cv::Mat* right_disparity) const;
 
