@@ -40,6 +40,8 @@ void AddMapperOptions(CLI::App& app, MapperOptions& o) {
   app.add_option("--esdf-max-distance", o.esdf.max_distance, "ESDF maximum distance, metres")->capture_default_str();
   AddEnumOption(app, "--esdf-variant", o.esdf.variant, "ESDF propagation");
   app.add_option("--esdf-slice-height", o.esdf.slice_height, "World z of esdf_slice.png, metres")->capture_default_str();
+  app.add_option("--rectify-alpha", o.rectify.alpha,
+                 "Rectification of raw rigs: 0 crops to pixels valid in both views, 1 keeps all")->capture_default_str();
   app.add_option("--threads", o.threads, "Worker threads for every stage, 0 = all cores")->capture_default_str();
   app.add_option("--max-memory-mb", o.max_memory_mb,
                  "MiB the map's voxels may take: blocks far from the camera then move to a spill file and back "
@@ -49,28 +51,53 @@ void AddMapperOptions(CLI::App& app, MapperOptions& o) {
 
 namespace {
 
+// The bag input's options (ROS 1 bags need no master).
+void AddBagOptions(CLI::App& app, RunOptions& o) {
+  app.add_option("--bag", o.bag.path, "ROS 1 bag to map instead of --dataset (no master needed)");
+  app.add_option("--left-topic", o.bag.left_topic, "Bag: left images (sensor_msgs/Image or CompressedImage)");
+  app.add_option("--right-topic", o.bag.right_topic, "Bag: right images");
+  app.add_option("--pose-topic", o.bag.pose_topic,
+                 "Bag: poses (nav_msgs/Odometry, geometry_msgs/PoseStamped or TransformStamped)");
+  app.add_option_function<std::vector<std::string>>(
+         "--tf-frames",
+         [&o](const std::vector<std::string>& frames) {
+           o.bag.tf_parent = frames[0];
+           o.bag.tf_child = frames[1];
+         },
+         "Bag: poses as the TF chain PARENT CHILD from /tf and /tf_static")
+      ->expected(2);
+  app.add_option("--max-pair-dt", o.bag.max_pair_dt, "Bag: pair left and right images this close, seconds")
+      ->capture_default_str();
+  app.add_option("--ground-truth", o.bag.ground_truth_mesh,
+                 "Bag: ground-truth mesh (PLY) to score against; default ground_truth_mesh_visible.ply (or ground_truth_mesh.ply) beside the bag");
+}
+
+// The figures a user looks for first, from metrics.json.
+void LogSummary(const nlohmann::json& m, const std::string& out) {
+  spdlog::info("{} frames at {:.2f} frames/s; {} surface voxels, mean confidence {:.3f}", m["frames"].get<int>(),
+               m["fps"].get<double>(), m["map"]["surface_voxels"].get<int>(), m["mean_voxel_confidence"].get<double>());
+  if (m.contains("accuracy_mean_m"))
+    spdlog::info("accuracy {:.1f} mm mean, {:.1f} mm RMSE; completeness {:.3f} at {:.0f} mm",
+                 1e3 * m["accuracy_mean_m"].get<double>(), 1e3 * m["accuracy_rmse_m"].get<double>(),
+                 m["completeness"].get<double>(), 1e3 * m["completeness_tolerance_m"].get<double>());
+  if (m.contains("map_confidence_auc"))  // absent when no voxel passes the mesh thresholds
+    spdlog::info("map confidence AUC {:.4f} (optimal {:.4f}, random {:.4f})", m["map_confidence_auc"].get<double>(),
+                 m["map_confidence_auc_optimal"].get<double>(), m["map_confidence_auc_random"].get<double>());
+  if (m.contains("map_confidence_auc_all"))
+    spdlog::info("before the mesh thresholds: accuracy {:.1f} mm mean, completeness {:.3f}; map confidence AUC {:.4f} "
+                 "(optimal {:.4f}, random {:.4f})",
+                 1e3 * m["accuracy_mean_m_unthresholded"].get<double>(), m["completeness_unthresholded"].get<double>(),
+                 m["map_confidence_auc_all"].get<double>(), m["map_confidence_auc_all_optimal"].get<double>(),
+                 m["map_confidence_auc_all_random"].get<double>());
+  spdlog::info("wrote {0}/mesh.ply {0}/surface_voxels.ply {0}/top.png {0}/side.png {0}/config.yaml {0}/metrics.json", out);
+}
+
 std::function<void()> SetupRun(CLI::App& app) {
   auto o = std::make_shared<RunOptions>();
   auto out = std::make_shared<std::string>();
   AddConfigOption(app, *o);
   app.add_option("--dataset", o->dataset, "EuRoC/ASL data set folder (holding mav0/)");
-  app.add_option("--bag", o->bag.path, "ROS 1 bag to map instead of --dataset (no master needed)");
-  app.add_option("--left-topic", o->bag.left_topic, "Bag: left images (sensor_msgs/Image or CompressedImage)");
-  app.add_option("--right-topic", o->bag.right_topic, "Bag: right images");
-  app.add_option("--pose-topic", o->bag.pose_topic,
-                 "Bag: poses (nav_msgs/Odometry, geometry_msgs/PoseStamped or TransformStamped)");
-  app.add_option_function<std::vector<std::string>>(
-         "--tf-frames",
-         [o](const std::vector<std::string>& frames) {
-           o->bag.tf_parent = frames[0];
-           o->bag.tf_child = frames[1];
-         },
-         "Bag: poses as the TF chain PARENT CHILD from /tf and /tf_static")
-      ->expected(2);
-  app.add_option("--max-pair-dt", o->bag.max_pair_dt, "Bag: pair left and right images this close, seconds")
-      ->capture_default_str();
-  app.add_option("--ground-truth", o->bag.ground_truth_mesh,
-                 "Bag: ground-truth mesh (PLY) to score against; default ground_truth_mesh_visible.ply (or ground_truth_mesh.ply) beside the bag");
+  AddBagOptions(app, *o);
   app.add_option("--calib", o->calib,
                  "Stereo calibration instead of the sensor.yaml files: Kalibr camchain (pinhole-radtan or "
                  "pinhole-equi, T_cn_cnm1, T_cam_imu) or OpenCV stereo YAML/XML (K1 D1 K2 D2 R T)");
@@ -97,22 +124,7 @@ std::function<void()> SetupRun(CLI::App& app) {
     if (!o->bag.path.empty()) Fail("--bag: this build has no ROS 1 support (build with -DCONFMAP_WITH_ROS=ON)");
     const auto m = RunDataset(*o, *out);
 #endif
-    spdlog::info("{} frames at {:.2f} frames/s; {} surface voxels, mean confidence {:.3f}", m["frames"].get<int>(),
-                 m["fps"].get<double>(), m["map"]["surface_voxels"].get<int>(), m["mean_voxel_confidence"].get<double>());
-    if (m.contains("accuracy_mean_m"))
-      spdlog::info("accuracy {:.1f} mm mean, {:.1f} mm RMSE; completeness {:.3f} at {:.0f} mm",
-                   1e3 * m["accuracy_mean_m"].get<double>(), 1e3 * m["accuracy_rmse_m"].get<double>(),
-                   m["completeness"].get<double>(), 1e3 * m["completeness_tolerance_m"].get<double>());
-    if (m.contains("map_confidence_auc"))  // absent when no voxel passes the mesh thresholds
-      spdlog::info("map confidence AUC {:.4f} (optimal {:.4f}, random {:.4f})", m["map_confidence_auc"].get<double>(),
-                   m["map_confidence_auc_optimal"].get<double>(), m["map_confidence_auc_random"].get<double>());
-    if (m.contains("map_confidence_auc_all"))
-      spdlog::info("before the mesh thresholds: accuracy {:.1f} mm mean, completeness {:.3f}; map confidence AUC {:.4f} "
-                   "(optimal {:.4f}, random {:.4f})",
-                   1e3 * m["accuracy_mean_m_unthresholded"].get<double>(), m["completeness_unthresholded"].get<double>(),
-                   m["map_confidence_auc_all"].get<double>(), m["map_confidence_auc_all_optimal"].get<double>(),
-                   m["map_confidence_auc_all_random"].get<double>());
-    spdlog::info("wrote {0}/mesh.ply {0}/surface_voxels.ply {0}/top.png {0}/side.png {0}/config.yaml {0}/metrics.json", *out);
+    LogSummary(m, *out);
   };
 }
 

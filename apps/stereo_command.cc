@@ -22,7 +22,7 @@
 #include "confmap/pipeline/stereo_evaluation.h"
 #include "confmap/stereo/calibration.h"
 #include "confmap/stereo/pfm.h"
-#include "confmap/stereo/rectifier.h"
+#include "confmap/stereo/stereo_rig.h"
 #include "confmap/stereo/stereo.h"
 #include "confmap/viz/map_render.h"
 
@@ -94,9 +94,18 @@ cv::Mat Labelled(const cv::Mat& image, const std::string& label) {
   return bgr;
 }
 
-void Run(StereoArgs& a) {
-  StereoOptions& options = a.options;
-  if (options.threads > 0) cv::setNumThreads(options.threads);
+// The calibrated rig, or an already rectified one from --fx and --baseline.
+StereoRig StereoRigOf(const StereoArgs& a, cv::Size size) {
+  if (!a.calib.empty()) return StereoRig::From(LoadStereoCalibration(a.calib), size, a.rectify);
+  if (!(a.fx > 0) || !(a.baseline > 0))
+    Fail("stereo: give --calib FILE, or --fx and --baseline (positive) for an already rectified pair");
+  const PinholeCamera camera{a.fx, a.fx, std::isnan(a.cx) ? (size.width - 1) / 2.0 : a.cx,
+                             std::isnan(a.cy) ? (size.height - 1) / 2.0 : a.cy, size.width, size.height};
+  return StereoRig::Rectified(camera, a.baseline);
+}
+
+// The pair as read, checked to be of one size and channel count.
+std::pair<cv::Mat, cv::Mat> ReadPair(const StereoArgs& a) {
   cv::Mat left = ReadStereoImage(a.left), right = ReadStereoImage(a.right);
   if (left.size() != right.size())
     Fail("{}: the right image is {}x{} but the left image {} is {}x{}", a.right, right.cols, right.rows, a.left,
@@ -104,47 +113,11 @@ void Run(StereoArgs& a) {
   if (left.channels() != right.channels())
     Fail("{}: the right image has {} channels but the left image {} has {}", a.right, right.channels(), a.left,
          left.channels());
+  return {left, right};
+}
 
-  PinholeCamera camera;
-  double baseline = 0;
-  if (!a.calib.empty()) {
-    const StereoCalibration calibration = LoadStereoCalibration(a.calib);
-    const StereoRectifier rectifier(calibration, left.size(), a.rectify);
-    std::tie(left, right) = rectifier.Rectify(left, right);
-    camera = rectifier.camera();
-    baseline = rectifier.baseline();
-  } else {
-    if (!(a.fx > 0) || !(a.baseline > 0))
-      Fail("stereo: give --calib FILE, or --fx and --baseline (positive) for an already rectified pair");
-    camera = {a.fx, a.fx, std::isnan(a.cx) ? (left.cols - 1) / 2.0 : a.cx,
-              std::isnan(a.cy) ? (left.rows - 1) / 2.0 : a.cy, left.cols, left.rows};
-    baseline = a.baseline;
-  }
-  camera.Validate("stereo: camera");
-
-  EnsureDirectory(a.out);
-  StereoDepth stereo(options);
-  const StereoFrame frame = stereo.Compute(left, right, camera.fx, baseline);
-  const std::string dir = a.out + "/";
-  WritePfm(dir + "disparity.pfm", frame.disparity);
-  WritePng(dir + "disparity.png", Fixed16(frame.disparity, 256.0f));
-  WritePng(dir + "confidence.png", Fixed16(frame.confidence, 65535.0f));
-  WritePng(dir + "confidence_color.png", FalseColour(frame.confidence, 0.0f, 1.0f));
-  WritePfm(dir + "depth.pfm", frame.depth);
-  if (!a.calib.empty()) WritePng(dir + "left_rectified.png", left);
-  if (const auto* raft = dynamic_cast<const RaftMatcher*>(&stereo.matcher()); raft && options.raft.save_network_outputs) {
-    WriteNpy(dir + "flow.npy", raft->last_outputs().flow);
-    WriteNpy(dir + "fmap_left.npy", raft->last_outputs().fmap_left);
-    WriteNpy(dir + "fmap_right.npy", raft->last_outputs().fmap_right);
-  }
-
-  const std::vector<StereoPoint> points = BackProject(frame.depth, frame.confidence, camera);
-  PointCloud cloud = ToPointCloud(points);
-  for (const StereoPoint& p : points) {
-    cloud.colors.push_back(Vibgyor(std::isnan(p.confidence) ? 0.0f : p.confidence, 0.0f, 1.0f));
-  }
-  WritePly(dir + "points.ply", cloud);
-
+// left | disparity over confidence | depth, each labelled.
+cv::Mat Panel(const cv::Mat& left, const StereoFrame& frame) {
   const auto [dlo, dhi] = FiniteRange(frame.disparity);
   const auto [zlo, zhi] = FiniteRange(frame.depth);
   cv::Mat top, bottom, panel;
@@ -152,7 +125,44 @@ void Run(StereoArgs& a) {
   cv::hconcat(Labelled(FalseColour(frame.confidence, 0.0f, 1.0f), "confidence (violet low, red high)"),
               Labelled(FalseColour(frame.depth, zhi, zlo), fmt::format("depth {:.2f} m (red) - {:.2f} m (violet)", zlo, zhi)), bottom);
   cv::vconcat(top, bottom, panel);
-  WritePng(dir + "panel.png", panel);
+  return panel;
+}
+
+// The images of the frame: disparity, confidence and depth as data and pictures, the network's
+// outputs when asked for.
+void WriteImages(const std::string& dir, const StereoArgs& a, const StereoDepth& stereo, const cv::Mat& left,
+                 const StereoFrame& frame) {
+  WritePfm(dir + "disparity.pfm", frame.disparity);
+  WritePng(dir + "disparity.png", Fixed16(frame.disparity, 256.0f));
+  WritePng(dir + "confidence.png", Fixed16(frame.confidence, 65535.0f));
+  WritePng(dir + "confidence_color.png", FalseColour(frame.confidence, 0.0f, 1.0f));
+  WritePfm(dir + "depth.pfm", frame.depth);
+  if (!a.calib.empty()) WritePng(dir + "left_rectified.png", left);
+  if (const auto* raft = dynamic_cast<const RaftMatcher*>(&stereo.matcher()); raft && a.options.raft.save_network_outputs) {
+    WriteNpy(dir + "flow.npy", raft->last_outputs().flow);
+    WriteNpy(dir + "fmap_left.npy", raft->last_outputs().fmap_left);
+    WriteNpy(dir + "fmap_right.npy", raft->last_outputs().fmap_right);
+  }
+  WritePng(dir + "panel.png", Panel(left, frame));
+}
+
+void Run(StereoArgs& a) {
+  StereoOptions& options = a.options;
+  if (options.threads > 0) cv::setNumThreads(options.threads);
+  auto [left, right] = ReadPair(a);
+  const StereoRig rig = StereoRigOf(a, left.size());
+  std::tie(left, right) = rig.Rectify(left, right);
+  const PinholeCamera& camera = rig.camera();
+
+  EnsureDirectory(a.out);
+  StereoDepth stereo(options);
+  const StereoFrame frame = stereo.Compute(left, right, camera.fx, rig.baseline());
+  const std::string dir = a.out + "/";
+  WriteImages(dir, a, stereo, left, frame);
+  const std::vector<StereoPoint> points = BackProject(frame.depth, frame.confidence, camera);
+  PointCloud cloud = ToPointCloud(points);
+  for (const StereoPoint& p : points) cloud.colors.push_back(Vibgyor(std::isnan(p.confidence) ? 0.0f : p.confidence, 0.0f, 1.0f));
+  WritePly(dir + "points.ply", cloud);
 
   WriteTextFileAtomically(dir + "config.yaml", OptionsToYaml(options));
   const nlohmann::json summary = {
@@ -161,7 +171,7 @@ void Run(StereoArgs& a) {
       {"fx", camera.fx},
       {"cx", camera.cx},
       {"cy", camera.cy},
-      {"baseline", baseline},
+      {"baseline", rig.baseline()},
       {"disparity_pixels", cv::countNonZero(frame.disparity == frame.disparity)},
       {"depth_pixels", cv::countNonZero(frame.depth == frame.depth)},
       {"points", points.size()},

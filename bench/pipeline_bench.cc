@@ -3,7 +3,7 @@
 // is kept up to date after every frame as a live view would (changed blocks only, outside `total`)
 // and compared with one full re-mesh of the final map.
 //   build/bench/pipeline_bench [--frames N] [--threads T] [--sgbm-mode M] [--confidence C]
-// (--sgbm-mode census --confidence agreement: the real-time configuration, docs/configuration.md)
+// (--sgbm-mode census --confidence agreement: the real-time configuration, docs/benchmarks.md)
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -35,11 +35,11 @@ int main(int argc, char** argv) {
   for (int k = 0; k < frames; ++k) pairs.push_back(sim.Render(k));
 
   options.threads = threads;
-  Mapper mapper(options, sim.rig.camera, sim.rig.baseline);
+  Mapper mapper(options, StereoRig::Rectified(sim.rig.camera, sim.rig.baseline));
   double stereo = 0, confidence = 0, depth = 0, integration = 0, mesh_update = 0, mesh_update_max = 0, meshing = 0;
   Timer wall;
   for (int k = 0; k < frames; ++k) {
-    const MapperFrameStats s = mapper.Integrate(pairs[k].left, pairs[k].right, sim.poses[k].T_world_cam, 0.0);
+    const MapperFrameStats s = mapper.Integrate(pairs[k].left, pairs[k].right, sim.poses[k].T_world_cam);
     stereo += s.stereo_ms;
     confidence += s.confidence_ms;
     depth += s.depth_ms;

@@ -11,7 +11,7 @@ namespace {
 void BM_RenderTankPair(benchmark::State& state) {
   using namespace confmap::sim;
   const World tank = MakeTank(TankOptions{}, 1);
-  const StereoRig rig = MakeRig(CameraOptions{});
+  const CameraRig rig = MakeRig(CameraOptions{});
   ImageOptions o;
   o.threads = static_cast<int>(state.range(0));
   const confmap::Transform pose = LookPose({10, 1.5, 0.9}, -1.0, 0.28);

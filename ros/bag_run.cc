@@ -289,6 +289,68 @@ class PairReader {
   std::map<uint64_t, cv::Mat> cache_left_, cache_right_;
 };
 
+// Poses of a body frame (not the images' frame) compose with the rig's T_cam0_imu: the transform
+// from cam0 to that frame, or none when the poses are the left camera's.
+std::optional<Transform> T_body_cam0(const PoseLookup& poses, const ImageIndex& index, const StereoCalibration& rig,
+                                     const std::string& path) {
+  const bool body_poses = !poses.child_frame().empty() && poses.child_frame() != index.left_frame;
+  if (body_poses && rig.T_cam0_imu) return rig.T_cam0_imu->inverse();
+  if (body_poses)
+    spdlog::warn("{}: poses are of frame '{}', the images of '{}'; without a T_cam_imu (--calib) they are taken as the "
+                 "left camera's",
+                 path, poses.child_frame(), index.left_frame);
+  return std::nullopt;
+}
+
+// Every frame_step-th pair with a pose, at most max_frames: their stamps, and the poses and times
+// in `sequence`. Returns how many pairs lay outside the poses.
+std::size_t SelectPairs(const std::vector<std::pair<uint64_t, uint64_t>>& pairs, const PoseLookup& poses,
+                        const std::optional<Transform>& T_body_cam0, const RunOptions& options,
+                        std::vector<std::pair<uint64_t, uint64_t>>& selected, StereoSequence& sequence) {
+  std::size_t outside = 0;
+  for (std::size_t i = 0; i < pairs.size(); i += options.frame_step) {
+    if (options.max_frames > 0 && static_cast<int>(selected.size()) >= options.max_frames) break;
+    const std::optional<Transform> T = poses.At(pairs[i].first);
+    if (!T) {
+      ++outside;
+      continue;
+    }
+    selected.push_back(pairs[i]);
+    sequence.T_world_cam0.push_back(T_body_cam0 ? *T * *T_body_cam0 : *T);
+    sequence.times.push_back(pairs[i].first * 1e-9);
+  }
+  return outside;
+}
+
+nlohmann::json BagReport(const RunOptions& options, const TopicTypes& topics, const PoseLookup& poses,
+                         const ImageIndex& index, std::size_t pairs, std::size_t outside, std::size_t mapped) {
+  nlohmann::json topic_types = nlohmann::json::object();
+  for (const auto& [topic, type] : topics) topic_types[topic] = type;
+  const BagOptions& o = options.bag;
+  return {{"path", o.path},
+          {"topics", topic_types},
+          {"left_topic", o.left_topic},
+          {"right_topic", o.right_topic},
+          {"pose_source", poses.source()},
+          {"camera", options.calib.empty() ? "camera_info" : options.calib},
+          {"left_images", index.left.size()},
+          {"right_images", index.right.size()},
+          {"pairs", pairs},
+          {"unpaired_left", index.left.size() - pairs},
+          {"frames_outside_poses", outside},
+          {"frames_mapped", mapped}};
+}
+
+// As for an EuRoC folder: the part of the truth the sequence saw, else all of it, beside the bag.
+std::string GroundTruthBeside(const BagOptions& o) {
+  if (!o.ground_truth_mesh.empty()) return o.ground_truth_mesh;
+  for (const char* name : {"ground_truth_mesh_visible.ply", "ground_truth_mesh.ply"}) {
+    const fs::path beside = fs::path(o.path).parent_path() / name;
+    if (fs::is_regular_file(beside)) return beside.string();
+  }
+  return "";
+}
+
 }  // namespace
 
 StereoSequence ReadBagSequence(const RunOptions& options, nlohmann::json& report) {
@@ -308,41 +370,9 @@ StereoSequence ReadBagSequence(const RunOptions& options, nlohmann::json& report
     const ImageIndex index = IndexImages(*bag, o);
     sequence.size = sequence.calibration.cam0.size.empty() ? index.size : sequence.calibration.cam0.size;
     const std::vector<std::pair<uint64_t, uint64_t>> pairs = PairStamps(index, o.max_pair_dt);
-
-    // Poses of a body frame (not the images' frame) compose with the rig's T_cam0_imu.
-    std::optional<Transform> T_imu_cam0;
-    const bool body_poses = !poses.child_frame().empty() && poses.child_frame() != index.left_frame;
-    if (body_poses && sequence.calibration.T_cam0_imu) T_imu_cam0 = sequence.calibration.T_cam0_imu->inverse();
-    else if (body_poses)
-      spdlog::warn("{}: poses are of frame '{}', the images of '{}'; without a T_cam_imu (--calib) they are taken as the "
-                   "left camera's",
-                   o.path, poses.child_frame(), index.left_frame);
-    std::size_t outside = 0;
-    for (std::size_t i = 0; i < pairs.size(); i += options.frame_step) {
-      if (options.max_frames > 0 && static_cast<int>(selected.size()) >= options.max_frames) break;
-      const std::optional<Transform> T = poses.At(pairs[i].first);
-      if (!T) {
-        ++outside;
-        continue;
-      }
-      selected.push_back(pairs[i]);
-      sequence.T_world_cam0.push_back(T_imu_cam0 ? *T * *T_imu_cam0 : *T);
-      sequence.times.push_back(pairs[i].first * 1e-9);
-    }
-    nlohmann::json topic_types = nlohmann::json::object();
-    for (const auto& [topic, type] : topics) topic_types[topic] = type;
-    report["bag"] = {{"path", o.path},
-                     {"topics", topic_types},
-                     {"left_topic", o.left_topic},
-                     {"right_topic", o.right_topic},
-                     {"pose_source", poses.source()},
-                     {"camera", options.calib.empty() ? "camera_info" : options.calib},
-                     {"left_images", index.left.size()},
-                     {"right_images", index.right.size()},
-                     {"pairs", pairs.size()},
-                     {"unpaired_left", index.left.size() - pairs.size()},
-                     {"frames_outside_poses", outside},
-                     {"frames_mapped", selected.size()}};
+    const std::size_t outside =
+        SelectPairs(pairs, poses, T_body_cam0(poses, index, sequence.calibration, o.path), options, selected, sequence);
+    report["bag"] = BagReport(options, topics, poses, index, pairs.size(), outside, selected.size());
     if (selected.empty()) {
       if (pairs.empty())
         Fail("{}: no left image of {} has a right image of {} within {} s", o.path, o.left_topic, o.right_topic, o.max_pair_dt);
@@ -354,12 +384,7 @@ StereoSequence ReadBagSequence(const RunOptions& options, nlohmann::json& report
   }
   auto reader = std::make_shared<PairReader>(o, selected, sequence.size);
   sequence.read = [reader](std::size_t i, cv::Mat& left, cv::Mat& right) { reader->Read(i, left, right); };
-  sequence.ground_truth_mesh = o.ground_truth_mesh;
-  // As for an EuRoC folder: the part of the truth the sequence saw, else all of it.
-  for (const char* name : {"ground_truth_mesh_visible.ply", "ground_truth_mesh.ply"}) {
-    const fs::path beside = fs::path(o.path).parent_path() / name;
-    if (sequence.ground_truth_mesh.empty() && fs::is_regular_file(beside)) sequence.ground_truth_mesh = beside.string();
-  }
+  sequence.ground_truth_mesh = GroundTruthBeside(o);
   return sequence;
 }
 

@@ -35,7 +35,6 @@
 #include "confmap/io/euroc.h"
 #include "confmap/io/ply.h"
 #include "confmap/pipeline/mapper.h"
-#include "confmap/stereo/rectifier.h"
 #include "ros/messages.h"
 
 namespace confmap::ros1 {
@@ -195,8 +194,8 @@ class MappingNode {
     return InterpolatePose(poses, t, "odom", 1e-6);
   }
 
-  // Builds the Mapper from the first camera_info pair: rectified cameras directly, raw ones behind
-  // a rectifier.
+  // Builds the Mapper from the first camera_info pair (StereoRig::From: rectified cameras directly,
+  // raw ones behind a rectifier with the config's rectify options).
   bool EnsureMapper() {
     if (mapper_) return true;
     sensor_msgs::CameraInfoConstPtr left, right;
@@ -209,23 +208,12 @@ class MappingNode {
       return false;
     }
     const StereoCalibration c = CalibrationFromCameraInfo(*left, *right, "camera_info");
-    const cv::Size size(static_cast<int>(left->width), static_cast<int>(left->height));
-    PinholeCamera camera;
-    double baseline = 0;
-    if (c.cam0.distortion.empty() && c.R == cv::Matx33d::eye()) {
-      camera = PinholeCamera{c.cam0.K(0, 0), c.cam0.K(1, 1), c.cam0.K(0, 2), c.cam0.K(1, 2), size.width, size.height};
-      baseline = -c.T[0];
-    } else {
-      rectifier_ = std::make_unique<StereoRectifier>(c, size, RectifyOptions{});
-      camera = rectifier_->camera();
-      baseline = rectifier_->baseline();
-      T_cam0_rect_ = rectifier_->T_cam0_rect();
-    }
+    const StereoRig rig = StereoRig::From(c, cv::Size(static_cast<int>(left->width), static_cast<int>(left->height)),
+                                          options_.rectify);
     std::lock_guard<std::mutex> lock(map_mutex_);
-    baseline_ = baseline;
-    mapper_ = std::make_unique<Mapper>(options_, camera, baseline);
-    ROS_INFO("confmap_node: %dx%d rig, baseline %.3f m, %s", size.width, size.height, baseline,
-             rectifier_ ? "rectifying raw images" : "rectified images");
+    mapper_ = std::make_unique<Mapper>(options_, rig);
+    ROS_INFO("confmap_node: %dx%d rig, baseline %.3f m, %s", rig.size().width, rig.size().height, rig.baseline(),
+             rig.rectifies() ? "rectifying raw images" : "rectified images");
     return true;
   }
 
@@ -236,13 +224,12 @@ class MappingNode {
       ++no_pose_;
       return;
     }
-    cv::Mat left = ToGrey(left_msg, "left/image_raw"), right = ToGrey(right_msg, "right/image_raw");
-    if (rectifier_) std::tie(left, right) = rectifier_->Rectify(left, right);
+    const cv::Mat left = ToGrey(left_msg, "left/image_raw"), right = ToGrey(right_msg, "right/image_raw");
     Timer timer;
     cv::Mat depth, confidence;
     {
       std::lock_guard<std::mutex> lock(map_mutex_);
-      mapper_->Integrate(left, right, *T_world_cam0 * T_cam0_rect_, left_msg.header.stamp.toSec());
+      mapper_->Integrate(left, right, *T_world_cam0);
       last_stamp_ = left_msg.header.stamp.toSec();
       depth = mapper_->last_stereo().depth.clone();
       confidence = mapper_->last_stereo().confidence.clone();
@@ -317,7 +304,7 @@ class MappingNode {
 
   bool ClearMap(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
     std::lock_guard<std::mutex> lock(map_mutex_);
-    if (mapper_) mapper_ = std::make_unique<Mapper>(options_, mapper_->camera(), baseline_);
+    if (mapper_) mapper_ = std::make_unique<Mapper>(options_, *mapper_->rig());
     ROS_INFO("confmap_node: map cleared");
     return true;
   }
@@ -340,9 +327,6 @@ class MappingNode {
   std::pair<ImagePtr, ImagePtr> pending_;
   std::condition_variable pending_cv_;
   bool stop_ = false;
-  std::unique_ptr<StereoRectifier> rectifier_;
-  Transform T_cam0_rect_ = Transform::Identity();
-  double baseline_ = 0;  // of the rectified pair
   std::unique_ptr<Mapper> mapper_;
   std::atomic<std::size_t> fused_{0}, dropped_{0}, no_pose_{0};
   double fuse_ms_ = 0;

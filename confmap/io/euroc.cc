@@ -216,15 +216,15 @@ Transform InterpolatePose(const std::vector<StampedPose>& poses, double time, co
     Fail("{}: trajectory covers {:.6f}–{:.6f} s, not the frame at {:.6f} s", source, poses.front().time, poses.back().time,
          time);
   auto it = std::lower_bound(poses.begin(), poses.end(), time, [](const StampedPose& p, double t) { return p.time < t; });
-  if (it == poses.begin()) return poses.front().T_world_cam;
-  if (it == poses.end()) return poses.back().T_world_cam;
+  if (it == poses.begin()) return poses.front().T_world_frame;
+  if (it == poses.end()) return poses.back().T_world_frame;
   const StampedPose& b = *it;
   const StampedPose& a = *std::prev(it);
   const double s = b.time > a.time ? (time - a.time) / (b.time - a.time) : 0.0;
   Transform out = Transform::Identity();
-  const Eigen::Quaterniond qa(a.T_world_cam.rotation()), qb(b.T_world_cam.rotation());
+  const Eigen::Quaterniond qa(a.T_world_frame.rotation()), qb(b.T_world_frame.rotation());
   out.linear() = qa.slerp(s, qb).toRotationMatrix();
-  out.translation() = (1 - s) * a.T_world_cam.translation() + s * b.T_world_cam.translation();
+  out.translation() = (1 - s) * a.T_world_frame.translation() + s * b.T_world_frame.translation();
   return out;
 }
 

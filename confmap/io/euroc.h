@@ -22,7 +22,7 @@ struct EurocDataset {
   std::string root;                  // the folder holding mav0/
   std::vector<EurocFrame> frames;    // paired left/right frames in time order
   StereoCalibration calibration;     // from the two sensor.yaml files; T_cam0_imu = cam0's T_BS⁻¹
-  std::vector<StampedPose> ground_truth_body;  // T_world_body (in T_world_cam), seconds; empty if none
+  std::vector<StampedPose> ground_truth_body;  // T_world_body, seconds; empty if none
   std::string ground_truth_mesh;     // a ground-truth mesh beside mav0/, if the folder has one
 };
 

@@ -62,7 +62,7 @@ TEST_F(EurocFolder, ReadsTheRigFramesAndBodyPoses) {
   ASSERT_TRUE(d.calibration.T_cam0_imu.has_value());
   ASSERT_EQ(d.ground_truth_body.size(), 2u);
   EXPECT_NEAR(d.ground_truth_body[1].time, 1.1, 1e-12);
-  EXPECT_NEAR(d.ground_truth_body[1].T_world_cam.translation().x(), 0.1, 1e-12);
+  EXPECT_NEAR(d.ground_truth_body[1].T_world_frame.translation().x(), 0.1, 1e-12);
 }
 
 TEST_F(EurocFolder, TimestampsAreDigitsOnly) {

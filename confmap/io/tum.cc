@@ -61,9 +61,9 @@ std::vector<StampedPose> ReadTumTrajectory(const std::string& path) {
       Fail("{}:{}: quaternion is not of unit length (norm {:.6f})", path, number, q.norm());
     StampedPose pose;
     pose.time = v[0];
-    pose.T_world_cam = Transform::Identity();
-    pose.T_world_cam.linear() = q.normalized().toRotationMatrix();
-    pose.T_world_cam.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
+    pose.T_world_frame = Transform::Identity();
+    pose.T_world_frame.linear() = q.normalized().toRotationMatrix();
+    pose.T_world_frame.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
     poses.push_back(pose);
   });
   std::stable_sort(poses.begin(), poses.end(), [](const auto& a, const auto& b) { return a.time < b.time; });
@@ -74,8 +74,8 @@ void WriteTumTrajectory(const std::string& path, const std::vector<StampedPose>&
   WriteFileAtomically(path, [&](std::ostream& out) {
     out << "# timestamp tx ty tz qx qy qz qw\n" << std::setprecision(9);
     for (const auto& p : poses) {
-      const Eigen::Quaterniond q(p.T_world_cam.rotation());
-      const Eigen::Vector3d t = p.T_world_cam.translation();
+      const Eigen::Quaterniond q(p.T_world_frame.rotation());
+      const Eigen::Vector3d t = p.T_world_frame.translation();
       out << std::fixed << std::setprecision(6) << p.time << std::setprecision(9) << ' ' << t.x() << ' ' << t.y() << ' '
           << t.z() << ' ' << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
     }
@@ -121,7 +121,7 @@ std::vector<TumFrame> ReadTumRgbd(const std::string& dir, double max_dt, int* sk
     TumFrame frame;
     frame.time = d.time;
     frame.depth_path = d.path;
-    frame.T_world_cam = pose.T_world_cam;
+    frame.T_world_cam = pose.T_world_frame;
     if (!rgb.empty()) {
       const StampedFile& r = rgb[Nearest(rgb, d.time)];
       if (std::abs(r.time - d.time) <= max_dt) frame.intensity_path = r.path;

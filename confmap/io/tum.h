@@ -12,9 +12,12 @@
 
 namespace confmap {
 
+// A timed pose of one frame in the world, T_world_frame: cam0 for a TUM trajectory given to a run,
+// the body (IMU) for EuRoC's ground truth, the images' or the body's frame for a bag's poses. The
+// code that reads a trajectory says which.
 struct StampedPose {
-  double time = 0;
-  Transform T_world_cam;
+  double time = 0;  // seconds
+  Transform T_world_frame = Transform::Identity();
 };
 
 // Throws on a line that does not parse or a quaternion that is NaN or not of unit length (±1e-3).

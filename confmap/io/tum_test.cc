@@ -40,13 +40,13 @@ TEST(TumTrajectory, ParsesPosesAsCameraToWorld) {
   const auto poses = ReadTumTrajectory(path);
   ASSERT_EQ(poses.size(), 1u);
   EXPECT_DOUBLE_EQ(poses[0].time, 1.5);
-  const Eigen::Vector3d p = poses[0].T_world_cam * Eigen::Vector3d(1, 0, 0);
+  const Eigen::Vector3d p = poses[0].T_world_frame * Eigen::Vector3d(1, 0, 0);
   EXPECT_NEAR(p.x(), 1.0, 1e-9);
   EXPECT_NEAR(p.y(), 3.0, 1e-9);
   EXPECT_NEAR(p.z(), 3.0, 1e-9);
   WriteTumTrajectory((dir / "back.txt").string(), poses);
   const auto back = ReadTumTrajectory((dir / "back.txt").string());
-  EXPECT_TRUE(back[0].T_world_cam.isApprox(poses[0].T_world_cam, 1e-8));
+  EXPECT_TRUE(back[0].T_world_frame.isApprox(poses[0].T_world_frame, 1e-8));
 }
 
 TEST(TumTrajectory, BadLinesNameFileAndLine) {

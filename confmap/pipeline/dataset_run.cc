@@ -32,21 +32,6 @@
 namespace confmap {
 namespace {
 
-// True when the rig is already a rectified pinhole pair (the simulator's, or pre-rectified data):
-// no distortion, parallel cameras, the same intrinsics, offset along x only.
-bool AlreadyRectified(const StereoCalibration& c) {
-  auto zero = [](const std::vector<double>& d) {
-    for (double x : d)
-      if (std::abs(x) > 1e-12) return false;
-    return true;
-  };
-  const cv::Matx33d dR = c.R - cv::Matx33d::eye();
-  double r = 0, k = 0;
-  for (int i = 0; i < 9; ++i) r = std::max(r, std::abs(dR.val[i])), k = std::max(k, std::abs(c.cam0.K.val[i] - c.cam1.K.val[i]));
-  return zero(c.cam0.distortion) && zero(c.cam1.distortion) && r < 1e-9 && k < 1e-9 && std::abs(c.T[1]) < 1e-9 &&
-         std::abs(c.T[2]) < 1e-9 && c.T[0] < 0;
-}
-
 cv::Mat ReadGrey(const std::string& path) {
   cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
   if (image.empty()) Fail("{}: cannot read image", path);
@@ -87,36 +72,11 @@ std::vector<Transform> Cam0Poses(const EurocDataset& data, const StereoCalibrati
          calibration.source, data.root);
   } else {
     const Transform T_imu_cam0 = calibration.T_cam0_imu->inverse();
-    for (const StampedPose& p : data.ground_truth_body) trajectory.push_back({p.time, p.T_world_cam * T_imu_cam0});
+    for (const StampedPose& p : data.ground_truth_body) trajectory.push_back({p.time, p.T_world_frame * T_imu_cam0});
   }
   std::vector<Transform> poses;
   for (const EurocFrame* f : frames) poses.push_back(InterpolatePose(trajectory, f->stamp_ns * 1e-9, pose_source, 1e-3));
   return poses;
-}
-
-// The rectified pair the Mapper sees, built once; poses move to the rectified left camera.
-struct RectifiedRig {
-  cv::Size size;                                // raw image size
-  std::unique_ptr<StereoRectifier> rectifier;   // null when the rig is already rectified
-  PinholeCamera camera;
-  double baseline = 0;
-  Transform T_cam0_rect = Transform::Identity();
-};
-
-RectifiedRig MakeRig(const StereoCalibration& calibration, const cv::Size& size, const RunOptions& options) {
-  RectifiedRig rig;
-  rig.size = size;
-  if (AlreadyRectified(calibration)) {
-    const cv::Matx33d& K = calibration.cam0.K;
-    rig.camera = PinholeCamera{K(0, 0), K(1, 1), K(0, 2), K(1, 2), rig.size.width, rig.size.height};
-    rig.baseline = -calibration.T[0];
-  } else {
-    rig.rectifier = std::make_unique<StereoRectifier>(calibration, rig.size, options.rectify);
-    rig.camera = rig.rectifier->camera();
-    rig.baseline = rig.rectifier->baseline();
-    rig.T_cam0_rect = rig.rectifier->T_cam0_rect();
-  }
-  return rig;
 }
 
 // Stage times and pixel counts summed over the frames.
@@ -125,81 +85,91 @@ struct LoopTotals {
   std::size_t pixels = 0, matched = 0, kept = 0;
   std::size_t blocks_evicted = 0, blocks_restored = 0;
   double loop_s = 0;
+
+  void Add(const MapperFrameStats& s) {
+    rectify_ms += s.rectify_ms;
+    stereo_ms += s.stereo_ms;
+    confidence_ms += s.confidence_ms;
+    depth_ms += s.depth_ms;
+    integration_ms += s.integration_ms;
+    pixels += s.pixels;
+    matched += s.matched;
+    kept += s.kept;
+    blocks_evicted += s.blocks_evicted;
+    blocks_restored += s.blocks_restored;
+  }
 };
 
-// Fuses frames first..n−1; after_frame(i) runs after each (checkpoints). With frames_in_flight
-// k > 1 the stereo of the next k − 1 frames runs on worker threads, each with its own matcher,
-// while this thread fuses the current one. Frames are read one ahead on a reader thread, in
-// order, and fused in order, so the map is the one a serial loop makes.
-LoopTotals FuseFrames(Mapper& mapper, const RectifiedRig& rig, const StereoSequence& sequence, std::size_t first,
-                      int frames_in_flight, const std::function<void(std::size_t)>& after_frame) {
-  LoopTotals totals;
-  const std::size_t n = sequence.T_world_cam0.size();
-  const std::size_t in_flight = static_cast<std::size_t>(std::max(frames_in_flight, 1));
-  mapper.SetStereoSlots(in_flight);
-  struct Prepared {
-    Mapper::PreparedPair pair;
-    double rectify_ms = 0;
-  };
-  // Frame i's stereo uses slot i mod in_flight: frame i is taken from the queue before frame
-  // i + in_flight is launched, so no slot serves two frames at once.
-  auto prepare = [&mapper, &rig](cv::Mat left, cv::Mat right, std::size_t slot) {
-    Prepared p;
-    Timer rect_timer;
-    if (rig.rectifier) std::tie(left, right) = rig.rectifier->Rectify(left, right);
-    p.rectify_ms = 1e3 * rect_timer.Seconds();
-    p.pair = mapper.Prepare(left, right, slot);
-    return p;
-  };
-  std::deque<std::future<Prepared>> queue;
-  // Frame `next`'s images are read (decoded) on a thread of their own while the frames before it
-  // are matched and fused: one read ahead, so the reads stay in order and one at a time.
-  std::future<std::pair<cv::Mat, cv::Mat>> read_ahead;
-  auto start_read = [&](std::size_t i) {
-    read_ahead = std::async(std::launch::async, [&sequence, i] {
+// The sequence's prepared pairs from `first` on, in order. Frames are read one ahead on a reader
+// thread (so the reads stay in order and one at a time); with k frames in flight the stereo of
+// the next k − 1 frames runs on worker threads, each with its own matcher slot, while the caller
+// fuses the current one. Frame i uses slot i mod k: it is taken before frame i + k is launched,
+// so no slot serves two frames at once.
+class PreparedFrames {
+ public:
+  PreparedFrames(Mapper& mapper, const StereoSequence& sequence, std::size_t first, std::size_t in_flight)
+      : mapper_(mapper), sequence_(sequence), n_(sequence.T_world_cam0.size()), in_flight_(in_flight), next_(first) {
+    mapper_.SetStereoSlots(in_flight_);
+    if (next_ < n_) StartRead(next_);
+  }
+
+  // The next frame's pair; rethrows what reading or matching it threw.
+  Mapper::PreparedPair Next() {
+    while (next_ < n_ && queue_.size() < in_flight_) Launch();
+    Mapper::PreparedPair pair = queue_.front().get();
+    queue_.pop_front();
+    return pair;
+  }
+
+ private:
+  void StartRead(std::size_t i) {
+    read_ahead_ = std::async(std::launch::async, [this, i] {
       std::pair<cv::Mat, cv::Mat> pair;
-      sequence.read(i, pair.first, pair.second);
+      sequence_.read(i, pair.first, pair.second);
       return pair;
     });
-  };
-  std::size_t next = first;
-  if (next < n) start_read(next);
-  auto launch = [&] {
+  }
+
+  void Launch() {
     cv::Mat left, right;
     try {
-      std::tie(left, right) = read_ahead.get();
+      std::tie(left, right) = read_ahead_.get();
     } catch (...) {
       // A frame that cannot be read fails the run when its turn comes, after the frames before it
       // (and their checkpoints); nothing after it is read.
-      std::promise<Prepared> failed;
+      std::promise<Mapper::PreparedPair> failed;
       failed.set_exception(std::current_exception());
-      queue.push_back(failed.get_future());
-      next = n;
+      queue_.push_back(failed.get_future());
+      next_ = n_;
       return;
     }
-    if (next + 1 < n) start_read(next + 1);
-    const std::size_t slot = next % in_flight;
-    queue.push_back(in_flight == 1 ? std::async(std::launch::deferred, prepare, left, right, slot)
-                                   : std::async(std::launch::async, prepare, left, right, slot));
-    ++next;
-  };
+    if (next_ + 1 < n_) StartRead(next_ + 1);
+    const std::size_t slot = next_ % in_flight_;
+    auto prepare = [this, left, right, slot] { return mapper_.Prepare(left, right, slot); };
+    queue_.push_back(std::async(in_flight_ == 1 ? std::launch::deferred : std::launch::async, prepare));
+    ++next_;
+  }
+
+  Mapper& mapper_;
+  const StereoSequence& sequence_;
+  const std::size_t n_, in_flight_;
+  std::size_t next_;
+  std::deque<std::future<Mapper::PreparedPair>> queue_;
+  std::future<std::pair<cv::Mat, cv::Mat>> read_ahead_;
+};
+
+// Fuses frames first..n−1 in order (so the map is the one a serial loop makes); after_frame(i)
+// runs after each (checkpoints).
+LoopTotals FuseFrames(Mapper& mapper, const StereoSequence& sequence, std::size_t first, int frames_in_flight,
+                      const std::function<void(std::size_t)>& after_frame) {
+  LoopTotals totals;
+  const std::size_t n = sequence.T_world_cam0.size();
+  PreparedFrames frames(mapper, sequence, first, static_cast<std::size_t>(std::max(frames_in_flight, 1)));
   ProgressLine progress("run", n - first);
   Timer wall;
   for (std::size_t i = first; i < n; ++i) {
-    while (next < n && queue.size() < in_flight) launch();
-    Prepared prepared = queue.front().get();
-    queue.pop_front();
-    totals.rectify_ms += prepared.rectify_ms;
-    const MapperFrameStats s = mapper.Fuse(std::move(prepared.pair), sequence.T_world_cam0[i] * rig.T_cam0_rect);
-    totals.stereo_ms += s.stereo_ms;
-    totals.confidence_ms += s.confidence_ms;
-    totals.depth_ms += s.depth_ms;
-    totals.integration_ms += s.integration_ms;
-    totals.pixels += s.pixels;
-    totals.matched += s.matched;
-    totals.kept += s.kept;
-    totals.blocks_evicted += s.blocks_evicted;
-    totals.blocks_restored += s.blocks_restored;
+    const MapperFrameStats s = mapper.Fuse(frames.Next(), sequence.T_world_cam0[i]);
+    totals.Add(s);
     std::string memory;
     if (mapper.spilled_blocks() > 0)
       memory = fmt::format(", map {:.0f} MiB in memory, {} blocks spilled", mapper.resident_mb(), mapper.spilled_blocks());
@@ -271,6 +241,91 @@ void ScoreAgainstTruth(Mapper& mapper, const MapOutputs& map, const std::string&
   confidence_quality(map.all_voxels, "_all");
 }
 
+// Checks the map's memory estimate against mapper.max_memory_mb; true when eviction is to be on.
+// A cap without the ESDF turns eviction on: then only the blocks near the camera must fit, and the
+// check is on one view's map; otherwise on the whole path's.
+bool CheckMemory(const Mapper& mapper, const StereoSequence& sequence, const RunOptions& options, nlohmann::json& metrics) {
+  const TsdfOptions& tsdf = mapper.options().tsdf;
+  const bool evict = options.mapper.max_memory_mb > 0 && !options.mapper.esdf.enabled;
+  const std::vector<Transform> one_view(sequence.T_world_cam0.begin(), sequence.T_world_cam0.begin() + 1);
+  const MapMemoryEstimate memory = EstimateMapMemory(tsdf, tsdf.allocate_free_space, options.mapper.esdf.enabled,
+                                                     mapper.camera(), evict ? one_view : sequence.T_world_cam0);
+  CheckMapMemory(memory, tsdf, options.mapper.max_memory_mb, "mapper.max_memory_mb / --max-memory-mb");
+  metrics["map_memory_estimate_mb"] = memory.megabytes;
+  return evict;
+}
+
+// Where a run continues: the first frame to fuse and the frames the loaded map already holds.
+struct ResumePoint {
+  std::size_t first = 0;
+  int64_t frames_before = 0;
+};
+
+// Loads options.resume (if any) into the mapper; the frames up to its last stamp are skipped.
+ResumePoint Resume(Mapper& mapper, const StereoSequence& sequence, const RunOptions& options, nlohmann::json& metrics) {
+  ResumePoint point;
+  if (options.resume.empty()) return point;
+  const MapFileInfo saved = mapper.LoadMap(options.resume);
+  while (point.first < sequence.times.size() && sequence.times[point.first] <= saved.last_time + 1e-9) ++point.first;
+  point.frames_before = saved.frames;
+  metrics["resumed"] = {{"map", options.resume}, {"frames_in_map", saved.frames}, {"frames_skipped", point.first}};
+  spdlog::info("run: resuming {} ({} frames fused); {} of {} frames left", options.resume, saved.frames,
+               sequence.times.size() - point.first, sequence.times.size());
+  return point;
+}
+
+// The loop's speed, stage times, filtering, map size and memory figures.
+void AddLoopMetrics(const Mapper& mapper, const MapOutputs& map, const LoopTotals& t, std::size_t frames, double esdf_ms,
+                    const RunOptions& options, bool evict, nlohmann::json& metrics) {
+  const std::size_t n = std::max<std::size_t>(1, frames);
+  metrics.update({
+      {"frames", frames},
+      {"fps", frames / std::max(t.loop_s, 1e-9)},
+      {"stage_ms",
+       {{"rectify", t.rectify_ms / n}, {"stereo", t.stereo_ms / n}, {"confidence", t.confidence_ms / n},
+        {"depth", t.depth_ms / n}, {"integration", t.integration_ms / n}, {"mesh", map.mesh_ms}, {"esdf", esdf_ms}}},
+      {"filtering",
+       {{"pixels", t.pixels}, {"matched", t.matched}, {"kept_after_confidence_and_range", t.kept},
+        {"matched_share", t.pixels ? double(t.matched) / t.pixels : 0.0},
+        {"kept_share", t.pixels ? double(t.kept) / t.pixels : 0.0}}},
+      {"map", {{"blocks", mapper.tsdf().size()}, {"mesh_vertices", map.mesh.vertices.size()},
+               {"mesh_triangles", map.mesh.triangles.size()}, {"surface_voxels", map.voxels.points.size()},
+               {"surface_voxels_all", map.all_voxels.points.size()}}},
+      {"peak_rss_mb", PeakRssMb()},
+      {"memory",
+       {{"max_memory_mb", options.mapper.max_memory_mb}, {"eviction", evict},
+        {"peak_voxels_mb", mapper.peak_resident_mb()}, {"blocks_evicted", t.blocks_evicted},
+        {"blocks_restored", t.blocks_restored}}}});
+  double mean_confidence = 0;
+  for (float c : map.voxels.properties[0].values) mean_confidence += c;
+  metrics["mean_voxel_confidence"] = map.voxels.points.empty() ? 0.0 : mean_confidence / map.voxels.points.size();
+}
+
+// The run's files; config.yaml and then metrics.json last, so a folder with metrics.json is complete.
+void WriteOutputs(const Mapper& mapper, const MapOutputs& map, const RunOptions& options, const std::string& out_dir,
+                  double esdf_ms, nlohmann::json& metrics) {
+  EnsureDirectory(out_dir);
+  WritePly(out_dir + "/mesh.ply", map.mesh);
+  WritePly(out_dir + "/surface_voxels.ply", map.voxels);
+  MapRenderOptions render;
+  render.width = options.render_width;
+  render.voxel_size = options.mapper.tsdf.voxel_size;
+  WritePng(out_dir + "/top.png", RenderMapView(map.mesh, map.voxels, MapView::kTop, render));
+  WritePng(out_dir + "/side.png", RenderMapView(map.mesh, map.voxels, MapView::kSide, render));
+  if (options.mapper.esdf.enabled) {
+    const PointCloud esdf_cloud = ExtractEsdfCloud(mapper.esdf());
+    metrics["esdf_s"] = 1e-3 * esdf_ms;
+    metrics["esdf_voxels"] = esdf_cloud.points.size();
+    WritePly(out_dir + "/esdf.ply", esdf_cloud);
+    WritePng(out_dir + "/esdf_slice.png", RenderEsdfSlice(mapper.esdf(), {options.mapper.esdf.slice_height,
+                                                                          options.mapper.esdf.max_distance, 4}));
+  }
+  RunOptions effective = options;
+  effective.mapper.tsdf.allocate_free_space = mapper.options().tsdf.allocate_free_space;
+  WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(effective));
+  WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+}
+
 // Creates the file's folder and makes sure a file can be written there.
 void CheckWritable(const std::string& path) {
   const std::filesystem::path parent = std::filesystem::absolute(path).parent_path();
@@ -323,91 +378,29 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
                            nlohmann::json metrics, PointCloud* surface_voxels) {
   options.Validate();
   if (sequence.T_world_cam0.empty()) Fail("run: no frames to map");
-  const RectifiedRig rig = MakeRig(sequence.calibration, sequence.size, options);
-  Mapper mapper(options.mapper, rig.camera, rig.baseline);
-  const TsdfOptions& tsdf = mapper.options().tsdf;
-  // A cap without the ESDF turns eviction on: then only the blocks near the camera must fit, and
-  // the check is on one view's map; otherwise on the whole path's.
-  const bool evict = options.mapper.max_memory_mb > 0 && !options.mapper.esdf.enabled;
-  const std::vector<Transform> one_view(sequence.T_world_cam0.begin(), sequence.T_world_cam0.begin() + 1);
-  const MapMemoryEstimate memory = EstimateMapMemory(tsdf, tsdf.allocate_free_space, options.mapper.esdf.enabled,
-                                                     rig.camera, evict ? one_view : sequence.T_world_cam0);
-  CheckMapMemory(memory, tsdf, options.mapper.max_memory_mb, "mapper.max_memory_mb / --max-memory-mb");
-  metrics["map_memory_estimate_mb"] = memory.megabytes;
+  Mapper mapper(options.mapper, sequence.calibration, sequence.size);
+  const bool evict = CheckMemory(mapper, sequence, options, metrics);
   const OutputFolder folder(out_dir);  // before the first frame, not after the last
   if (evict) mapper.EnableEviction(out_dir + "/map.spill.tmp-" + std::to_string(::getpid()));
   if (!options.save_map.empty()) CheckWritable(options.save_map);
-  // Resuming: the saved map, and only the frames after its last one.
-  std::size_t first = 0;
-  int64_t frames_before = 0;
-  if (!options.resume.empty()) {
-    const MapFileInfo saved = mapper.LoadMap(options.resume);
-    while (first < sequence.times.size() && sequence.times[first] <= saved.last_time + 1e-9) ++first;
-    frames_before = saved.frames;
-    metrics["resumed"] = {{"map", options.resume}, {"frames_in_map", saved.frames}, {"frames_skipped", first}};
-    spdlog::info("run: resuming {} ({} frames fused); {} of {} frames left", options.resume, saved.frames,
-                 sequence.times.size() - first, sequence.times.size());
-  }
+  const ResumePoint resume = Resume(mapper, sequence, options, metrics);
+  const std::size_t first = resume.first;
+  auto frames_fused = [&](std::size_t end) { return resume.frames_before + static_cast<int64_t>(end - first); };
   auto checkpoint = [&](std::size_t i) {
     const bool due = options.checkpoint_every > 0 && (i + 1 - first) % options.checkpoint_every == 0;
-    if (!options.save_map.empty() && due)
-      mapper.SaveMap(options.save_map, frames_before + static_cast<int64_t>(i + 1 - first), sequence.times[i]);
+    if (!options.save_map.empty() && due) mapper.SaveMap(options.save_map, frames_fused(i + 1), sequence.times[i]);
   };
-  const LoopTotals t = FuseFrames(mapper, rig, sequence, first, options.frames_in_flight, checkpoint);
-  double esdf_ms = 0;
-  if (options.mapper.esdf.enabled) esdf_ms = mapper.UpdateEsdf();
+  const LoopTotals totals = FuseFrames(mapper, sequence, first, options.frames_in_flight, checkpoint);
+  const double esdf_ms = options.mapper.esdf.enabled ? mapper.UpdateEsdf() : 0.0;
   if (!options.save_map.empty()) {
     const double last = first < sequence.times.size() ? sequence.times.back() : 0.0;
-    mapper.SaveMap(options.save_map, frames_before + static_cast<int64_t>(sequence.times.size() - first), last);
+    mapper.SaveMap(options.save_map, frames_fused(sequence.times.size()), last);
   }
   const MapOutputs map = ExtractOutputs(mapper, options.mapper.mesh);
-
-  const std::size_t frames = sequence.T_world_cam0.size() - first;
-  const std::size_t n = std::max<std::size_t>(1, frames);
-  metrics.update({
-      {"frames", frames},
-      {"fps", frames / std::max(t.loop_s, 1e-9)},
-      {"stage_ms",
-       {{"rectify", t.rectify_ms / n}, {"stereo", t.stereo_ms / n}, {"confidence", t.confidence_ms / n},
-        {"depth", t.depth_ms / n}, {"integration", t.integration_ms / n}, {"mesh", map.mesh_ms}, {"esdf", esdf_ms}}},
-      {"filtering",
-       {{"pixels", t.pixels}, {"matched", t.matched}, {"kept_after_confidence_and_range", t.kept},
-        {"matched_share", t.pixels ? double(t.matched) / t.pixels : 0.0},
-        {"kept_share", t.pixels ? double(t.kept) / t.pixels : 0.0}}},
-      {"map", {{"blocks", mapper.tsdf().size()}, {"mesh_vertices", map.mesh.vertices.size()},
-               {"mesh_triangles", map.mesh.triangles.size()}, {"surface_voxels", map.voxels.points.size()},
-               {"surface_voxels_all", map.all_voxels.points.size()}}},
-      {"peak_rss_mb", PeakRssMb()},
-      {"memory",
-       {{"max_memory_mb", options.mapper.max_memory_mb}, {"eviction", evict},
-        {"peak_voxels_mb", mapper.peak_resident_mb()}, {"blocks_evicted", t.blocks_evicted},
-        {"blocks_restored", t.blocks_restored}}}});
-  double mean_confidence = 0;
-  for (float c : map.voxels.properties[0].values) mean_confidence += c;
-  metrics["mean_voxel_confidence"] = map.voxels.points.empty() ? 0.0 : mean_confidence / map.voxels.points.size();
+  AddLoopMetrics(mapper, map, totals, sequence.times.size() - first, esdf_ms, options, evict, metrics);
   if (!sequence.ground_truth_mesh.empty())
     ScoreAgainstTruth(mapper, map, sequence.ground_truth_mesh, options.evaluation, metrics);
-
-  EnsureDirectory(out_dir);
-  WritePly(out_dir + "/mesh.ply", map.mesh);
-  WritePly(out_dir + "/surface_voxels.ply", map.voxels);
-  MapRenderOptions render;
-  render.width = options.render_width;
-  render.voxel_size = options.mapper.tsdf.voxel_size;
-  WritePng(out_dir + "/top.png", RenderMapView(map.mesh, map.voxels, MapView::kTop, render));
-  WritePng(out_dir + "/side.png", RenderMapView(map.mesh, map.voxels, MapView::kSide, render));
-  if (options.mapper.esdf.enabled) {
-    const PointCloud esdf_cloud = ExtractEsdfCloud(mapper.esdf());
-    metrics["esdf_s"] = 1e-3 * esdf_ms;
-    metrics["esdf_voxels"] = esdf_cloud.points.size();
-    WritePly(out_dir + "/esdf.ply", esdf_cloud);
-    WritePng(out_dir + "/esdf_slice.png", RenderEsdfSlice(mapper.esdf(), {options.mapper.esdf.slice_height,
-                                                                          options.mapper.esdf.max_distance, 4}));
-  }
-  RunOptions effective = options;
-  effective.mapper.tsdf.allocate_free_space = mapper.options().tsdf.allocate_free_space;
-  WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(effective));
-  WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+  WriteOutputs(mapper, map, options, out_dir, esdf_ms, metrics);
   if (surface_voxels) *surface_voxels = map.voxels;
   return metrics;
 }

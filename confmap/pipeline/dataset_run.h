@@ -1,6 +1,6 @@
 // The main job behind `confmap run`: a stereo sequence and poses in (an EuRoC-layout folder here,
 // a ROS bag through ros/); a mesh, confidence-coloured surface voxels, pictures, the effective
-// config and metrics out. Owns: the frame loop around the Mapper (read, rectify, fuse), the output
+// config and metrics out. Owns: the frame loop around the Mapper (read ahead, prepare, fuse), the output
 // folder and every figure in metrics.json, including accuracy and confidence quality where the
 // sequence has a ground-truth mesh.
 #pragma once
@@ -12,7 +12,6 @@
 #include <nlohmann/json.hpp>
 
 #include "confmap/pipeline/mapper.h"
-#include "confmap/stereo/rectifier.h"
 
 namespace confmap {
 
@@ -65,11 +64,8 @@ struct RunOptions {
   int checkpoint_every = 0;    // also write save_map every this many frames; 0 = only at the end
   std::string resume;          // map file to continue: its map is loaded and frames up to its last stamp are skipped
   // Frames whose stereo runs at once: the next ones' while this one is fused, each with its own
-  // matcher (and its buffers: about 250 MB at 720×540 with the default features). The map does
-  // not depend on it. 1 = one frame at a time, the default: on two cores SGBM already keeps both
-  // busy, and two in flight mapped the simulated lap at 3.75 frames/s against 3.87.
+  // matcher and its buffers. The map does not depend on it. 1 = one frame at a time.
   int frames_in_flight = 1;
-  RectifyOptions rectify;
   MapperOptions mapper;
   EvaluationOptions evaluation;
 
@@ -90,7 +86,6 @@ void VisitFields(V& v, RunOptions& o) {
   v("checkpoint_every", o.checkpoint_every);
   v("resume", o.resume);
   v("frames_in_flight", o.frames_in_flight);
-  v("rectify", o.rectify);
   v("mapper", o.mapper);
   v("evaluation", o.evaluation);
 }
@@ -104,7 +99,7 @@ nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir,
 
 // A stereo sequence from any source, as a run maps it.
 struct StereoSequence {
-  StereoCalibration calibration;        // the raw rig: rectified here unless it already is
+  StereoCalibration calibration;        // the raw rig (StereoRig::From decides whether to rectify)
   cv::Size size;                        // raw image size
   std::vector<Transform> T_world_cam0;  // one per frame
   std::vector<double> times;            // seconds, one per frame

@@ -23,7 +23,6 @@ MapperOptions Effective(MapperOptions o) {
 Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera)
     : options_(Effective(options)),
       camera_(camera),
-      baseline_(0),
       integrator_(MakeTsdfIntegrator(options_.tsdf)),
       layer_(GridGeometry(options_.tsdf.voxel_size, options_.tsdf.voxels_per_side)),
       esdf_(layer_.geometry()),
@@ -32,14 +31,16 @@ Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera)
   camera_.Validate("camera");
 }
 
-Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera, double baseline) : Mapper(options, camera) {
-  if (!(baseline > 0)) Fail("stereo baseline must be positive, got {} m", baseline);
-  baseline_ = baseline;
+Mapper::Mapper(const MapperOptions& options, const StereoRig& rig) : Mapper(options, rig.camera()) {
+  rig_ = rig;
   SetStereoSlots(1);
 }
 
+Mapper::Mapper(const MapperOptions& options, const StereoCalibration& calibration, cv::Size image_size)
+    : Mapper(options, StereoRig::From(calibration, image_size, options.rectify)) {}
+
 void Mapper::SetStereoSlots(std::size_t slots) {
-  if (baseline_ <= 0) Fail("mapper: built for depth input (no stereo baseline); use IntegrateDepth");
+  if (!rig_) Fail("mapper: built for depth input (no stereo baseline); use IntegrateDepth");
   slots = std::max<std::size_t>(slots, 1);
   while (stereo_.size() > slots) stereo_.pop_back();
   while (stereo_.size() < slots) stereo_.push_back(std::make_unique<StereoDepth>(options_.stereo));
@@ -47,27 +48,30 @@ void Mapper::SetStereoSlots(std::size_t slots) {
 
 Mapper::~Mapper() = default;
 
-MapperFrameStats Mapper::Integrate(const cv::Mat& left, const cv::Mat& right, const Transform& T_world_cam, double) {
-  return Fuse(Prepare(left, right), T_world_cam);
+MapperFrameStats Mapper::Integrate(const cv::Mat& left, const cv::Mat& right, const Transform& T_world_cam0) {
+  return Fuse(Prepare(left, right), T_world_cam0);
 }
 
 Mapper::PreparedPair Mapper::Prepare(const cv::Mat& left, const cv::Mat& right, std::size_t slot) {
   if (stereo_.empty()) Fail("mapper: built for depth input (no stereo baseline); use IntegrateDepth");
   if (slot >= stereo_.size()) Fail("mapper: stereo slot {} of {}", slot, stereo_.size());
   if (left.size() != right.size()) Fail("stereo pair: left is {}x{}, right {}x{}", left.cols, left.rows, right.cols, right.rows);
-  if (left.cols != camera_.width || left.rows != camera_.height)
-    Fail("stereo pair: image is {}x{}, the rectified camera {}x{}", left.cols, left.rows, camera_.width, camera_.height);
   PreparedPair pair;
-  pair.left_grey = left;
-  cv::Mat right_grey = right;
-  if (left.channels() == 3) cv::cvtColor(left, pair.left_grey, cv::COLOR_BGR2GRAY);
-  if (right.channels() == 3) cv::cvtColor(right, right_grey, cv::COLOR_BGR2GRAY);
-  pair.stereo = stereo_[slot]->Compute(pair.left_grey, right_grey, camera_.fx, baseline_);
+  Timer rectify;
+  auto [left_rect, right_rect] = rig_->Rectify(left, right);
+  pair.rectify_ms = rig_->rectifies() ? 1e3 * rectify.Seconds() : 0.0;
+  pair.left_grey = left_rect;
+  cv::Mat right_grey = right_rect;
+  if (left_rect.channels() == 3) cv::cvtColor(left_rect, pair.left_grey, cv::COLOR_BGR2GRAY);
+  if (right_rect.channels() == 3) cv::cvtColor(right_rect, right_grey, cv::COLOR_BGR2GRAY);
+  pair.stereo = stereo_[slot]->Compute(pair.left_grey, right_grey, camera_.fx, rig_->baseline());
   return pair;
 }
 
-MapperFrameStats Mapper::Fuse(PreparedPair pair, const Transform& T_world_cam) {
+MapperFrameStats Mapper::Fuse(PreparedPair pair, const Transform& T_world_cam0) {
+  if (!rig_) Fail("mapper: built for depth input (no stereo rig); use IntegrateDepth");
   MapperFrameStats stats;
+  stats.rectify_ms = pair.rectify_ms;
   last_ = std::move(pair.stereo);
   stats.stereo_ms = last_.matcher_ms;  // the matcher's time already includes the features
   stats.confidence_ms = last_.confidence_ms;
@@ -85,7 +89,7 @@ MapperFrameStats Mapper::Fuse(PreparedPair pair, const Transform& T_world_cam) {
   frame.depth = last_.depth;
   frame.confidence = last_.confidence;
   frame.intensity = pair.left_grey;
-  const MapperFrameStats fused = IntegrateDepth(frame, T_world_cam);
+  const MapperFrameStats fused = IntegrateDepth(frame, T_world_cam0 * rig_->T_cam0_rect());
   stats.voxels_updated = fused.voxels_updated;
   stats.integration_ms = fused.integration_ms;
   stats.blocks_evicted = fused.blocks_evicted;

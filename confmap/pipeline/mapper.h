@@ -1,10 +1,12 @@
-// The facade over the mapping stages: a rectified stereo pair with T_world_cam in, a
-// confidence-aware TSDF map out. Owns: running matcher → confidence → depth →
-// TSDF per frame, per-stage timings and filtering counts, and meshes / surface voxels on request.
-// Does not own: reading data sets, rectifying raw images (callers do both), or writing files.
+// The facade over the mapping stages: a raw stereo pair with its cam0 pose in, a confidence-aware
+// TSDF map out. Owns: running rectify → matcher → confidence → depth → TSDF per frame through one
+// StereoRig, per-stage timings and filtering counts, meshes / surface voxels on request, and the
+// map file of its own map (SaveMap / LoadMap). Does not own: reading data sets or calibration
+// files, or the run's other outputs (dataset_run.h).
 #pragma once
 
 #include <memory>
+#include <optional>
 
 #include <opencv2/core.hpp>
 
@@ -13,6 +15,7 @@
 #include "confmap/map/block_spill.h"
 #include "confmap/mesh/marching_cubes.h"
 #include "confmap/stereo/stereo.h"
+#include "confmap/stereo/stereo_rig.h"
 #include "confmap/tsdf/tsdf_integrator.h"
 
 namespace confmap {
@@ -20,7 +23,7 @@ namespace confmap {
 // Stereo depth is noisy in a way clean depth is not, so the Mapper's TSDF and mesh defaults differ
 // from the plain structs': distances along the ray rather than tangent planes fitted to noisy
 // neighbours, 1/z² weighting after stereo's depth error growth, and mesh thresholds on weight and
-// confidence. docs/configuration.md gives the measurements behind them.
+// confidence. docs/benchmarks.md gives the measurements behind them.
 inline TsdfOptions StereoTsdfDefaults() {
   TsdfOptions o;
   o.distance = DistanceModel::kRay;
@@ -35,6 +38,7 @@ inline MeshOptions StereoMeshDefaults() {
 }
 
 struct MapperOptions {
+  RectifyOptions rectify;  // how a raw rig is rectified (StereoRig::From); unused for rectified rigs
   StereoOptions stereo;
   TsdfOptions tsdf = StereoTsdfDefaults();
   MeshOptions mesh = StereoMeshDefaults();
@@ -48,6 +52,7 @@ struct MapperOptions {
 
 template <class V>
 void VisitFields(V& v, MapperOptions& o) {
+  v("rectify", o.rectify);
   v("stereo", o.stereo);
   v("tsdf", o.tsdf);
   v("mesh", o.mesh);
@@ -58,7 +63,8 @@ void VisitFields(V& v, MapperOptions& o) {
 
 // What happened to one frame, for progress lines and metrics.
 struct MapperFrameStats {
-  double stereo_ms = 0;       // the matcher's own time, features included (StereoMatch::matcher_ms)
+  double rectify_ms = 0;      // remapping the raw pair (0 for a rectified rig)
+  double stereo_ms = 0;       // the matcher's own time, features included (StereoFrame::matcher_ms)
   double confidence_ms = 0;
   double depth_ms = 0;
   double integration_ms = 0;
@@ -72,30 +78,35 @@ struct MapperFrameStats {
 
 class Mapper {
  public:
-  // A stereo mapper: `camera` and `baseline` describe the rectified pair (left camera, metres).
-  Mapper(const MapperOptions& options, const PinholeCamera& camera, double baseline);
+  // A stereo mapper for the pairs of `rig`.
+  Mapper(const MapperOptions& options, const StereoRig& rig);
+  // A stereo mapper for a calibrated rig's raw images of `image_size` (empty: the calibration's):
+  // Mapper(options, StereoRig::From(calibration, image_size, options.rectify)).
+  Mapper(const MapperOptions& options, const StereoCalibration& calibration, cv::Size image_size = cv::Size());
   // A depth mapper (IntegrateDepth only): `camera` is the depth camera; options.stereo is unused.
   Mapper(const MapperOptions& options, const PinholeCamera& camera);
   ~Mapper();
 
-  // Fuses one rectified pair (8-bit grey or colour) seen from T_world_cam (left camera):
-  // Fuse(Prepare(left, right), T_world_cam).
-  MapperFrameStats Integrate(const cv::Mat& left, const cv::Mat& right, const Transform& T_world_cam, double time);
+  // Fuses one raw pair (8-bit grey or colour, the rig's size) seen from T_world_cam0 (the raw
+  // left camera): Fuse(Prepare(left, right), T_world_cam0).
+  MapperFrameStats Integrate(const cv::Mat& left, const cv::Mat& right, const Transform& T_world_cam0);
 
   // A pair's stereo depth, ready to fuse. Stereo is most of a frame's time and needs nothing of
   // the map, so a run computes it for the next frames while it fuses this one.
   struct PreparedPair {
     StereoFrame stereo;
-    cv::Mat left_grey;  // the intensity the map stores
+    cv::Mat left_grey;  // the rectified intensity the map stores
+    double rectify_ms = 0;
   };
   // Gives the stereo stage `slots` matchers (at least one), so that Prepare can run on that many
   // threads at once. Not while a Prepare runs.
   void SetStereoSlots(std::size_t slots);
-  // Stereo for one rectified pair with matcher `slot`: calls with different slots may run
-  // concurrently, with each other and with Fuse; calls with one slot may not.
+  // Rectifies one raw pair and computes its stereo with matcher `slot`: calls with different
+  // slots may run concurrently, with each other and with Fuse; calls with one slot may not.
   PreparedPair Prepare(const cv::Mat& left, const cv::Mat& right, std::size_t slot = 0);
-  // Fuses a prepared pair seen from T_world_cam; frames are fused in the order they are given.
-  MapperFrameStats Fuse(PreparedPair pair, const Transform& T_world_cam);
+  // Fuses a prepared pair seen from T_world_cam0 (the raw left camera; the rig's T_cam0_rect
+  // turns it into the rectified camera's pose); frames are fused in the order they are given.
+  MapperFrameStats Fuse(PreparedPair pair, const Transform& T_world_cam0);
 
   // Fuses depth from any source (a depth camera, another network) seen from T_world_cam; the
   // frame's depth, confidence and intensity must have the Mapper's camera size (its camera and
@@ -147,14 +158,15 @@ class Mapper {
 
   // The blocks in memory (all of the map unless eviction spilled some; RestoreAll first to read all).
   const TsdfLayer& tsdf() const { return layer_; }
-  const PinholeCamera& camera() const { return camera_; }
+  const PinholeCamera& camera() const { return camera_; }  // the rectified left camera, or the depth camera
+  const StereoRig* rig() const { return rig_ ? &*rig_ : nullptr; }  // null for a depth mapper
   const MapperOptions& options() const { return options_; }
   const StereoFrame& last_stereo() const { return last_; }  // disparity, confidence, depth of the last frame
 
  private:
   MapperOptions options_;
   PinholeCamera camera_;
-  double baseline_;
+  std::optional<StereoRig> rig_;  // empty for a depth mapper
   std::vector<std::unique_ptr<StereoDepth>> stereo_;  // the slots; empty for a depth mapper
   std::unique_ptr<TsdfIntegrator> integrator_;
   TsdfLayer layer_;

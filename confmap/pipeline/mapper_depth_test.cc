@@ -51,7 +51,7 @@ TEST(MapperDepth, ADepthMapperRefusesStereoAndTheEsdfRuleApplies) {
   EXPECT_TRUE(mapper.options().tsdf.allocate_free_space);  // the ESDF needs the free space
   const cv::Mat image(120, 160, CV_8U, cv::Scalar(0));
   try {
-    mapper.Integrate(image, image, Transform::Identity(), 0);
+    mapper.Integrate(image, image, Transform::Identity());
     ADD_FAILURE() << "a depth mapper matched stereo";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("use IntegrateDepth"), std::string::npos) << e.what();

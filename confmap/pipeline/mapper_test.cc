@@ -13,6 +13,8 @@
 #include "confmap/sim/visibility.h"
 #include "confmap/sim/worlds.h"
 #include "confmap/sim/material.h"
+#include "confmap/sim/render.h"
+#include "confmap/sim/scene.h"
 #include "confmap/sim/simulator.h"
 
 namespace confmap {
@@ -53,13 +55,13 @@ RegionStats ByRegion(const sim::Simulation& sim, const PointCloud& voxels, const
 void Fuse(const sim::Simulation& sim, Mapper& mapper, std::size_t begin, std::size_t end) {
   for (std::size_t k = begin; k < end; ++k) {
     const sim::StereoFrame f = sim.Render(k);
-    mapper.Integrate(f.left, f.right, sim.poses[k].T_world_cam, sim.poses[k].stamp_ns * 1e-9);
+    mapper.Integrate(f.left, f.right, sim.poses[k].T_world_cam);
   }
 }
 
 TEST(PaperFindings, TextureRichSurfacesEndMoreConfidentThanTheDarkPatch) {
   const sim::Simulation sim = sim::MakeSimulation(SmallTank(90));
-  Mapper mapper(PaperMapper(WeightUpdate::kDecoupled), sim.rig.camera, sim.rig.baseline);
+  Mapper mapper(PaperMapper(WeightUpdate::kDecoupled), StereoRig::Rectified(sim.rig.camera, sim.rig.baseline));
   Fuse(sim, mapper, 0, sim.poses.size());
   const PointCloud voxels = mapper.SurfaceVoxels();
   const RegionStats s = ByRegion(sim, voxels, "confidence");
@@ -79,12 +81,12 @@ TEST(MapperAccuracy, ClassicalMatcherMapsATankLapCloseToTheTruthWithAConfidenceT
   MapperOptions options;  // the Mapper's defaults, at half resolution
   options.stereo.sgbm.num_disparities = 64;
   options.threads = 2;
-  Mapper mapper(options, sim.rig.camera, sim.rig.baseline);
+  Mapper mapper(options, StereoRig::Rectified(sim.rig.camera, sim.rig.baseline));
   const Mesh truth = sim::WorldMesh(sim.world, 0.1);
   sim::VisibilityMarker seen(truth);
   for (std::size_t k = 0; k < sim.poses.size(); ++k) {
     const sim::StereoFrame f = sim.Render(k);
-    mapper.Integrate(f.left, f.right, sim.poses[k].T_world_cam, sim.poses[k].stamp_ns * 1e-9);
+    mapper.Integrate(f.left, f.right, sim.poses[k].T_world_cam);
     seen.Add(f.depth, sim.rig.camera, sim.poses[k].T_world_cam, 6.0);
   }
   const MeshAccuracy acc = EvaluateMesh(mapper.ExtractMesh(), seen.Seen(), 0.05);
@@ -104,15 +106,75 @@ TEST(MapperAccuracy, ClassicalMatcherMapsATankLapCloseToTheTruthWithAConfidenceT
   EXPECT_LT(s.auc, 0.6 * s.auc_random) << s.auc << " (optimal " << s.auc_optimal << ", random " << s.auc_random << ")";
 }
 
-// The stage times add up: the matcher's time already holds the features', so the Mapper reports
-// it as the stereo time once.
-TEST(MapperTiming, StereoTimeCountsTheFeaturesOnce) {
-  const sim::Simulation sim = sim::MakeSimulation(SmallTank(1));
-  Mapper mapper(PaperMapper(WeightUpdate::kDecoupled), sim.rig.camera, sim.rig.baseline);
-  const sim::StereoFrame f = sim.Render(0);
-  const MapperFrameStats stats = mapper.Integrate(f.left, f.right, sim.poses[0].T_world_cam, 0.0);
-  EXPECT_GT(mapper.last_stereo().features_ms, 0.0);
-  EXPECT_DOUBLE_EQ(stats.stereo_ms, mapper.last_stereo().matcher_ms);
+Transform Rotation(double roll_deg, double yaw_deg) {
+  Transform T = Transform::Identity();
+  T.linear() = (Eigen::AngleAxisd(roll_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitY()))
+                   .toRotationMatrix();
+  return T;
+}
+
+struct RigMapError {
+  double mean = 0, completeness = 0;
+};
+
+// The map of 30 frames of a rig whose raw cameras are the simulator's rectified pair rolled by
+// `roll_deg` about their optical axes (so the baseline no longer runs along their rows) and turned
+// `toe_in_deg` towards each other (no distortion), as calibrated, against
+// the truth the lap saw. Each pair goes in raw with the raw cam0 pose; `compose` false undoes the
+// Mapper's T_cam0_rect, so the raw pose is taken for the rectified camera's, as a shell that
+// forgot the rectifying rotation would have it.
+RigMapError RawRigMapError(double roll_deg, double toe_in_deg, bool compose) {
+  const sim::Simulation sim = sim::MakeSimulation(SmallTank(30));
+  const Transform T_rect_cam0 = Rotation(roll_deg, toe_in_deg);
+  Transform T_rect_cam1 = Rotation(roll_deg, -toe_in_deg);
+  T_rect_cam1.translation() = Eigen::Vector3d(sim.rig.baseline, 0, 0);
+  const Transform T_cam1_cam0 = T_rect_cam1.inverse() * T_rect_cam0;
+  StereoCalibration c;
+  const PinholeCamera& cam = sim.rig.camera;
+  c.cam0.K = c.cam1.K = cv::Matx33d(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+  c.cam0.distortion = c.cam1.distortion = {0, 0, 0, 0, 0};
+  c.cam0.size = c.cam1.size = cv::Size(cam.width, cam.height);
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) c.R(r, k) = T_cam1_cam0.linear()(r, k);
+    c.T[r] = T_cam1_cam0.translation()[r];
+  }
+  c.source = "raw rig";
+  MapperOptions options;
+  options.stereo.sgbm.num_disparities = 64;
+  options.threads = 2;
+  Mapper mapper(options, c, cv::Size(cam.width, cam.height));
+  EXPECT_EQ(mapper.rig()->rectifies(), roll_deg != 0 || toe_in_deg != 0);
+  const Mesh truth = sim::WorldMesh(sim.world, 0.1);
+  sim::VisibilityMarker seen(truth);
+  Transform T_left_light = Transform::Identity();
+  T_left_light.translation() = Eigen::Vector3d(sim.image.light_x, sim.image.light_y, sim.image.light_z);
+  for (std::size_t k = 0; k < sim.poses.size(); ++k) {
+    const Transform& T_world_rect = sim.poses[k].T_world_cam;
+    const Transform T_world_cam0 = T_world_rect * T_rect_cam0;
+    const Transform T_world_light = T_world_rect * T_left_light;
+    const cv::Mat left = sim::RenderImage(sim.world.scene, cam, T_world_cam0, T_world_light, sim.image, 2 * k + 11);
+    const cv::Mat right =
+        sim::RenderImage(sim.world.scene, cam, T_world_rect * T_rect_cam1, T_world_light, sim.image, 2 * k + 12);
+    mapper.Integrate(left, right, compose ? T_world_cam0 : T_world_cam0 * mapper.rig()->T_cam0_rect().inverse());
+    seen.Add(sim::RenderDepth(sim.world.scene, cam, T_world_rect), cam, T_world_rect, 6.0);
+  }
+  const MeshAccuracy acc = EvaluateMesh(mapper.ExtractMesh(), seen.Seen(), 0.05);
+  std::printf("rig rolled %.0f°, toed in %.0f°, %s: mean %.1f mm at %.3f completeness\n", roll_deg, toe_in_deg,
+              compose ? "raw cam0 poses" : "T_cam0_rect undone", 1e3 * acc.mean, acc.completeness);
+  return {acc.mean, acc.completeness};
+}
+
+// A raw rig is rectified by the Mapper, and the raw cam0 poses it is given land the map where the
+// truth is, as a rectified rig's do; the control, with T_cam0_rect undone, puts the surfaces off.
+TEST(Mapper, RawRigMapsAtTheRawCameraPoses) {
+  const RigMapError rectified = RawRigMapError(0, 0, true);
+  const RigMapError raw = RawRigMapError(5, 2, true);
+  const RigMapError forgotten = RawRigMapError(5, 2, false);
+  EXPECT_LT(raw.mean, 1.5 * rectified.mean + 0.002);
+  EXPECT_GT(raw.completeness, 0.6 * rectified.completeness);  // the rectified view is cropped (alpha 0)
+  EXPECT_TRUE(forgotten.mean > 2 * raw.mean || forgotten.completeness < 0.5 * raw.completeness)
+      << forgotten.mean << " m at " << forgotten.completeness;
 }
 
 // Mean stereo confidence of the pixels of every third of `frames` frames by ground-truth depth:
@@ -185,7 +247,7 @@ TEST(PaperFindings, AveragedConfidenceIsStableOverRevisitsWhileAccumulatedWeight
   double ratio[2];
   int i = 0;
   for (WeightUpdate update : {WeightUpdate::kAverage, WeightUpdate::kAccumulate}) {
-    Mapper mapper(PaperMapper(update), sim.rig.camera, sim.rig.baseline);
+    Mapper mapper(PaperMapper(update), StereoRig::Rectified(sim.rig.camera, sim.rig.baseline));
     Fuse(sim, mapper, 0, lap);
     const auto one = SurfaceWeights(mapper.tsdf());
     ASSERT_GT(one.size(), 10000u);

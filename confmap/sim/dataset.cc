@@ -47,7 +47,7 @@ std::string Real(double x) {
   return text;
 }
 
-std::string EurocSensorYaml(const StereoRig& rig, double rate_hz, const Transform& T_BS, const std::string& comment,
+std::string EurocSensorYaml(const CameraRig& rig, double rate_hz, const Transform& T_BS, const std::string& comment,
                             const std::string& extra = "") {
   const Eigen::Matrix4d M = T_BS.matrix();
   std::string rows;

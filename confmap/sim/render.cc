@@ -33,15 +33,15 @@ void Validate(const CameraOptions& o, const std::string& prefix) {
   CheckRange(o.rate_hz, 1e-3, 1e4, prefix + ".rate_hz", "a positive frame rate");
 }
 
-Transform StereoRig::T_left_right() const {
+Transform CameraRig::T_left_right() const {
   Transform T = Transform::Identity();
   T.translation() = Eigen::Vector3d(baseline, 0, 0);
   return T;
 }
 
-StereoRig MakeRig(const CameraOptions& o) {
+CameraRig MakeRig(const CameraOptions& o) {
   Validate(o);
-  StereoRig rig;
+  CameraRig rig;
   // Rounded to micro-pixels so that 90° gives exactly 360 px, not 360.00000000000006.
   const double f = std::round(0.5 * o.width / std::tan(0.5 * o.hfov_deg * kPi / 180) * 1e6) * 1e-6;
   rig.camera = PinholeCamera{f, f, 0.5 * (o.width - 1), 0.5 * (o.height - 1), o.width, o.height};
@@ -134,7 +134,7 @@ cv::Mat RenderImage(const Scene& scene, const PinholeCamera& camera, const Trans
   return image;
 }
 
-StereoFrame RenderStereo(const Scene& scene, const StereoRig& rig, const Transform& T_world_left,
+StereoFrame RenderStereo(const Scene& scene, const CameraRig& rig, const Transform& T_world_left,
                          const ImageOptions& options, uint64_t noise_seed) {
   Transform T_left_light = Transform::Identity();
   T_left_light.translation() = Eigen::Vector3d(options.light_x, options.light_y, options.light_z);

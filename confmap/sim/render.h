@@ -39,13 +39,13 @@ void VisitFields(V& v, CameraOptions& o) {
 void Validate(const CameraOptions& options, const std::string& prefix = "camera");
 
 // A rectified pair: both cameras share the intrinsics and the orientation.
-struct StereoRig {
+struct CameraRig {
   PinholeCamera camera;
   double baseline = 0.1;  // metres
   Transform T_left_right() const;
 };
 
-StereoRig MakeRig(const CameraOptions& options);
+CameraRig MakeRig(const CameraOptions& options);
 
 struct ImageOptions {
   double turbidity = 0.1;            // β in 1/m: radiance falls as e^(−βr) along the light's and the view's path
@@ -87,7 +87,7 @@ struct StereoFrame {
 // Renders the pair seen from T_world_left. The light moves with the rig; the ambient light is the
 // scene's (Scene::ambient). `noise_seed` picks the
 // sensor noise (use a different one per frame); the textures come from scene.texture_seed().
-StereoFrame RenderStereo(const Scene& scene, const StereoRig& rig, const Transform& T_world_left,
+StereoFrame RenderStereo(const Scene& scene, const CameraRig& rig, const Transform& T_world_left,
                          const ImageOptions& options, uint64_t noise_seed);
 
 // One camera of the pair. `T_world_light` places the light (its z axis is the beam axis). Depth

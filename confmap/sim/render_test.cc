@@ -12,7 +12,7 @@
 namespace confmap::sim {
 namespace {
 
-StereoRig SmallRig(int width = 160, int height = 120) {
+CameraRig SmallRig(int width = 160, int height = 120) {
   CameraOptions o;
   o.width = width;
   o.height = height;
@@ -41,7 +41,7 @@ double CentralContrast(const cv::Mat& image) {
 }
 
 TEST(Render, DefaultCameraIsTheDocumentedOne) {
-  const StereoRig rig = MakeRig(CameraOptions{});
+  const CameraRig rig = MakeRig(CameraOptions{});
   EXPECT_EQ(rig.camera.width, 720);
   EXPECT_EQ(rig.camera.height, 540);
   EXPECT_DOUBLE_EQ(rig.camera.fx, 360.0);  // 90° horizontal field of view
@@ -54,7 +54,7 @@ TEST(Render, DefaultCameraIsTheDocumentedOne) {
 
 TEST(Render, SameSeedSameImagesAndTheNoiseSeedOnlyChangesTheNoise) {
   const World tank = MakeTank(TankOptions{}, 4);
-  const StereoRig rig = SmallRig();
+  const CameraRig rig = SmallRig();
   const Transform pose = LookPose({10, 1.5, 0.9}, -1.0, 0.28);
   const StereoFrame a = RenderStereo(tank.scene, rig, pose, ImageOptions{}, 11);
   const StereoFrame b = RenderStereo(tank.scene, rig, pose, ImageOptions{}, 11);
@@ -79,7 +79,7 @@ TEST(Render, SameSeedSameImagesAndTheNoiseSeedOnlyChangesTheNoise) {
 
 TEST(Render, GroundTruthDepthIsTheAnalyticRayCast) {
   const World tank = MakeTank(TankOptions{}, 1);
-  const StereoRig rig = SmallRig();
+  const CameraRig rig = SmallRig();
   for (const Transform& pose : {LookPose({10, 1.5, 0.9}, -1.0, 0.28), LookPose({24, 1.5, 0.9}, -1.3, 0.28)}) {
     const StereoFrame frame = RenderStereo(tank.scene, rig, pose, ImageOptions{}, 1);
     const cv::Mat expected = RenderDepth(tank.scene, rig.camera, pose);
@@ -105,7 +105,7 @@ TEST(Render, GroundTruthDepthIsTheAnalyticRayCast) {
 
 TEST(Render, RightImageIsTheLeftShiftedByTheDisparity) {
   // Z = 2 m, f = 80 px (160 px wide, 90°), B = 0.1 m: d = f·B/Z = 4 px.
-  const StereoRig rig = SmallRig();
+  const CameraRig rig = SmallRig();
   const StereoFrame frame = RenderStereo(TexturedWall(2.0), rig, Transform::Identity(), Noiseless(), 1);
   const cv::Rect inner(20, 20, 120, 80);
   auto shift_error = [&](int d) {
@@ -119,7 +119,7 @@ TEST(Render, RightImageIsTheLeftShiftedByTheDisparity) {
 }
 
 TEST(Render, TurbidityLowersContrastWithDistance) {
-  const StereoRig rig = SmallRig();
+  const CameraRig rig = SmallRig();
   auto contrast = [&](double turbidity, double distance) {
     ImageOptions o = Noiseless();
     o.turbidity = turbidity;
@@ -152,7 +152,7 @@ double GradientEnergy(const StereoFrame& frame, Region region) {
 
 TEST(Render, DarkFloorPatchHasFarLessTextureThanWallsAndFloor) {
   const World tank = MakeTank(TankOptions{}, 1);
-  const StereoRig rig = SmallRig(360, 270);
+  const CameraRig rig = SmallRig(360, 270);
   // Over the patch (x 12.6–16.6 m along the y = 0 wall), looking at it and the wall behind it;
   // and further on, looking down at plain floor.
   const StereoFrame over_patch = RenderStereo(tank.scene, rig, LookPose({13.0, 1.5, 0.9}, -1.0, 0.28), ImageOptions{}, 1);

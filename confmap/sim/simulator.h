@@ -65,8 +65,8 @@ void Validate(const SimulatorOptions& options);
 
 struct Simulation {
   World world;
-  StereoRig rig;
-  std::vector<StampedPose> poses;  // T_world_cam of the left camera (= the body frame)
+  CameraRig rig;
+  std::vector<TrajectoryPose> poses;  // T_world_cam of the left camera (= the body frame)
   ImageOptions image;
   uint64_t seed = 1;
 

@@ -50,7 +50,7 @@ Transform LookPose(const Eigen::Vector3d& position, double yaw, double tilt) {
   return T;
 }
 
-std::vector<StampedPose> TankLaps(const TankOptions& tank, const TankLapOptions& o, int laps, int frames,
+std::vector<TrajectoryPose> TankLaps(const TankOptions& tank, const TankLapOptions& o, int laps, int frames,
                                   double rate_hz, int64_t start_ns) {
   Validate(tank);
   const double a0 = o.wall_distance, a1 = tank.length - o.wall_distance;
@@ -87,7 +87,7 @@ std::vector<StampedPose> TankLaps(const TankOptions& tank, const TankLapOptions&
       s -= arc;
     }
   };
-  std::vector<StampedPose> poses(frames);
+  std::vector<TrajectoryPose> poses(frames);
   const double step = laps * perimeter / frames;
   for (int k = 0; k < frames; ++k) {
     Eigen::Vector2d p;
@@ -99,13 +99,13 @@ std::vector<StampedPose> TankLaps(const TankOptions& tank, const TankLapOptions&
   return poses;
 }
 
-std::vector<StampedPose> FjordTransect(const FjordOptions& fjord, const TransectOptions& o, int frames, double rate_hz,
+std::vector<TrajectoryPose> FjordTransect(const FjordOptions& fjord, const TransectOptions& o, int frames, double rate_hz,
                                        int64_t start_ns) {
   Validate(fjord);
   if (frames < 1) Fail("trajectory.frames: expected at least one frame, got {}", frames);
   if (o.altitude >= fjord.depth) Fail("trajectory.fjord.altitude: {} m puts the camera above the water", o.altitude);
   const double x0 = o.start * fjord.length, x1 = o.end * fjord.length, period = 12.0;
-  std::vector<StampedPose> poses(frames);
+  std::vector<TrajectoryPose> poses(frames);
   for (int k = 0; k < frames; ++k) {
     const double x = frames > 1 ? x0 + (x1 - x0) * k / (frames - 1) : x0;
     const double y = o.sway * std::sin(2 * kPi * x / period);
@@ -116,7 +116,7 @@ std::vector<StampedPose> FjordTransect(const FjordOptions& fjord, const Transect
   return poses;
 }
 
-std::vector<StampedPose> MakeTrajectory(const World& world, const TankOptions& tank, const FjordOptions& fjord,
+std::vector<TrajectoryPose> MakeTrajectory(const World& world, const TankOptions& tank, const FjordOptions& fjord,
                                         const TrajectoryOptions& o, double rate_hz) {
   Validate(o);
   if (world.name == "tank") {

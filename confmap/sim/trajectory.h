@@ -13,7 +13,9 @@
 
 namespace confmap::sim {
 
-struct StampedPose {
+// One frame of a simulated trajectory: its exact stamp and the pose of the rectified left camera
+// (which the simulator's data sets also give as the body frame).
+struct TrajectoryPose {
   int64_t stamp_ns = 0;
   Transform T_world_cam = Transform::Identity();
 };
@@ -79,13 +81,13 @@ Transform LookPose(const Eigen::Vector3d& position, double yaw, double tilt);
 
 // `laps` laps counter-clockwise (seen from above), frames spread evenly along the path and
 // stamped at rate_hz.
-std::vector<StampedPose> TankLaps(const TankOptions& tank, const TankLapOptions& options, int laps, int frames,
+std::vector<TrajectoryPose> TankLaps(const TankOptions& tank, const TankLapOptions& options, int laps, int frames,
                                   double rate_hz, int64_t start_ns);
-std::vector<StampedPose> FjordTransect(const FjordOptions& fjord, const TransectOptions& options, int frames,
+std::vector<TrajectoryPose> FjordTransect(const FjordOptions& fjord, const TransectOptions& options, int frames,
                                        double rate_hz, int64_t start_ns);
 
 // The trajectory for world.name ("tank" or "fjord").
-std::vector<StampedPose> MakeTrajectory(const World& world, const TankOptions& tank, const FjordOptions& fjord,
+std::vector<TrajectoryPose> MakeTrajectory(const World& world, const TankOptions& tank, const FjordOptions& fjord,
                                         const TrajectoryOptions& options, double rate_hz);
 
 }  // namespace confmap::sim

@@ -51,7 +51,7 @@ TEST(Trajectory, EveryTankFrameSeesTheTankAndTheLapSeesEveryRegion) {
   CameraOptions camera;
   camera.width = 90;  // an eighth of the resolution: the same view, 64 times fewer rays
   camera.height = 68;
-  const StereoRig rig = MakeRig(camera);
+  const CameraRig rig = MakeRig(camera);
   const auto poses = MakeTrajectory(tank, TankOptions{}, FjordOptions{}, TrajectoryOptions{}, 10);
   ASSERT_EQ(poses.size(), 150u);
   std::set<int> seen;
@@ -79,7 +79,7 @@ TEST(Trajectory, EveryFjordFrameSeesTheSeabed) {
   CameraOptions camera;
   camera.width = 90;
   camera.height = 68;
-  const StereoRig rig = MakeRig(camera);
+  const CameraRig rig = MakeRig(camera);
   const auto poses = MakeTrajectory(fjord, TankOptions{}, FjordOptions{}, TrajectoryOptions{}, 10);
   ASSERT_EQ(poses.size(), 150u);
   std::set<int> seen;

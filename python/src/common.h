@@ -42,6 +42,9 @@ std::vector<Eigen::Vector3f> Points(const py::handle& object, const char* name);
 // A 1-D float array (float32 or float64; copied).
 std::vector<float> Floats(const py::handle& object, const char* name);
 
+// A str or os.PathLike as a path; ValueError naming `name` for anything else.
+std::string PathOf(const py::object& object, const char* name);
+
 // A PinholeCamera or a dict with exactly fx fy cx cy width height.
 PinholeCamera CameraFrom(const py::handle& object, const char* name);
 

@@ -63,12 +63,6 @@ py::dict StereoMetricsDict(const StereoMetrics& m) {
   return d;
 }
 
-std::string PathOf(const py::object& object, const char* name) {
-  if (!(py::isinstance<py::str>(object) || py::hasattr(object, "__fspath__")))
-    ArgumentError(name, "expected a file path, got " + Describe(object));
-  return py::str(py::module_::import("os").attr("fspath")(object)).cast<std::string>();
-}
-
 // The simulator as a Python sequence of frames.
 class PySimulation {
  public:
@@ -89,7 +83,7 @@ class PySimulation {
       py::gil_scoped_release release;
       f = sim_.Render(static_cast<std::size_t>(k));
     }
-    const sim::StampedPose& pose = sim_.poses[k];
+    const sim::TrajectoryPose& pose = sim_.poses[k];
     py::array_t<double> T({4, 4});
     auto t = T.mutable_unchecked<2>();
     for (int r = 0; r < 4; ++r)
@@ -125,11 +119,56 @@ class PySimulation {
   sim::Simulation sim_;
 };
 
-}  // namespace
+// A point dict (points, optional colors and float properties) as a PointCloud.
+PointCloud CloudFromDict(const py::dict& data) {
+  PointCloud cloud;
+  cloud.points = Points(data["points"], "data['points']");
+  const std::size_t n = cloud.points.size();
+  for (const auto& [key, value] : data) {
+    const std::string k = py::str(key).cast<std::string>();
+    if (k == "points") continue;
+    if (k == "colors") {
+      if (n == 0) continue;
+      const cv::Mat c = ImageView(value, "data['colors']", CV_8U, false, static_cast<int>(n), 3);
+      for (std::size_t i = 0; i < n; ++i) cloud.colors.push_back({c.at<uint8_t>(i, 0), c.at<uint8_t>(i, 1), c.at<uint8_t>(i, 2)});
+      continue;
+    }
+    std::vector<float> values = Floats(value, ("data['" + k + "']").c_str());
+    if (values.size() != n) ArgumentError("data['" + k + "']", fmt::format("expected {} values, got {}", n, values.size()));
+    cloud.properties.push_back({k, std::move(values)});
+  }
+  return cloud;
+}
 
-void BindEvalAndSimulation(py::module_& m) {
-  py::module_ ev = m.def_submodule("_eval", "Evaluation: the numbers `confmap eval-stereo` and `eval-mesh` print.");
+// A mesh dict (vertices, triangles, optional normals, colors, confidence) as a Mesh.
+Mesh FullMeshFromDict(const py::dict& data) {
+  Mesh mesh = MeshFrom(data, "data");
+  const std::size_t n = mesh.vertices.size();
+  if (data.contains("normals")) mesh.normals = Points(data["normals"], "data['normals']");
+  if (data.contains("confidence")) mesh.confidence = Floats(data["confidence"], "data['confidence']");
+  if (data.contains("colors") && n > 0) {
+    const cv::Mat c = ImageView(data["colors"], "data['colors']", CV_8U, false, static_cast<int>(n), 3);
+    for (std::size_t i = 0; i < n; ++i) mesh.colors.push_back({c.at<uint8_t>(i, 0), c.at<uint8_t>(i, 1), c.at<uint8_t>(i, 2)});
+  }
+  if ((!mesh.normals.empty() && mesh.normals.size() != n) || (!mesh.confidence.empty() && mesh.confidence.size() != n))
+    ArgumentError("data", "normals and confidence need one entry per vertex");
+  return mesh;
+}
 
+void WritePlyDict(const py::object& path, const py::dict& data) {
+  const std::string p = PathOf(path, "path");
+  if (data.contains("points")) {
+    const PointCloud cloud = CloudFromDict(data);
+    py::gil_scoped_release release;
+    WritePly(p, cloud);
+    return;
+  }
+  const Mesh mesh = FullMeshFromDict(data);
+  py::gil_scoped_release release;
+  WritePly(p, mesh);
+}
+
+void BindSparsification(py::module_& ev) {
   ev.def(
       "sparsification",
       [](const py::object& error, const py::object& confidence, int steps) {
@@ -179,7 +218,31 @@ auc_optimal (samples ranked by their own error) and auc_random (the mean error).
 
   ev.def("optimal_binary_area", &OptimalBinaryArea, py::arg("bad_rate"),
          "The best possible area from density 0 to 1 for a 0/1 error of rate b: b + (1 − b)·ln(1 − b).");
+}
 
+// `confmap eval-stereo` on files, as the command's JSON.
+py::object EvalStereoFiles(const py::object& left, const py::object& right, const py::object& gt, double gt_scale,
+                           const py::object& options, int num_disparities) {
+  StereoPairFiles pair;
+  pair.left = PathOf(left, "left");
+  pair.right = PathOf(right, "right");
+  pair.gt = PathOf(gt, "gt");
+  if (!(gt_scale > 0)) ArgumentError("gt_scale", fmt::format("must be positive, got {}", gt_scale));
+  pair.gt_scale = gt_scale;
+  StereoOptions o;
+  ReadOptions(options, "options", o);
+  if (num_disparities < 0) ArgumentError("num_disparities", "must be 0 (from the ground truth) or positive");
+  nlohmann::json out;
+  {
+    py::gil_scoped_release release;
+    out = StereoScoresJson(EvaluateStereoPair(pair, o, num_disparities));
+    out["confidence"] = EnumToString(o.confidence.mode);
+    out["features"] = EnumToString(o.features.kind);
+  }
+  return JsonToPython(out);
+}
+
+void BindStereoEvaluation(py::module_& ev) {
   ev.def(
       "eval_stereo",
       [](const py::object& disparity, const py::object& confidence, const py::object& gt) {
@@ -202,26 +265,7 @@ auc_bad3, auc_bad3_optimal, auc_bad3_random, gt_pixels, estimated_pixels.)doc");
 
   ev.def(
       "eval_stereo_files",
-      [](const py::object& left, const py::object& right, const py::object& gt, double gt_scale,
-         const py::object& options, int num_disparities) {
-        StereoPairFiles pair;
-        pair.left = PathOf(left, "left");
-        pair.right = PathOf(right, "right");
-        pair.gt = PathOf(gt, "gt");
-        if (!(gt_scale > 0)) ArgumentError("gt_scale", fmt::format("must be positive, got {}", gt_scale));
-        pair.gt_scale = gt_scale;
-        StereoOptions o;
-        ReadOptions(options, "options", o);
-        if (num_disparities < 0) ArgumentError("num_disparities", "must be 0 (from the ground truth) or positive");
-        nlohmann::json out;
-        {
-          py::gil_scoped_release release;
-          out = StereoScoresJson(EvaluateStereoPair(pair, o, num_disparities));
-          out["confidence"] = EnumToString(o.confidence.mode);
-          out["features"] = EnumToString(o.features.kind);
-        }
-        return JsonToPython(out);
-      },
+      &EvalStereoFiles,
       py::arg("left"), py::arg("right"), py::arg("gt"), py::arg("gt_scale") = 1.0, py::arg("options") = py::none(),
       py::arg("num_disparities") = 0, R"doc(
 `confmap eval-stereo` on image files: matches the pair with the stereo options (a dict with the
@@ -239,7 +283,9 @@ num_disparities 0 takes the range from the ground truth, as the command does.)do
       py::arg("path"), py::arg("scale") = 1.0,
       "A ground-truth disparity image (PNG, PGM or PFM; value / scale = pixels, 0 = unknown) as float32 H×W "
       "with NaN where unknown.");
+}
 
+void BindMeshEvaluation(py::module_& ev) {
   ev.def(
       "eval_mesh",
       [](const py::object& mesh, const py::object& truth, double tolerance, double spacing) {
@@ -280,7 +326,9 @@ within `tolerance` of the mesh), as `confmap eval-mesh` prints them. mesh, truth
       py::arg("points"), py::arg("truth"), py::arg("max_distance") = 1.0,
       "Exact distance from each point (N×3) to the triangles of `truth` (mesh dict or PLY path), capped at "
       "max_distance; N float32.");
+}
 
+void BindMapConfidenceQuality(py::module_& ev) {
   ev.def(
       "map_confidence_quality",
       [](const py::object& points, const py::object& distance, const py::object& confidence, const py::object& truth) {
@@ -307,7 +355,9 @@ Does the map's confidence rank its errors? The sparsification of surface voxels'
 their confidence, as metrics.json's map_confidence_auc: a voxel's error is how far its stored
 distance |distance| is from the truth's distance at its centre. points N×3 voxel centres, distance
 and confidence N (e.g. surface_voxels()'s), truth a mesh dict or PLY path.)doc");
+}
 
+void BindSimulation(py::module_& m) {
   py::class_<PySimulation>(m, "Simulation", R"doc(
 A simulated underwater stereo sequence with ground truth, rendered frame by frame on request.
 Index it or iterate over it; each frame is a dict: index, stamp_ns, time (s), left and right
@@ -346,7 +396,9 @@ regions (uint8 H×W surface kind) and T_world_cam (4×4 float64, the left camera
       py::arg("options"), py::arg("out"),
       "Writes the simulation as `confmap simulate` does (EuRoC, or TUM with options {'format': 'tum'}); returns "
       "the paths and the frame count.");
+}
 
+void BindPly(py::module_& m) {
   m.def(
       "read_ply",
       [](const py::object& path) { return MeshDict(MeshFrom(path, "path")); }, py::arg("path"),
@@ -354,45 +406,22 @@ regions (uint8 H×W surface kind) and T_world_cam (4×4 float64, the left camera
 
   m.def(
       "write_ply",
-      [](const py::object& path, const py::dict& data) {
-        const std::string p = PathOf(path, "path");
-        if (data.contains("points")) {
-          PointCloud cloud;
-          cloud.points = Points(data["points"], "data['points']");
-          const std::size_t n = cloud.points.size();
-          for (const auto& [key, value] : data) {
-            const std::string k = py::str(key).cast<std::string>();
-            if (k == "points") continue;
-            if (k == "colors") {
-              if (n == 0) continue;
-              const cv::Mat c = ImageView(value, "data['colors']", CV_8U, false, static_cast<int>(n), 3);
-              for (std::size_t i = 0; i < n; ++i) cloud.colors.push_back({c.at<uint8_t>(i, 0), c.at<uint8_t>(i, 1), c.at<uint8_t>(i, 2)});
-              continue;
-            }
-            std::vector<float> values = Floats(value, ("data['" + k + "']").c_str());
-            if (values.size() != n) ArgumentError("data['" + k + "']", fmt::format("expected {} values, got {}", n, values.size()));
-            cloud.properties.push_back({k, std::move(values)});
-          }
-          py::gil_scoped_release release;
-          WritePly(p, cloud);
-          return;
-        }
-        Mesh mesh = MeshFrom(data, "data");
-        const std::size_t n = mesh.vertices.size();
-        if (data.contains("normals")) mesh.normals = Points(data["normals"], "data['normals']");
-        if (data.contains("confidence")) mesh.confidence = Floats(data["confidence"], "data['confidence']");
-        if (data.contains("colors") && n > 0) {
-          const cv::Mat c = ImageView(data["colors"], "data['colors']", CV_8U, false, static_cast<int>(n), 3);
-          for (std::size_t i = 0; i < n; ++i) mesh.colors.push_back({c.at<uint8_t>(i, 0), c.at<uint8_t>(i, 1), c.at<uint8_t>(i, 2)});
-        }
-        if ((!mesh.normals.empty() && mesh.normals.size() != n) || (!mesh.confidence.empty() && mesh.confidence.size() != n))
-          ArgumentError("data", "normals and confidence need one entry per vertex");
-        py::gil_scoped_release release;
-        WritePly(p, mesh);
-      },
+      &WritePlyDict,
       py::arg("path"), py::arg("data"),
       "Writes a mesh dict (vertices, triangles, optional normals, colors, confidence) or a point dict (points, "
       "optional colors and float properties, e.g. surface_voxels()) as binary PLY.");
+}
+
+}  // namespace
+
+void BindEvalAndSimulation(py::module_& m) {
+  py::module_ ev = m.def_submodule("_eval", "Evaluation: the numbers `confmap eval-stereo` and `eval-mesh` print.");
+  BindSparsification(ev);
+  BindStereoEvaluation(ev);
+  BindMeshEvaluation(ev);
+  BindMapConfidenceQuality(ev);
+  BindSimulation(m);
+  BindPly(m);
 }
 
 }  // namespace confmap::python

@@ -17,6 +17,7 @@
 #include "confmap/io/ply.h"
 #include "confmap/pipeline/dataset_run.h"
 #include "confmap/pipeline/mapper.h"
+#include "confmap/stereo/calibration.h"
 #include "confmap/sim/simulator.h"
 #include "python/src/common.h"
 
@@ -61,6 +62,12 @@ std::string Describe(const py::handle& object) {
   }
   if (object.is_none()) return "None";
   return "a " + py::str(object.get_type().attr("__name__")).cast<std::string>();
+}
+
+std::string PathOf(const py::object& object, const char* name) {
+  if (!(py::isinstance<py::str>(object) || py::hasattr(object, "__fspath__")))
+    ArgumentError(name, "expected a file path, got " + Describe(object));
+  return py::str(py::module_::import("os").attr("fspath")(object)).cast<std::string>();
 }
 
 cv::Mat ImageView(const py::handle& object, const char* name, int cv_depth, bool colour, int rows, int cols) {
@@ -353,6 +360,7 @@ MapperOptions MapperOptionsFrom(const py::object& object) {
 
 py::dict StatsDict(const MapperFrameStats& s, double total_ms) {
   py::dict d;
+  d["rectify_ms"] = s.rectify_ms;
   d["stereo_ms"] = s.stereo_ms;
   d["confidence_ms"] = s.confidence_ms;
   d["depth_ms"] = s.depth_ms;
@@ -377,33 +385,55 @@ cv::Mat Grey(const cv::Mat& image, bool bgr) {
   return grey;
 }
 
+// (width, height) in pixels, or None: an empty size (the calibration's own).
+cv::Size ImageSizeFrom(const py::object& object) {
+  if (object.is_none()) return cv::Size();
+  std::pair<int, int> wh;
+  try {
+    wh = object.cast<std::pair<int, int>>();
+  } catch (const py::cast_error&) {
+    ArgumentError("image_size", "expected (width, height) in pixels or None, got " + Describe(object));
+  }
+  if (wh.first <= 0 || wh.second <= 0)
+    ArgumentError("image_size", fmt::format("must be positive pixels, got ({}, {})", wh.first, wh.second));
+  return cv::Size(wh.first, wh.second);
+}
+
 // One Mapper and the lock that serialises calls on it from several Python threads (the GIL is
 // released while it works, so two threads could otherwise reach the same map at once).
 class PyMapper {
  public:
-  PyMapper(const py::object& options, const py::object& camera, const py::object& baseline) {
+  PyMapper(const py::object& options, const py::object& camera, const py::object& baseline,
+           const py::object& calibration, const py::object& image_size) {
     const MapperOptions o = MapperOptionsFrom(options);
+    if (!calibration.is_none()) {
+      if (!camera.is_none() || !baseline.is_none())
+        ArgumentError("calibration", "give either a calibration file or camera and baseline, not both");
+      mapper_ = std::make_unique<Mapper>(o, LoadStereoCalibration(PathOf(calibration, "calibration")),
+                                         ImageSizeFrom(image_size));
+      return;
+    }
+    if (camera.is_none()) ArgumentError("camera", "give a camera (and a baseline for stereo) or a calibration file");
     const PinholeCamera cam = CameraFrom(camera, "camera");
     if (baseline.is_none()) {
       mapper_ = std::make_unique<Mapper>(o, cam);
-    } else {
-      double b = 0;
-      try {
-        b = py::float_(baseline).cast<double>();
-      } catch (const py::error_already_set&) {
-        ArgumentError("baseline", "expected a number of metres or None, got " + Describe(baseline));
-      }
-      if (!(std::isfinite(b) && b > 0)) ArgumentError("baseline", fmt::format("must be positive metres, got {}", b));
-      mapper_ = std::make_unique<Mapper>(o, cam, b);
-      baseline_ = b;
+      return;
     }
+    double b = 0;
+    try {
+      b = py::float_(baseline).cast<double>();
+    } catch (const py::error_already_set&) {
+      ArgumentError("baseline", "expected a number of metres or None, got " + Describe(baseline));
+    }
+    if (!(std::isfinite(b) && b > 0)) ArgumentError("baseline", fmt::format("must be positive metres, got {}", b));
+    mapper_ = std::make_unique<Mapper>(o, StereoRig::Rectified(cam, b));
   }
 
   py::dict Integrate(const py::object& left, const py::object& right, const py::object& pose, bool bgr) {
-    if (!baseline_) Fail("Mapper: built for depth input (no baseline); use integrate_depth or give a baseline");
-    const PinholeCamera& cam = mapper_->camera();
-    const cv::Mat l = ImageView(left, "left", CV_8U, true, cam.height, cam.width);
-    const cv::Mat r = ImageView(right, "right", CV_8U, true, cam.height, cam.width);
+    if (!mapper_->rig()) Fail("Mapper: built for depth input (no baseline); use integrate_depth or give a baseline");
+    const cv::Size size = mapper_->rig()->size();
+    const cv::Mat l = ImageView(left, "left", CV_8U, true, size.height, size.width);
+    const cv::Mat r = ImageView(right, "right", CV_8U, true, size.height, size.width);
     const Transform T = RigidPose(pose, "T_world_cam");
     MapperFrameStats stats;
     double total_ms = 0;
@@ -411,7 +441,7 @@ class PyMapper {
       py::gil_scoped_release release;
       std::lock_guard<std::mutex> lock(mutex_);
       const auto start = std::chrono::steady_clock::now();
-      stats = mapper_->Integrate(Grey(l, bgr), Grey(r, bgr), T, 0.0);
+      stats = mapper_->Integrate(Grey(l, bgr), Grey(r, bgr), T);
       total_ms = MsSince(start);
       Record(stats, total_ms);
     }
@@ -500,7 +530,7 @@ class PyMapper {
   }
 
   py::dict LastStereo() {
-    if (!baseline_) Fail("Mapper: a depth mapper has no stereo output");
+    if (!mapper_->rig()) Fail("Mapper: a depth mapper has no stereo output");
     std::lock_guard<std::mutex> lock(mutex_);
     const StereoFrame& s = mapper_->last_stereo();
     py::dict out;
@@ -530,13 +560,14 @@ class PyMapper {
     return mapper_->tsdf().size();
   }
   const Mapper& mapper() const { return *mapper_; }
-  py::object baseline() const { return baseline_ ? py::object(py::float_(*baseline_)) : py::object(py::none()); }
+  py::object baseline() const {
+    return mapper_->rig() ? py::object(py::float_(mapper_->rig()->baseline())) : py::object(py::none());
+  }
 
  private:
   void Record(const MapperFrameStats& s, double total_ms) { history_.emplace_back(s, total_ms); }
 
   std::unique_ptr<Mapper> mapper_;
-  std::optional<double> baseline_;
   std::mutex mutex_;
   std::vector<std::pair<MapperFrameStats, double>> history_;
 };
@@ -581,15 +612,10 @@ constexpr const char* kPointsDoc = "points: N×3 float32 or float64 world points
 
 }  // namespace confmap::python
 
-namespace py = pybind11;
-using confmap::python::PyMapper;
+namespace confmap::python {
+namespace {
 
-PYBIND11_MODULE(_confmap, m) {
-  using namespace confmap;
-  using namespace confmap::python;
-  m.doc() = "Confidence-aware TSDF mapping from stereo: the compiled part of the confmap package.";
-  py::register_exception<Error>(m, "Error", PyExc_ValueError);
-
+void BindCamera(py::module_& m) {
   py::class_<PinholeCamera>(m, "PinholeCamera", "Pinhole intrinsics of a rectified image (pixels).")
       .def(py::init([](double fx, double fy, double cx, double cy, int width, int height) {
              PinholeCamera c{fx, fy, cx, cy, width, height};
@@ -614,9 +640,12 @@ PYBIND11_MODULE(_confmap, m) {
         return fmt::format("PinholeCamera(fx={}, fy={}, cx={}, cy={}, width={}, height={})", c.fx, c.fy, c.cx, c.cy,
                            c.width, c.height);
       });
+}
 
-  py::class_<PyMapper>(m, "Mapper", R"doc(
-A confidence-aware TSDF map built from a rectified stereo pair (or depth) and camera poses.
+// The Mapper: its construction and the frames it fuses; returns the class for the other parts.
+py::class_<PyMapper> BindMapperInput(py::module_& m) {
+  py::class_<PyMapper> mapper(m, "Mapper", R"doc(
+A confidence-aware TSDF map built from stereo pairs (or depth) and camera poses.
 
 options: None (the defaults of `confmap run`), a dict with the keys of the `mapper` section of
   `confmap run`'s config.yaml (stereo, tsdf, mesh, esdf, threads; nested dicts, unknown keys
@@ -624,20 +653,27 @@ options: None (the defaults of `confmap run`), a dict with the keys of the `mapp
   `mapper` section is used). confmap.default_options("mapper") lists every key.
 camera: a confmap.PinholeCamera or a dict fx fy cx cy width height (the rectified left camera).
 baseline: the stereo baseline in metres; None makes a depth mapper (integrate_depth only).
+calibration: instead of camera and baseline, a Kalibr camchain or OpenCV stereo calibration file;
+  integrate then takes the raw pairs and rectifies them (the `rectify` options), and poses are
+  those of the raw left camera (cam0). image_size: (width, height) of the raw images when the
+  file does not state it.
 
 Calls on one Mapper from several threads are serialised; separate Mappers run in parallel (the
-GIL is released while they work).)doc")
-      .def(py::init<const py::object&, const py::object&, const py::object&>(), py::arg("options"), py::arg("camera"),
-           py::arg("baseline") = py::none(),
-           "A Mapper from options (dict, YAML path or None), a camera and, for stereo, the baseline in metres.")
+GIL is released while they work).)doc");
+  mapper.def(py::init<const py::object&, const py::object&, const py::object&, const py::object&, const py::object&>(),
+           py::arg("options"), py::arg("camera") = py::none(), py::arg("baseline") = py::none(), py::kw_only(),
+           py::arg("calibration") = py::none(), py::arg("image_size") = py::none(),
+           "A Mapper from options (dict, YAML path or None) and a camera with, for stereo, the baseline in metres, "
+           "or a calibration file.")
       .def("integrate", &PyMapper::Integrate, py::arg("left"), py::arg("right"), py::arg("T_world_cam"),
            py::arg("bgr") = false, R"doc(
-Fuses one rectified stereo pair seen from T_world_cam.
+Fuses one stereo pair seen from T_world_cam: rectified for a Mapper of camera and baseline, raw
+for a Mapper of a calibration (rectified here).
 
 left, right: uint8 arrays H×W (grey, used in place without a copy) or H×W×3 (converted to grey,
-  a copy; RGB order unless bgr=True), C-contiguous, of the camera's size.
-T_world_cam: 4×4 float64 rigid transform from the left camera to the world (x right, y down,
-  z forward in the camera).
+  a copy; RGB order unless bgr=True), C-contiguous, of the camera's (or calibration's) size.
+T_world_cam: 4×4 float64 rigid transform from the left camera (raw cam0 for a calibration) to
+  the world (x right, y down, z forward in the camera).
 Returns the frame's stats: stage times in ms (stereo, confidence, depth, integration, total) and
 pixel counts (pixels, matched, kept, voxels_updated).)doc")
       .def("integrate_depth", &PyMapper::IntegrateDepth, py::arg("depth"), py::arg("T_world_cam"),
@@ -649,7 +685,13 @@ confidence: float32 H×W in [0, 1] (NaN = none), the per-pixel confidence that s
   weight under the confidence weightings; None = 1 everywhere.
 intensity: uint8 H×W grey values for the mesh colours, or None.
 All arrays are C-contiguous, of the camera's size, and used in place (no copy).
-Returns the frame's stats, as integrate does.)doc")
+Returns the frame's stats, as integrate does.)doc");
+  return mapper;
+}
+
+// The map out: meshes, voxels, map files and the ESDF's updates.
+void BindMapperOutputs(py::class_<PyMapper>& mapper) {
+  mapper
       .def("mesh", &PyMapper::ExtractMesh, py::arg("options") = py::none(), R"doc(
 The marching-cubes mesh of the map as a dict of numpy arrays: vertices N×3 float32 (metres,
 world), triangles M×3 int32, normals N×3 float32, colors N×3 uint8, confidence N float32.
@@ -673,7 +715,12 @@ Replaces this Mapper's map with the one in a map file and returns {'frames', 'bl
 voxel size and block size must be this Mapper's; a corrupt or truncated file raises confmap.Error
 naming the file and block.)doc")
       .def("rebuild_esdf", [](PyMapper& self) { return self.UpdateEsdf(true); },
-           "Recomputes the whole ESDF in one batch; returns the milliseconds it took.")
+           "Recomputes the whole ESDF in one batch; returns the milliseconds it took.");
+}
+
+// The ESDF at points, for planners.
+void BindMapperEsdfQueries(py::class_<PyMapper>& mapper) {
+  mapper
       .def("esdf_distance",
            [](PyMapper& self, const py::object& points) {
              const auto samples = self.Query(points);
@@ -729,7 +776,12 @@ naming the file and block.)doc")
            },
            py::arg("points"),
            (std::string("distance, gradient, observed and confidence (of the nearest surface voxel, NaN if none) "
-                        "at each point in one pass, as a dict. ") + kPointsDoc).c_str())
+                        "at each point in one pass, as a dict. ") + kPointsDoc).c_str());
+}
+
+// The last frame, the history and the effective options.
+void BindMapperState(py::class_<PyMapper>& mapper) {
+  mapper
       .def("last_stereo", &PyMapper::LastStereo,
            "Disparity (pixels), confidence and depth (metres) of the last stereo frame as float32 H×W arrays "
            "(NaN where there is none); copies.")
@@ -742,7 +794,9 @@ naming the file and block.)doc")
       .def_property_readonly("baseline", &PyMapper::baseline, "Stereo baseline in metres; None for a depth mapper.")
       .def_property_readonly("options", [](const PyMapper& self) { return OptionsDict(self.mapper().options()); },
                              "The effective options (after the Mapper's own adjustments) as a dict.");
+}
 
+void BindStereoAndOptions(py::module_& m) {
   m.def("stereo", &Stereo, py::arg("left"), py::arg("right"), py::arg("camera"), py::arg("baseline"),
         py::arg("options") = py::none(), py::arg("bgr") = false, R"doc(
 Runs the stereo stage on one rectified pair: matcher, confidence and depth.
@@ -757,6 +811,20 @@ where there is none (views, no copy), and the stage times in ms.)doc");
 The default options of `kind` as a dict with the keys of config.yaml: "mapper" (Mapper), "stereo"
 (confmap.stereo), "mesh" (Mapper.mesh overrides), "simulate" (confmap.simulate) or "run" (the
 whole `confmap run` config).)doc");
+}
 
+}  // namespace
+}  // namespace confmap::python
+
+PYBIND11_MODULE(_confmap, m) {
+  using namespace confmap::python;
+  m.doc() = "Confidence-aware TSDF mapping from stereo: the compiled part of the confmap package.";
+  py::register_exception<confmap::Error>(m, "Error", PyExc_ValueError);
+  BindCamera(m);
+  py::class_<PyMapper> mapper = BindMapperInput(m);
+  BindMapperOutputs(mapper);
+  BindMapperEsdfQueries(mapper);
+  BindMapperState(mapper);
+  BindStereoAndOptions(m);
   BindEvalAndSimulation(m);
 }
