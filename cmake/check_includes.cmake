@@ -1,7 +1,10 @@
 # Fails when a file of a stage under SOURCE_DIR/confmap/ includes a confmap header of a stage that
 # the stage does not depend on (ALLOWED: the generated confmap_layering.cmake). Tests (*_test.cc)
 # are checked too: they test their stage from below the stages above it. A stage's internal/ headers
-# are its own: no other stage may include them.
+# are its own: no other stage may include them, and neither may the shells (apps/, ros/,
+# python/src/). Rectifying is the stereo stage's (StereoRig): no shell and no pipeline file outside
+# a test names StereoRectifier, stereoRectify or initUndistortRectifyMap (tests may, to build the
+# independent truth a ROS driver or OpenCV would give).
 cmake_minimum_required(VERSION 3.16)
 include(${ALLOWED})
 set(violations 0)
@@ -25,6 +28,31 @@ foreach(stage ${CONFMAP_STAGES})
         endif()
       endif()
     endforeach()
+  endforeach()
+endforeach()
+file(GLOB_RECURSE shell_files RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/apps/*.h ${SOURCE_DIR}/apps/*.cc
+     ${SOURCE_DIR}/ros/*.h ${SOURCE_DIR}/ros/*.cc ${SOURCE_DIR}/python/src/*.h ${SOURCE_DIR}/python/src/*.cc)
+file(GLOB_RECURSE pipeline_files RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/confmap/pipeline/*.h ${SOURCE_DIR}/confmap/pipeline/*.cc)
+foreach(file ${shell_files} ${pipeline_files})
+  set(is_shell OFF)
+  if(NOT file MATCHES "^confmap/")
+    set(is_shell ON)
+  endif()
+  set(is_test OFF)
+  if(file MATCHES "_test\\.cc$")
+    set(is_test ON)
+  endif()
+  file(STRINGS ${SOURCE_DIR}/${file} lines)
+  set(number 0)
+  foreach(line IN LISTS lines)
+    math(EXPR number "${number} + 1")
+    if(is_shell AND line MATCHES "^#include \"confmap/([a-z_]+)/internal/")
+      message("${file}:${number}: a shell includes an internal header of stage '${CMAKE_MATCH_1}'")
+      math(EXPR violations "${violations} + 1")
+    elseif(NOT is_test AND line MATCHES "(StereoRectifier|stereoRectify|initUndistortRectifyMap)")
+      message("${file}:${number}: rectifies by itself (${CMAKE_MATCH_1}); go through StereoRig or the Mapper")
+      math(EXPR violations "${violations} + 1")
+    endif()
   endforeach()
 endforeach()
 if(violations GREATER 0)

@@ -61,4 +61,20 @@ if(CONFMAP_BUILD_TESTS)
                    -DALLOWED=${allowed_file} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
   set_tests_properties(LayeringIncludes.AnotherStagesInternalHeaderIsReported PROPERTIES
                        PASS_REGULAR_EXPRESSION "confmap/mesh/reach_in.h:5: stage 'mesh' includes an internal header of stage 'tsdf'")
+  # Controls: the same tree has a shell that reaches into internal/ and rectifies by itself.
+  add_test(NAME LayeringIncludes.AShellIncludingAnInternalHeaderIsReported
+           COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/tests/layering_violation
+                   -DALLOWED=${allowed_file} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
+  set_tests_properties(LayeringIncludes.AShellIncludingAnInternalHeaderIsReported PROPERTIES
+                       PASS_REGULAR_EXPRESSION "apps/rectify_by_hand.cc:3: a shell includes an internal header of stage 'tsdf'")
+  add_test(NAME LayeringIncludes.AShellThatRectifiesByItselfIsReported
+           COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/tests/layering_violation
+                   -DALLOWED=${allowed_file} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
+  set_tests_properties(LayeringIncludes.AShellThatRectifiesByItselfIsReported PROPERTIES
+                       PASS_REGULAR_EXPRESSION "apps/rectify_by_hand.cc:6: rectifies by itself \\(StereoRectifier\\)")
+  set_tests_properties(LayeringIncludes.EveryStageIncludesOnlyTheStagesItLinks
+                       LayeringIncludes.AnUpwardIncludeIsReportedWithItsLine
+                       LayeringIncludes.AnotherStagesInternalHeaderIsReported
+                       LayeringIncludes.AShellIncludingAnInternalHeaderIsReported
+                       LayeringIncludes.AShellThatRectifiesByItselfIsReported PROPERTIES LABELS unit)
 endif()
