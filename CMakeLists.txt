@@ -106,12 +106,19 @@ if(CONFMAP_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
-# confmap_add_test(NAME src...): one GoogleTest executable, its tests registered with CTest.
+# confmap_add_test(NAME [LABEL label] src...): one GoogleTest executable, its tests registered with
+# CTest under LABEL (unit by default; e2e, ros), except those with "Real" in their names, which read
+# ../shared and are labelled real (tests/support/real_data.h enforces the naming).
 function(confmap_add_test name)
   if(CONFMAP_BUILD_TESTS)
-    add_executable(${name} ${ARGN})
+    cmake_parse_arguments(T "" "LABEL" "" ${ARGN})
+    if(NOT T_LABEL)
+      set(T_LABEL unit)
+    endif()
+    add_executable(${name} ${T_UNPARSED_ARGUMENTS})
     target_link_libraries(${name} PRIVATE confmap confmap_test_support GTest::gtest_main)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    gtest_discover_tests(${name} TEST_FILTER "-*Real*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS ${T_LABEL})
+    gtest_discover_tests(${name} TEST_FILTER "*Real*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS real)
   endif()
 endfunction()
 
@@ -131,11 +138,11 @@ function(confmap_add_fuzz name)
              COMMAND sh -c "mkdir -p found && exec \"$0\" -max_total_time=${CONFMAP_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 found \"$1\""
                      $<TARGET_FILE:${name}> ${corpus}
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-    set_tests_properties(Fuzz.${name} PROPERTIES TIMEOUT 600)
+    set_tests_properties(Fuzz.${name} PROPERTIES TIMEOUT 600 LABELS fuzz)
   else()
     add_executable(${name} ${ARGN} ${PROJECT_SOURCE_DIR}/tests/fuzz/replay_main.cc)
     add_test(NAME FuzzReplay.${name} COMMAND ${name} ${corpus})
-    set_tests_properties(FuzzReplay.${name} PROPERTIES TIMEOUT 300)
+    set_tests_properties(FuzzReplay.${name} PROPERTIES TIMEOUT 300 LABELS unit)
   endif()
   target_link_libraries(${name} PRIVATE confmap confmap_fuzz_support)
 endfunction()

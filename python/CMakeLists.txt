@@ -17,7 +17,7 @@ if(CONFMAP_BUILD_TESTS)
   # The pytest suite, one CTest test; the CLI binary is the reference the tests compare against.
   add_test(NAME Python.Pytest
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-  set_tests_properties(Python.Pytest PROPERTIES TIMEOUT 600 ENVIRONMENT
+  set_tests_properties(Python.Pytest PROPERTIES TIMEOUT 600 LABELS python ENVIRONMENT
                        "PYTHONPATH=${CONFMAP_PYTHON_DIR};CONFMAP_CLI=$<TARGET_FILE:confmap_cli>;PYTHONDONTWRITEBYTECODE=1")
 
   # The examples, each on a few small frames, so that they keep running as the API moves.
@@ -29,9 +29,14 @@ if(CONFMAP_BUILD_TESTS)
   add_test(NAME Python.Example.FuseNetworkDepth COMMAND ${Python_EXECUTABLE} ${example_dir}/fuse_network_depth.py ${small})
   add_test(NAME Python.Example.EsdfPath
            COMMAND ${Python_EXECUTABLE} ${example_dir}/esdf_path.py ${small} --plot ${example_out}/esdf_path.png)
-  add_test(NAME Python.Example.SubpixelLocking COMMAND ${Python_EXECUTABLE} ${example_dir}/subpixel_locking.py
-           --manifest ${CONFMAP_REAL_DATA_DIR}/stereo/pairs.tsv --limit 3)
   set_tests_properties(Python.Example.MapSimulatedLap Python.Example.FuseNetworkDepth Python.Example.EsdfPath
-                       Python.Example.SubpixelLocking
-                       PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONPATH=${CONFMAP_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
+                       PROPERTIES TIMEOUT 300 LABELS python
+                       ENVIRONMENT "PYTHONPATH=${CONFMAP_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
+  # On the real pairs: skipped (exit 77) with the reason when the real-data folder is absent. The
+  # folder is CONFMAP_REAL_DATA_DIR from the environment when set, as for the C++ tests.
+  add_test(NAME Python.Example.RealSubpixelLocking
+           COMMAND sh -c "dir=\${CONFMAP_REAL_DATA_DIR:-$1}; test -f \"$dir/stereo/pairs.tsv\" || { echo \"real data not present: $dir/stereo/pairs.tsv\"; exit 77; }; exec \"$0\" \"$2\" --manifest \"$dir/stereo/pairs.tsv\" --limit 3"
+                   ${Python_EXECUTABLE} ${CONFMAP_REAL_DATA_DIR} ${example_dir}/subpixel_locking.py)
+  set_tests_properties(Python.Example.RealSubpixelLocking PROPERTIES TIMEOUT 300 LABELS real SKIP_RETURN_CODE 77
+                       ENVIRONMENT "PYTHONPATH=${CONFMAP_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
 endif()

@@ -18,7 +18,7 @@ target_include_directories(confmap_ros SYSTEM PUBLIC ${confmap_ros_include_dirs}
 target_link_libraries(confmap_ros PUBLIC confmap ${confmap_ros_libraries})
 target_compile_definitions(confmap_ros PUBLIC CONFMAP_WITH_ROS=1)
 
-confmap_add_test(ros_test bag_run_test.cc)
+confmap_add_test(ros_test LABEL ros bag_run_test.cc)
 if(TARGET ros_test)
   target_link_libraries(ros_test PRIVATE confmap_ros)
   target_compile_definitions(ros_test PRIVATE CONFMAP_ROS_PYTHON="/usr/bin/python3"
@@ -34,7 +34,7 @@ endforeach()
 add_executable(confmap_node confmap_node.cc)
 target_link_libraries(confmap_node PRIVATE confmap_ros ${confmap_node_libraries})
 
-confmap_add_test(ros_node_test confmap_node_test.cc)
+confmap_add_test(ros_node_test LABEL ros confmap_node_test.cc)
 if(TARGET ros_node_test)
   target_link_libraries(ros_node_test PRIVATE confmap_ros ${confmap_node_libraries})
   target_compile_definitions(ros_node_test PRIVATE CONFMAP_NODE_BINARY="$<TARGET_FILE:confmap_node>"

@@ -183,7 +183,7 @@ TEST(BagMessages, ImagesOfEveryCommonEncodingBecomeOpenCvsGrey) {
 
 // Raw camera_info pairs as a ROS stereo driver publishes them (K, D, and the R, P of OpenCV's
 // rectification) give back the rig they were made from: the real EuRoC Kalibr calibration.
-TEST(BagMessages, RawCameraInfoPairsGiveBackTheirRig) {
+TEST(BagMessages, RawCameraInfoPairsGiveBackTheirRealRig) {
   CONFMAP_REQUIRE_REAL_DATA("kalibr_camchains/voxblox_euroc_camchain.yaml");
   const StereoCalibration rig = LoadStereoCalibration(testing::RealDataPath("kalibr_camchains/voxblox_euroc_camchain.yaml"));
   const cv::Size size(752, 480);

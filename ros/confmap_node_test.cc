@@ -157,9 +157,21 @@ TEST(ConfmapNode, PublishesMeshVoxelsEsdfSliceAndDepthFromASimulatedSequence) {
       info.header.stamp = header.stamp;
       (right ? right_info_pub : left_info_pub).publish(info);
     }
-    left_pub.publish(cv_bridge::CvImage(header, "mono8", frame.left).toImageMsg());
-    right_pub.publish(cv_bridge::CvImage(header, "mono8", frame.right).toImageMsg());
-    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    // One frame at a time: the next goes out once the node has published this one's depth, so it
+    // fuses every frame (it drops the older of two waiting pairs) whatever the machine's speed. A
+    // pair sent before the node has its camera_info is sent again.
+    bool fused = false;
+    for (int attempt = 0; attempt < 6 && !fused; ++attempt) {
+      left_pub.publish(cv_bridge::CvImage(header, "mono8", frame.left).toImageMsg());
+      right_pub.publish(cv_bridge::CvImage(header, "mono8", frame.right).toImageMsg());
+      fused = WaitFor(
+          [&] {
+            std::lock_guard<std::mutex> lock(mutex);
+            return depth.header.stamp == header.stamp;
+          },
+          5.0);
+    }
+    ASSERT_TRUE(fused) << "frame " << k << " was never fused\n" << testing::ReadFile(dir + "/node.log");
   }
   const bool arrived = WaitFor(
       [&] {
@@ -206,7 +218,9 @@ TEST(ConfmapNode, PublishesMeshVoxelsEsdfSliceAndDepthFromASimulatedSequence) {
   EXPECT_LT(nearest, 0.1f);
   EXPECT_GT(farthest, 0.3f);
   ASSERT_TRUE(saved && save.response.success) << save.response.message;
-  EXPECT_GT(LoadMap(save.response.message).tsdf.size(), 50u);
+  const LoadedMap saved_map = LoadMap(save.response.message);
+  EXPECT_GT(saved_map.tsdf.size(), 50u);
+  EXPECT_EQ(saved_map.info.frames, kFrames);  // each frame fused once, none dropped
   EXPECT_EQ(depth.encoding, "32FC1");
   EXPECT_EQ(depth.width, 320u);
   EXPECT_NE(log.find("frames fused, "), std::string::npos) << "the closing figures\n" << log;

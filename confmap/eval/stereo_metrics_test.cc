@@ -117,7 +117,7 @@ int ValidPixels(const cv::Mat& gt) { return cv::countNonZero(gt == gt); }  // Na
 
 // The raw values in the real-file tests below were decoded from the files' bytes outside confmap
 // (zlib-inflated PNG rows, PGM bytes after the header); the scales are those pairs.tsv lists.
-TEST(ReadGroundTruthDisparity, ThreeEqualChannelsReadAsTheGreyImage) {
+TEST(ReadGroundTruthDisparity, RealThreeEqualChannelsReadAsTheGreyImage) {
   CONFMAP_REQUIRE_REAL_DATA("stereo/mb2003_cones/disp2.png");
   // Cones' disp2.png is stored grey; its three-channel copy is what Middlebury 2006 publishes.
   const std::string grey_path = testing::RealDataPath("stereo/mb2003_cones/disp2.png");
@@ -158,7 +158,7 @@ TEST(ReadGroundTruthDisparity, ChannelsThatDifferFailNamingTheFile) {
   std::filesystem::remove(path);
 }
 
-TEST(ReadGroundTruthDisparity, Kitti16BitIsValueOver256AndSparse) {
+TEST(ReadGroundTruthDisparity, RealKitti16BitIsValueOver256AndSparse) {
   CONFMAP_REQUIRE_REAL_DATA("stereo/kitti2015_000046/000046_10_disp_occ_0.png");
   const cv::Mat gt =
       ReadGroundTruthDisparity(testing::RealDataPath("stereo/kitti2015_000046/000046_10_disp_occ_0.png"), 256.0);
@@ -174,7 +174,7 @@ TEST(ReadGroundTruthDisparity, Kitti16BitIsValueOver256AndSparse) {
   EXPECT_FLOAT_EQ(static_cast<float>(max_disparity), 16829 / 256.0f);  // 65.7 px, near the car at the bottom
 }
 
-TEST(ReadGroundTruthDisparity, Middlebury2001Pgm) {
+TEST(ReadGroundTruthDisparity, RealMiddlebury2001Pgm) {
   CONFMAP_REQUIRE_REAL_DATA("stereo/mb2001_tsukuba/truedisp.row3.col3.pgm");
   const cv::Mat tsukuba =
       ReadGroundTruthDisparity(testing::RealDataPath("stereo/mb2001_tsukuba/truedisp.row3.col3.pgm"), 16.0);

@@ -63,7 +63,7 @@ TEST(StereoManifest, BadLinesNameTheManifestAndLine) {
   EXPECT_THROW(ReadStereoManifest(dir + "/none.tsv"), Error);
 }
 
-TEST(ReadStereoImage, Middlebury2001PpmPairsMatchTheirGroundTruth) {
+TEST(ReadStereoImage, RealMiddlebury2001PpmPairsMatchTheirGroundTruth) {
   CONFMAP_REQUIRE_REAL_DATA("stereo/pairs.tsv");
   const auto pairs = ReadStereoManifest(testing::RealDataPath("stereo/pairs.tsv"));
   // Sizes and the RGB of tsukuba's (100, 100) decoded from the PPM bytes outside confmap.
@@ -80,7 +80,7 @@ TEST(ReadStereoImage, Middlebury2001PpmPairsMatchTheirGroundTruth) {
   EXPECT_THROW(ReadStereoImage(pairs[0].left + ".missing"), Error);
 }
 
-TEST(EvaluateStereoPair, TsukubaScoresAgainstItsGroundTruth) {
+TEST(EvaluateStereoPair, RealTsukubaScoresAgainstItsGroundTruth) {
   CONFMAP_REQUIRE_REAL_DATA("stereo/pairs.tsv");
   const auto pairs = ReadStereoManifest(testing::RealDataPath("stereo/pairs.tsv"));
   StereoOptions options;

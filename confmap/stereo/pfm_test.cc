@@ -99,7 +99,7 @@ TEST(Pfm, AHeaderAskingForMoreThanTheFileHoldsIsRefusedBeforeAllocating) {
   std::filesystem::remove(path);
 }
 
-TEST(Pfm, ReadsMiddlebury2014GroundTruthWithNegativeScale) {
+TEST(Pfm, ReadsRealMiddlebury2014GroundTruthWithNegativeScale) {
   CONFMAP_REQUIRE_REAL_DATA("stereo/mb2014q_motorcycle/disp0GT.pfm");
   // Header "Pf\n741 497\n-0.003922\n": the scale 1/255 only says little-endian.
   const cv::Mat d = ReadPfm(testing::RealDataPath("stereo/mb2014q_motorcycle/disp0GT.pfm"));
@@ -122,7 +122,7 @@ TEST(Pfm, ReadsMiddlebury2014GroundTruthWithNegativeScale) {
   EXPECT_NEAR(hi, 62.87735, 1e-4);  // within calib.txt's vmin 7 .. vmax 65
 }
 
-TEST(Pfm, ReadsEth3dGroundTruth) {
+TEST(Pfm, ReadsRealEth3dGroundTruth) {
   CONFMAP_REQUIRE_REAL_DATA("stereo/eth3d_playground/disp0.pfm");
   const cv::Mat d = ReadPfm(testing::RealDataPath("stereo/eth3d_playground/disp0.pfm"));
   ASSERT_EQ(d.size(), cv::Size(941, 490));

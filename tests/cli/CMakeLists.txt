@@ -1,4 +1,4 @@
-confmap_add_test(cli_test eval_stereo_suite_cli_test.cc errors_doc_test.cc fuse_depth_cli_test.cc run_cli_test.cc
+confmap_add_test(cli_test LABEL e2e eval_stereo_suite_cli_test.cc errors_doc_test.cc fuse_depth_cli_test.cc run_cli_test.cc
                  simulate_cli_test.cc)
 if(CONFMAP_BUILD_TESTS)
   add_dependencies(cli_test confmap_cli)

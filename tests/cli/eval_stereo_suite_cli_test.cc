@@ -89,7 +89,7 @@ TEST(EvalStereoSuiteCli, RealManifestGivesATableOfEightPairsAndTheMeanAsJson) {
   EXPECT_EQ(j.at("confidence").get<std::string>(), EnumToString(ConfidenceOptions().mode));  // the default, echoed
 }
 
-TEST(EvalStereoSuiteCli, JsonToStdoutIsOneDocumentAndTheTableGoesToStderr) {
+TEST(EvalStereoSuiteCli, RealManifestJsonToStdoutIsOneDocumentAndTheTableGoesToStderr) {
   CONFMAP_REQUIRE_REAL_DATA("stereo/mb2001_tsukuba/truedisp.row3.col3.pgm");
   const std::string dir = testing::FreshTempDir("suite_cli_stdout");
   const std::string tsukuba = testing::RealDataPath("stereo/mb2001_tsukuba/");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -34,7 +35,10 @@ std::string ErrorOf(const std::function<void()>& f) {
 #define CONFMAP_RAFT_REFERENCE_DIR ""
 #endif
 
-const std::string kReference = CONFMAP_RAFT_REFERENCE_DIR;
+// The environment variable of that name overrides the folder CMake was given.
+const std::string kReference = std::getenv("CONFMAP_RAFT_REFERENCE_DIR") && *std::getenv("CONFMAP_RAFT_REFERENCE_DIR")
+                                   ? std::getenv("CONFMAP_RAFT_REFERENCE_DIR")
+                                   : CONFMAP_RAFT_REFERENCE_DIR;
 
 // The official outputs (../shared/raft_stereo/README.md) are only where the folder is.
 #define REQUIRE_REFERENCE()                                                                                     \
