@@ -66,6 +66,19 @@ void RemoveTemporariesOnSignal() {
   }
 }
 
+namespace {
+
+// fsync on a descriptor of its own: the stream's buffers are already closed, and fsync flushes the
+// file (or the folder's entry) whichever descriptor names it.
+bool Sync(const std::string& path, int flags) {
+  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool ok = ::fsync(fd) == 0;
+  return ::close(fd) == 0 && ok;
+}
+
+}  // namespace
+
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
   const std::string temp = path + ".tmp-" + std::to_string(::getpid());
   const TemporaryRegistration registration(temp);
@@ -74,14 +87,17 @@ void WriteFileAtomically(const std::string& path, const std::function<void(std::
       std::ofstream out(temp, std::ios::binary | std::ios::trunc);
       if (!out) Fail("{}: cannot open for writing: {}", path, std::strerror(errno));
       write(out);
-      out.flush();
+      out.close();
       if (!out) Fail("{}: write failed", path);
     }
+    if (!Sync(temp, O_RDONLY)) Fail("{}: cannot flush to disk: {}", path, std::strerror(errno));
     if (std::rename(temp.c_str(), path.c_str()) != 0) Fail("{}: cannot rename into place: {}", path, std::strerror(errno));
   } catch (...) {
     std::remove(temp.c_str());
     throw;
   }
+  // The rename must reach the disk too; a folder that cannot be synced loses only that guarantee.
+  Sync(std::filesystem::absolute(path).parent_path().string(), O_RDONLY | O_DIRECTORY);
 }
 
 void WriteTextFileAtomically(const std::string& path, const std::string& text) {

@@ -1,5 +1,6 @@
 // Writing output files so that no half-written file is ever left under the final name: data go to
-// `<path>.tmp-<pid>` and are renamed into place only after a successful close.
+// `<path>.tmp-<pid>`, registered for removal on a signal, reach the disk (fsync), and are renamed
+// into place only then; the folder is synced after the rename. Every writer of an output uses it.
 #pragma once
 
 #include <functional>
@@ -8,8 +9,9 @@
 
 namespace confmap {
 
-// Calls write(stream) on a temporary file next to `path`, then renames it to `path`. On any error
-// (thrown by write, or a failed stream) the temporary is removed and confmap::Error names `path`.
+// Calls write(stream) on a temporary file next to `path`, syncs it and renames it to `path`. On any
+// error (thrown by write, a failed stream or sync) the temporary is removed and confmap::Error names
+// `path`.
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 
 void WriteTextFileAtomically(const std::string& path, const std::string& text);

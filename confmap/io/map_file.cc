@@ -1,7 +1,5 @@
 #include "confmap/io/map_file.h"
 
-#include <fcntl.h>
-#include <unistd.h>
 #include <zlib.h>
 
 #include <cerrno>
@@ -10,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "confmap/core/atomic_file.h"
 #include "confmap/core/error.h"
 #include "confmap/core/options.h"
 
@@ -154,41 +153,6 @@ T Load(const char* p) {
   return value;
 }
 
-void WriteDurably(const std::string& path, const std::string& bytes) {
-  const std::string temp = path + ".tmp-" + std::to_string(::getpid());
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) Fail("{}: cannot open for writing: {}", path, std::strerror(errno));
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const std::string reason = std::strerror(errno);
-      ::close(fd);
-      ::unlink(temp.c_str());
-      Fail("{}: write failed: {}", path, reason);
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    const std::string reason = std::strerror(errno);
-    ::unlink(temp.c_str());
-    Fail("{}: cannot flush to disk: {}", path, reason);
-  }
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    ::unlink(temp.c_str());
-    Fail("{}: cannot rename into place: {}", path, reason);
-  }
-  // The rename itself must reach the disk too: sync the folder.
-  const std::string dir = std::filesystem::absolute(path).parent_path().string();
-  const int dir_fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (dir_fd >= 0) {
-    ::fsync(dir_fd);
-    ::close(dir_fd);
-  }
-}
-
 }  // namespace
 
 uint32_t Crc32(const void* data, std::size_t size) {
@@ -220,17 +184,14 @@ void SaveMap(const std::string& path, const TsdfLayer& tsdf, const EsdfLayer* es
   w.PutBytes(kEnd, sizeof(kEnd));
   w.Put<uint64_t>(end + sizeof(kEnd) + 8 + 4);
   w.PutCrc(end);
-  WriteDurably(path, w.bytes());
+  const std::string& bytes = w.bytes();
+  WriteFileAtomically(path, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
 }
 
-LoadedMap LoadMap(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) Fail("{}: no such map file", path);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) Fail("{}: cannot open: {}", path, std::strerror(errno));
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  Reader r(path, std::move(bytes));
+namespace {
 
+// The header's options, after the signature and the format version.
+MapFileInfo ReadHeader(Reader& r, const std::string& path) {
   if (std::memcmp(r.Take(sizeof(kMagic), "the header"), kMagic, sizeof(kMagic)) != 0)
     Fail("{}: not a confmap map file (no CONFMAP signature)", path);
   const uint32_t version = r.Get<uint32_t>("the header");
@@ -241,7 +202,6 @@ LoadedMap LoadMap(const std::string& path) {
   r.CheckCrc(0, "the header");
   if (version == 0 || version > kMapFormatVersion)
     Fail("{}: map format version {}; this confmap reads versions 1 to {}", path, version, kMapFormatVersion);
-
   MapFileInfo info;
   try {
     OptionsReader reader(YAML::Load(meta), path + ": header");
@@ -251,32 +211,48 @@ LoadedMap LoadMap(const std::string& path) {
     Fail("{}: the header options are not YAML ({})", path, e.what());
   }
   info.tsdf.Validate(path + ": header tsdf");
+  return info;
+}
+
+void GetTsdfVoxel(const char* p, TsdfVoxel& v, const std::string& path, const std::string& where, uint32_t i) {
+  v.distance = Load<float>(p);
+  v.weight = Load<float>(p + 4);
+  v.confidence = Load<float>(p + 8);
+  v.intensity = Load<uint8_t>(p + 12);
+  const uint8_t flags = Load<uint8_t>(p + 13);
+  if (!std::isfinite(v.distance) || !(v.weight >= 0) || !std::isfinite(v.weight) || !std::isfinite(v.confidence) || flags > 1)
+    Fail("{}: {} voxel {} holds an impossible value (distance {}, weight {}, confidence {}, flags {})", path, where, i,
+         v.distance, v.weight, v.confidence, flags);
+  v.free_space = flags == 1;
+}
+
+void GetEsdfVoxel(const char* p, EsdfVoxel& v, const std::string& path, const std::string& where, uint32_t i) {
+  v.distance = Load<float>(p);
+  for (int k = 0; k < 3; ++k) v.site[k] = Load<int8_t>(p + 4 + k);
+  v.flags = Load<uint8_t>(p + 7);
+  if (!std::isfinite(v.distance) || (v.flags & EsdfVoxel::kQueued) || v.flags > 15)
+    Fail("{}: {} voxel {} holds an impossible value (distance {}, flags {})", path, where, i, v.distance, v.flags);
+}
+
+}  // namespace
+
+LoadedMap LoadMap(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) Fail("{}: no such map file", path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) Fail("{}: cannot open: {}", path, std::strerror(errno));
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  Reader r(path, std::move(bytes));
+  const MapFileInfo info = ReadHeader(r, path);
   const GridGeometry geometry(info.tsdf.voxel_size, info.tsdf.voxels_per_side);
   LoadedMap map{info, TsdfLayer(geometry), std::nullopt};
-  GetLayer(r, path, map.tsdf, kTsdfTag, kTsdfVoxelBytes, "TSDF",
-           [&](const char* p, TsdfVoxel& v, const std::string& where, uint32_t i) {
-             v.distance = Load<float>(p);
-             v.weight = Load<float>(p + 4);
-             v.confidence = Load<float>(p + 8);
-             v.intensity = Load<uint8_t>(p + 12);
-             const uint8_t flags = Load<uint8_t>(p + 13);
-             if (!std::isfinite(v.distance) || !(v.weight >= 0) || !std::isfinite(v.weight) || !std::isfinite(v.confidence) ||
-                 flags > 1)
-               Fail("{}: {} voxel {} holds an impossible value (distance {}, weight {}, confidence {}, flags {})", path, where, i,
-                    v.distance, v.weight, v.confidence, flags);
-             v.free_space = flags == 1;
-           });
+  auto tsdf_voxel = [&](const char* p, TsdfVoxel& v, const std::string& where, uint32_t i) { GetTsdfVoxel(p, v, path, where, i); };
+  GetLayer(r, path, map.tsdf, kTsdfTag, kTsdfVoxelBytes, "TSDF", tsdf_voxel);
   for (const BlockIndex& index : map.tsdf.SortedIndices()) FinishBlockUpdate(*map.tsdf.Find(index));
   if (info.esdf.enabled) {
     map.esdf.emplace(geometry);
-    GetLayer(r, path, *map.esdf, kEsdfTag, kEsdfVoxelBytes, "ESDF",
-             [&](const char* p, EsdfVoxel& v, const std::string& where, uint32_t i) {
-               v.distance = Load<float>(p);
-               for (int k = 0; k < 3; ++k) v.site[k] = Load<int8_t>(p + 4 + k);
-               v.flags = Load<uint8_t>(p + 7);
-               if (!std::isfinite(v.distance) || (v.flags & EsdfVoxel::kQueued) || v.flags > 15)
-                 Fail("{}: {} voxel {} holds an impossible value (distance {}, flags {})", path, where, i, v.distance, v.flags);
-             });
+    auto esdf_voxel = [&](const char* p, EsdfVoxel& v, const std::string& where, uint32_t i) { GetEsdfVoxel(p, v, path, where, i); };
+    GetLayer(r, path, *map.esdf, kEsdfTag, kEsdfVoxelBytes, "ESDF", esdf_voxel);
     map.tsdf.TakeChanged(ChangeConsumer::kEsdf);  // the ESDF came with the map: it is up to date
   }
   const std::size_t end = r.position();
