@@ -49,10 +49,10 @@ int64_t NpyArray::Size() const {
   return n;
 }
 
-NpyArray ReadNpy(const std::string& path) {
-  if (!LittleEndian()) Fail("{}: reading .npy files needs a little-endian machine", path);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) Fail("{}: cannot open the .npy file", path);
+namespace {
+
+// The header text after the magic, its length read by format version and checked against the file.
+std::string ReadNpyHeader(std::ifstream& in, const std::string& path) {
   char magic[8];
   if (!in.read(magic, 8) || std::memcmp(magic, "\x93NUMPY", 6) != 0) Fail("{}: not a .npy file (bad magic)", path);
   const int major = static_cast<uint8_t>(magic[6]);
@@ -76,15 +76,14 @@ NpyArray ReadNpy(const std::string& path) {
   if (header_len > left) Fail("{}: the .npy header claims {} bytes, the file holds {} after it", path, header_len, left);
   std::string header(header_len, '\0');
   if (!in.read(header.data(), header_len)) Fail("{}: truncated .npy header", path);
+  return header;
+}
 
-  const std::string descr = HeaderValue(header, "descr", path);
-  if (descr != "'<f4'") Fail("{}: expected float32 little-endian data ('<f4'), got {}", path, descr);
-  const std::string fortran = HeaderValue(header, "fortran_order", path);
-  if (fortran != "False") Fail("{}: expected C order (fortran_order False), got {}", path, fortran);
-  std::string shape_text = HeaderValue(header, "shape", path);
+// The header's shape tuple, "(2, 3)" or "(5,)".
+std::vector<int64_t> ParseShape(const std::string& shape_text, const std::string& path) {
   if (shape_text.size() < 2 || shape_text.front() != '(' || shape_text.back() != ')')
     Fail("{}: malformed shape {} in the .npy header", path, shape_text);
-  NpyArray out;
+  std::vector<int64_t> shape;
   std::stringstream dims(shape_text.substr(1, shape_text.size() - 2));
   std::string item;
   while (std::getline(dims, item, ',')) {
@@ -93,24 +92,43 @@ NpyArray ReadNpy(const std::string& path) {
       std::size_t used = 0;
       const long long d = std::stoll(item, &used);
       if (d < 0) throw std::invalid_argument("negative");
-      out.shape.push_back(d);
+      shape.push_back(d);
     } catch (const std::exception&) {
       Fail("{}: malformed shape {} in the .npy header", path, shape_text);
     }
   }
+  return shape;
+}
+
+// Whether the shape's values fit in `available` floats, without overflowing on the way.
+bool Fits(const std::vector<int64_t>& shape, std::uintmax_t available) {
+  std::uintmax_t count = 1;
+  for (int64_t d : shape) {
+    if (d != 0 && count > available / static_cast<std::uintmax_t>(d)) return false;
+    count *= static_cast<std::uintmax_t>(d);
+  }
+  return count <= available;
+}
+
+}  // namespace
+
+NpyArray ReadNpy(const std::string& path) {
+  if (!LittleEndian()) Fail("{}: reading .npy files needs a little-endian machine", path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) Fail("{}: cannot open the .npy file", path);
+  const std::string header = ReadNpyHeader(in, path);
+  const std::string descr = HeaderValue(header, "descr", path);
+  if (descr != "'<f4'") Fail("{}: expected float32 little-endian data ('<f4'), got {}", path, descr);
+  const std::string fortran = HeaderValue(header, "fortran_order", path);
+  if (fortran != "False") Fail("{}: expected C order (fortran_order False), got {}", path, fortran);
+  const std::string shape_text = HeaderValue(header, "shape", path);
+  NpyArray out;
+  out.shape = ParseShape(shape_text, path);
   // The shape is checked against the bytes the file has before anything is allocated.
   const auto data_at = static_cast<std::uintmax_t>(in.tellg());
   const std::uintmax_t file_bytes = std::filesystem::file_size(path);
   const std::uintmax_t available = file_bytes >= data_at ? (file_bytes - data_at) / 4 : 0;
-  std::uintmax_t count = 1;
-  for (int64_t d : out.shape) {
-    if (d != 0 && count > available / static_cast<std::uintmax_t>(d)) {
-      count = available + 1;  // more than the file holds (and never an overflow)
-      break;
-    }
-    count *= static_cast<std::uintmax_t>(d);
-  }
-  if (count > available)
+  if (!Fits(out.shape, available))
     Fail("{}: the shape {} asks for more float32 values than the {} the file holds", path, shape_text, available);
   out.data.resize(static_cast<std::size_t>(out.Size()));
   if (!in.read(reinterpret_cast<char*>(out.data.data()), static_cast<std::streamsize>(out.data.size() * 4)))

@@ -105,17 +105,17 @@ double ReadBinary(std::istream& in, const std::string& type) {
   return as(double{});
 }
 
-}  // namespace
-
-Mesh ReadPlyMesh(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in || std::filesystem::is_directory(path)) Fail("{}: cannot open PLY file", path);
-  const auto file_size = static_cast<std::size_t>(std::filesystem::file_size(path));
-  std::string line;
-  std::getline(in, line);
-  if (line.rfind("ply", 0) != 0) Fail("{}: not a PLY file (no 'ply' magic)", path);
-  std::string format;
+struct PlyHeader {
   std::vector<PlyElement> elements;
+  bool ascii = false;
+};
+
+// The header after the 'ply' line, up to end_header; refuses unknown types, counts that are not
+// digits, and formats other than binary_little_endian and ascii.
+PlyHeader ReadPlyHeader(std::istream& in, const std::string& path) {
+  std::string line, format;
+  PlyHeader header;
+  std::vector<PlyElement>& elements = header.elements;
   bool header_ended = false;
   int number = 1;
   while (!header_ended && std::getline(in, line)) {
@@ -154,75 +154,109 @@ Mesh ReadPlyMesh(const std::string& path) {
   if (!header_ended) Fail("{}: the header has no end_header line", path);
   if (format != "binary_little_endian" && format != "ascii")
     Fail("{}: PLY format '{}' is not supported (binary_little_endian or ascii)", path, format);
-  const bool ascii = format == "ascii";
+  header.ascii = format == "ascii";
+  return header;
+}
 
-  // Every row takes at least this many bytes (binary: its scalars and list counts; ASCII: a digit
-  // a value), so a count the file cannot hold is refused before anything is read.
-  const std::size_t header_bytes = static_cast<std::size_t>(in.tellg());
+// Every row takes at least this many bytes (binary: its scalars and list counts; ASCII: a digit
+// a value), so a count the file cannot hold is refused before anything is read.
+void CheckElementsFit(const PlyHeader& header, std::size_t body_bytes, std::size_t file_size, const std::string& path) {
   std::size_t needed = 0;
-  for (const auto& element : elements) {
+  for (const auto& element : header.elements) {
     std::size_t row = 0;
     for (const auto& p : element.properties)
-      row += ascii ? 1 : TypeSize(path, p.is_list ? p.count_type : p.type);
-    if (row > 0 && element.count > (file_size - header_bytes) / row)
+      row += header.ascii ? 1 : TypeSize(path, p.is_list ? p.count_type : p.type);
+    if (row > 0 && element.count > body_bytes / row)
       Fail("{}: element '{}' declares {} rows, more than the file's {} bytes can hold", path, element.name,
            element.count, file_size);
     needed += row * element.count;
   }
-  if (needed > file_size - header_bytes)
-    Fail("{}: the elements need at least {} bytes after the header, the file has {}", path, needed,
-         file_size - header_bytes);
+  if (needed > body_bytes)
+    Fail("{}: the elements need at least {} bytes after the header, the file has {}", path, needed, body_bytes);
+}
 
-  auto read_value = [&](const std::string& type) {
-    if (ascii) {
-      std::string token;
-      if (!(in >> token)) return 0.0;  // the caller reports where the file ended
-      char* end = nullptr;
-      const double v = std::strtod(token.c_str(), &end);
-      if (end == token.c_str() || *end != '\0') Fail("{}: '{}' is not a number", path, token);
-      return v;
-    }
-    return ReadBinary(in, type);
-  };
-  // A count or an index as an int: finite, integral and in range, or an error (a cast would be
-  // undefined behaviour).
-  auto read_int = [&](const std::string& type, const char* what, const std::string& element, std::size_t row) {
-    const double v = read_value(type);
-    if (!in) Fail("{}: file ends inside element '{}' ({} of its rows read)", path, element, row);
-    if (!(v >= 0 && v <= 2147483647.0) || v != std::floor(v))
-      Fail("{}: element '{}' row {}: {} {} is not a non-negative integer", path, element, row, what, v);
-    return static_cast<int>(v);
-  };
-  Mesh mesh;
-  for (const auto& element : elements) {
-    if (element.properties.empty()) continue;  // rows of nothing: nothing to read
+// The rows after the header: vertices' x, y, z and faces' index lists (fanned into triangles);
+// every other property is read and dropped.
+class PlyBodyReader {
+ public:
+  PlyBodyReader(std::istream& in, const PlyHeader& header, std::size_t file_size, const std::string& path)
+      : in_(in), ascii_(header.ascii), file_size_(file_size), path_(path) {}
+
+  void ReadElement(const PlyElement& element, Mesh& mesh) {
+    if (element.properties.empty()) return;  // rows of nothing: nothing to read
     for (std::size_t i = 0; i < element.count; ++i) {
       Eigen::Vector3f v = Eigen::Vector3f::Zero();
       for (const auto& p : element.properties) {
         if (p.is_list) {
-          const int count = read_int(p.count_type, "list length", element.name, i);
-          if (static_cast<std::size_t>(count) * (ascii ? 1 : TypeSize(path, p.type)) > file_size)
-            Fail("{}: element '{}' row {}: a list of {} entries is longer than the file", path, element.name, i, count);
-          std::vector<int> ids(count);
-          for (int k = 0; k < count; ++k) ids[k] = read_int(p.type, "index", element.name, i);
-          if (element.name == "face")
-            for (int k = 1; k + 1 < count; ++k) mesh.triangles.emplace_back(ids[0], ids[k], ids[k + 1]);
+          ReadList(p, element, i, mesh);
           continue;
         }
-        const double value = read_value(p.type);
+        const double value = ReadValue(p.type);
         if (element.name == "vertex") {
           if (p.name == "x") v.x() = static_cast<float>(value);
           if (p.name == "y") v.y() = static_cast<float>(value);
           if (p.name == "z") v.z() = static_cast<float>(value);
         }
       }
-      if (!in) Fail("{}: file ends inside element '{}' ({} of {})", path, element.name, i, element.count);
+      if (!in_) Fail("{}: file ends inside element '{}' ({} of {})", path_, element.name, i, element.count);
       if (element.name == "vertex") {
-        if (!v.allFinite()) Fail("{}: vertex {} is not finite ({}, {}, {})", path, i, v.x(), v.y(), v.z());
+        if (!v.allFinite()) Fail("{}: vertex {} is not finite ({}, {}, {})", path_, i, v.x(), v.y(), v.z());
         mesh.vertices.push_back(v);
       }
     }
   }
+
+ private:
+  void ReadList(const PlyProperty& p, const PlyElement& element, std::size_t row, Mesh& mesh) {
+    const int count = ReadInt(p.count_type, "list length", element.name, row);
+    if (static_cast<std::size_t>(count) * (ascii_ ? 1 : TypeSize(path_, p.type)) > file_size_)
+      Fail("{}: element '{}' row {}: a list of {} entries is longer than the file", path_, element.name, row, count);
+    std::vector<int> ids(count);
+    for (int k = 0; k < count; ++k) ids[k] = ReadInt(p.type, "index", element.name, row);
+    if (element.name == "face")
+      for (int k = 1; k + 1 < count; ++k) mesh.triangles.emplace_back(ids[0], ids[k], ids[k + 1]);
+  }
+
+  double ReadValue(const std::string& type) {
+    if (!ascii_) return ReadBinary(in_, type);
+    std::string token;
+    if (!(in_ >> token)) return 0.0;  // the caller reports where the file ended
+    char* end = nullptr;
+    const double v = std::strtod(token.c_str(), &end);
+    if (end == token.c_str() || *end != '\0') Fail("{}: '{}' is not a number", path_, token);
+    return v;
+  }
+
+  // A count or an index as an int: finite, integral and in range, or an error (a cast would be
+  // undefined behaviour).
+  int ReadInt(const std::string& type, const char* what, const std::string& element, std::size_t row) {
+    const double v = ReadValue(type);
+    if (!in_) Fail("{}: file ends inside element '{}' ({} of its rows read)", path_, element, row);
+    if (!(v >= 0 && v <= 2147483647.0) || v != std::floor(v))
+      Fail("{}: element '{}' row {}: {} {} is not a non-negative integer", path_, element, row, what, v);
+    return static_cast<int>(v);
+  }
+
+  std::istream& in_;
+  const bool ascii_;
+  const std::size_t file_size_;
+  const std::string& path_;
+};
+
+}  // namespace
+
+Mesh ReadPlyMesh(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in || std::filesystem::is_directory(path)) Fail("{}: cannot open PLY file", path);
+  const auto file_size = static_cast<std::size_t>(std::filesystem::file_size(path));
+  std::string line;
+  std::getline(in, line);
+  if (line.rfind("ply", 0) != 0) Fail("{}: not a PLY file (no 'ply' magic)", path);
+  const PlyHeader header = ReadPlyHeader(in, path);
+  CheckElementsFit(header, file_size - static_cast<std::size_t>(in.tellg()), file_size, path);
+  Mesh mesh;
+  PlyBodyReader body(in, header, file_size, path);
+  for (const auto& element : header.elements) body.ReadElement(element, mesh);
   for (const auto& t : mesh.triangles)
     for (int k = 0; k < 3; ++k)
       if (t[k] < 0 || t[k] >= static_cast<int>(mesh.vertices.size())) Fail("{}: face index {} out of range", path, t[k]);

@@ -20,7 +20,7 @@ constexpr int kCensusBits = CensusSgm::kCensusWidth * CensusSgm::kCensusHeight -
 constexpr int16_t kSentinel = 0x3fff;  // above any path cost, so d − 1 < 0 and d + 1 = D never win
 // Hirschmüller's intensity-adaptive jump penalty: P2 · k / (k + |ΔI|) between neighbours whose
 // grey levels differ by ΔI, at least P1 + 1. Depth edges mostly sit on intensity edges, so jumps are
-// cheaper there; on the real suite it lowers the end-point error from 0.58 to 0.54 px.
+// cheaper there.
 constexpr int kAdaptiveP2Levels = 20;
 
 }  // namespace
@@ -146,10 +146,9 @@ cv::Mat ClippedGradient(const cv::Mat& grey) {
 
 // The matching cost of left pixel x against right pixel x − d: the Hamming distance of their
 // census words plus the absolute difference of their clipped gradients. The gradient term gives
-// the cost the slope that census, a count of flipped bits, lacks between whole pixels: on the real
-// suite it takes the mean end-point error from 0.89 to 0.64 px. A match outside the right image
-// costs what a random one's census does, half the bits: charged every bit, it would lose to any
-// wrong match inside, and the left edge would fill with them (census alone: 1.06 px rather than 0.89).
+// the cost the slope that census, a count of flipped bits, lacks between whole pixels. A match
+// outside the right image costs what a random one's census does, half the bits: charged every
+// bit, it would lose to any wrong match inside, and the left edge would fill with them.
 // The right rows are stored back to front, so that right pixel x − d is element W − 1 − x + d:
 // forwards in d, which vectorises (popcounts too, where the CPU has AVX-512's).
 CONFMAP_INLINE void CostRowBody(const uint64_t* __restrict left, const uint64_t* __restrict right_reversed,
@@ -357,7 +356,7 @@ CONFMAP_ROW_KERNEL void RightWinners(const int16_t* __restrict sums, int width, 
 
 // Every disparity is searched, also those whose match leaves the right image: near the left edge
 // the paths carry the true disparity in from the right, as OpenCV's matcher does on the padded
-// pair (on the real suite, at uniqueness 10: density 0.937 → 0.952, error 0.535 → 0.545 px).
+// pair.
 CONFMAP_INLINE void LeftWinnersBody(const int16_t* sums, int width, int disparities, int uniqueness, int16_t* out) {
   for (int x = 0; x < width; ++x)
     out[x] = LeftWinner(sums + static_cast<std::size_t>(x) * disparities, disparities, uniqueness);
@@ -392,15 +391,71 @@ CensusSgm::CensusSgm(const CensusSgmParams& params) : params_(params) {
     Fail("sgbm.p2: census mode expects 1 ≤ p1 < p2 ≤ 1000, got p1 = {}, p2 = {}", params.p1, params.p2);
   if (params.uniqueness < 0 || params.uniqueness > 100)
     Fail("sgbm.uniqueness: expected 0..100 percent, got {}", params.uniqueness);
+  for (int diff = 0; diff < 256; ++diff)
+    jump_penalty_[diff] = static_cast<int16_t>(
+        std::max(params.p1 + 1, params.p2 * kAdaptiveP2Levels / (kAdaptiveP2Levels + diff)));
 }
+
+namespace census_internal {
+namespace {
+
+// What both sweeps read and where they write: the census words, gradients and the stored
+// half-sums of a frame, and the disparity images.
+struct SweepFrame {
+  const cv::Mat& left;
+  const uint64_t* census_left;
+  const uint64_t* census_right;  // each row reversed
+  cv::Mat left_gradient, right_gradient_reversed;
+  int16_t* partial;
+  int split;  // rows [0, split) are completed by the bottom-up sweep, the rest by the top-down one
+  int uniqueness;
+  int16_t p1;
+  cv::Mat& left_disparity;
+  cv::Mat* right_disparity;
+};
+
+// One sweep over every row, top-down or bottom-up. It stores the rows the other sweep completes,
+// and completes the others once the other sweep has stored them (`other_done` rows so far).
+void Sweep(SweepState& s, bool down, const SweepFrame& f, std::atomic<int>& done, const std::atomic<int>& other_done) {
+  const int height = f.left.rows, width = f.left.cols, disparities = s.disparities;
+  const std::size_t row_volume = static_cast<std::size_t>(width) * disparities;
+  for (int i = 0; i < height; ++i) {
+    const int y = down ? i : height - 1 - i;
+    s.grey = f.left.ptr<uint8_t>(y);
+    s.grey_previous = f.left.ptr<uint8_t>(i > 0 ? y - (down ? 1 : -1) : y);
+    // Each sweep computes a row's costs where it needs them: twice the popcounts of one shared
+    // volume, but no H × W × D volume to write and read back twice.
+    const std::size_t offset = static_cast<std::size_t>(y) * width;
+    CostRow(f.census_left + offset, f.census_right + offset, f.left_gradient.ptr<uint8_t>(y),
+            f.right_gradient_reversed.ptr<uint8_t>(y), width, disparities, s.cost_row.data());
+    int16_t* partial_row = f.partial + row_volume * y;
+    const bool complete = down ? y >= f.split : y < f.split;
+    if (!complete) {
+      SweepRow(s, s.cost_row.data(), down ? 1 : -1, f.p1, nullptr, partial_row);
+    } else {
+      const int needed = down ? height - y : y + 1;
+      while (other_done.load(std::memory_order_acquire) < needed) std::this_thread::yield();
+      SweepRow(s, s.cost_row.data(), down ? 1 : -1, f.p1, partial_row, nullptr);
+      LeftWinners(s.row_sum.data(), width, disparities, f.uniqueness, f.left_disparity.ptr<int16_t>(y));
+      if (f.right_disparity != nullptr)
+        RightWinners(s.row_sum.data(), width, disparities, s.right_cost.data(), s.right_d.data(),
+                     f.right_disparity->ptr<int16_t>(y));
+    }
+    s.NextRow();
+    done.store(i + 1, std::memory_order_release);
+  }
+}
+
+}  // namespace
+}  // namespace census_internal
 
 void CensusSgm::Match(const cv::Mat& left, const cv::Mat& right, int threads, cv::Mat& left_disparity,
                       cv::Mat* right_disparity) const {
+  using census_internal::SweepState;
   if (left.type() != CV_8UC1 || right.type() != CV_8UC1 || left.size() != right.size())
     Fail("census matcher: expected two 8-bit grey images of one size");
   std::lock_guard<std::mutex> lock(mutex_);
   const int height = left.rows, width = left.cols, disparities = params_.num_disparities;
-  const std::size_t row_volume = static_cast<std::size_t>(width) * disparities;
   threads = ResolveThreadCount(threads);
 
   CensusTransform(left, threads, census_left_);
@@ -408,62 +463,29 @@ void CensusSgm::Match(const cv::Mat& left, const cv::Mat& right, int threads, cv
   ParallelFor(height, threads, [&](std::size_t y) {
     std::reverse(census_right_.begin() + y * width, census_right_.begin() + (y + 1) * width);
   });
-  partial_.resize(row_volume * height);
-  const cv::Mat left_gradient = ClippedGradient(left);
-  cv::Mat right_gradient_reversed;
-  cv::flip(ClippedGradient(right), right_gradient_reversed, 1);
-
+  partial_.resize(static_cast<std::size_t>(width) * disparities * height);
   left_disparity.create(left.size(), CV_16S);
   if (right_disparity != nullptr) right_disparity->create(left.size(), CV_16S);
   // The top-down sweep stores rows [0, split) for the bottom-up one to complete, and completes
   // rows [split, height) from what that one stored; each row is completed once, by the sweep that
   // reaches it second. On two threads the sweeps meet in the middle and neither waits long.
-  const int split = threads >= 2 ? height / 2 : height;
-  std::atomic<int> rows_down{0}, rows_up{0};
-  for (auto& state : sweep_states_)
+  census_internal::SweepFrame frame{left, census_left_.data(), census_right_.data(), ClippedGradient(left), cv::Mat(),
+                                    partial_.data(), threads >= 2 ? height / 2 : height, params_.uniqueness,
+                                    static_cast<int16_t>(params_.p1), left_disparity, right_disparity};
+  cv::flip(ClippedGradient(right), frame.right_gradient_reversed, 1);
+  for (auto& state : sweep_states_) {
     if (!state || state->width != width || state->disparities != disparities)
       state = std::make_unique<SweepState>(width, disparities);
     else
       state->Reset();
-  SweepState &down_state = *sweep_states_[0], &up_state = *sweep_states_[1];
-  const int16_t p1 = static_cast<int16_t>(params_.p1);
-  int16_t jump_penalty[256];
-  for (int diff = 0; diff < 256; ++diff)
-    jump_penalty[diff] = static_cast<int16_t>(
-        std::max(params_.p1 + 1, params_.p2 * kAdaptiveP2Levels / (kAdaptiveP2Levels + diff)));
-  down_state.jump_penalty = up_state.jump_penalty = jump_penalty;
+    state->jump_penalty = jump_penalty_;
+  }
+  std::atomic<int> rows_down{0}, rows_up{0};
   auto sweep = [&](bool down) {
-    SweepState& s = down ? down_state : up_state;
-    std::atomic<int>& done = down ? rows_down : rows_up;
-    const std::atomic<int>& other_done = down ? rows_up : rows_down;
-    for (int i = 0; i < height; ++i) {
-      const int y = down ? i : height - 1 - i;
-      s.grey = left.ptr<uint8_t>(y);
-      s.grey_previous = left.ptr<uint8_t>(i > 0 ? y - (down ? 1 : -1) : y);
-      // Each sweep computes a row's costs where it needs them: twice the popcounts of one shared
-      // volume, but no H × W × D volume to write and read back twice.
-      const std::size_t offset = static_cast<std::size_t>(y) * width;
-      CostRow(census_left_.data() + offset, census_right_.data() + offset, left_gradient.ptr<uint8_t>(y),
-              right_gradient_reversed.ptr<uint8_t>(y), width, disparities, s.cost_row.data());
-      const uint8_t* cost_row = s.cost_row.data();
-      int16_t* partial_row = partial_.data() + row_volume * y;
-      const bool complete = down ? y >= split : y < split;
-      if (!complete) {
-        SweepRow(s, cost_row, down ? 1 : -1, p1, nullptr, partial_row);
-      } else {
-        const int needed = down ? height - y : y + 1;
-        while (other_done.load(std::memory_order_acquire) < needed) std::this_thread::yield();
-        SweepRow(s, cost_row, down ? 1 : -1, p1, partial_row, nullptr);
-        LeftWinners(s.row_sum.data(), width, disparities, params_.uniqueness, left_disparity.ptr<int16_t>(y));
-        if (right_disparity != nullptr)
-          RightWinners(s.row_sum.data(), width, disparities, s.right_cost.data(), s.right_d.data(),
-                       right_disparity->ptr<int16_t>(y));
-      }
-      s.NextRow();
-      done.store(i + 1, std::memory_order_release);
-    }
+    census_internal::Sweep(*sweep_states_[down ? 0 : 1], down, frame, down ? rows_down : rows_up,
+                           down ? rows_up : rows_down);
   };
-  if (split < height) {
+  if (frame.split < height) {
     std::thread up([&] { sweep(false); });
     sweep(true);
     up.join();

@@ -49,6 +49,7 @@ class CensusSgm {
 
  private:
   CensusSgmParams params_;
+  int16_t jump_penalty_[256];  // P2 by |ΔI| between neighbouring grey levels (adaptive P2)
   mutable std::mutex mutex_;
   mutable std::vector<int16_t> partial_;   // H × W × D: one sweep's four paths, for the other to add
   mutable std::vector<uint64_t> census_left_, census_right_;
