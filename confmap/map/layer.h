@@ -39,7 +39,7 @@ class BlockArena {
 
 // Who consumes a layer's changes (Voxblox's update bits). A writer marks a block changed for all of
 // them at once; each consumer takes and clears only its own bit.
-enum class ChangeConsumer : std::uint8_t { kEsdf, kMesh, kPublisher, kWriter };
+enum class ChangeConsumer : std::uint8_t { kEsdf, kMesh };
 
 struct NoBlockSummary {};
 

@@ -43,7 +43,6 @@ TEST(Layer, EachConsumerTakesOnlyItsOwnChanges) {
   layer.Find({0, 0, 0})->MarkChanged();
   EXPECT_EQ(layer.TakeChanged(ChangeConsumer::kMesh), (std::vector<BlockIndex>{{0, 0, 0}, {1, 0, 0}}));
   EXPECT_EQ(layer.TakeChanged(ChangeConsumer::kEsdf), (std::vector<BlockIndex>{{0, 0, 0}}));
-  EXPECT_EQ(layer.TakeChanged(ChangeConsumer::kWriter).size(), 2u);
 }
 
 }  // namespace

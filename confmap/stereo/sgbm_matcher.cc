@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 #include <limits>
+#include <map>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -40,15 +41,14 @@ void ValidateSgbm(const SgbmOptions& o) {
     Fail("sgbm.uniqueness: expected 0..100 percent or -1 (the mode's default), got {}", o.uniqueness);
 }
 
+// OpenCV's constant for each of its SGBM variants; the census mode is confmap's own (census_sgm.h)
+// and never reaches OpenCV.
 int OpenCvMode(SgbmMode mode) {
-  switch (mode) {
-    case SgbmMode::kSgbm: return cv::StereoSGBM::MODE_SGBM;
-    case SgbmMode::kHh: return cv::StereoSGBM::MODE_HH;
-    case SgbmMode::kThreeWay: return cv::StereoSGBM::MODE_SGBM_3WAY;
-    case SgbmMode::kHh4: return cv::StereoSGBM::MODE_HH4;
-    case SgbmMode::kCensus: break;  // not OpenCV's
-  }
-  return cv::StereoSGBM::MODE_SGBM;
+  static const std::map<SgbmMode, int> modes = {{SgbmMode::kSgbm, cv::StereoSGBM::MODE_SGBM},
+                                                {SgbmMode::kHh, cv::StereoSGBM::MODE_HH},
+                                                {SgbmMode::kThreeWay, cv::StereoSGBM::MODE_SGBM_3WAY},
+                                                {SgbmMode::kHh4, cv::StereoSGBM::MODE_HH4}};
+  return modes.at(mode);
 }
 
 // Left-view disparity of (left, right) as float pixels, NaN where OpenCV found none.
@@ -153,8 +153,8 @@ void SgbmMatcher::RunCensus(const cv::Mat& left, const cv::Mat& right, cv::Mat& 
   cv::Mat fixed_left, fixed_right;
   census_->Match(l, r, threads_, fixed_left, disparity_right != nullptr ? &fixed_right : nullptr);
   // Each view: a 3×3 median, as SGM implementations apply, takes single-pixel outliers out (a pixel
-  // keeps its own value where it or the median is unmatched; real suite: 0.58 px error rather than
-  // 0.62), then the speckle filter, then float pixels.
+  // keeps its own value where it or the median is unmatched), then the speckle filter, then float
+  // pixels. docs/benchmarks.md has the census mode's design choices measured.
   const auto finish = [&](cv::Mat& fixed) {
     cv::Mat filtered;
     cv::medianBlur(fixed, filtered, 3);

@@ -123,10 +123,8 @@ struct IntegrationStats {
 
 class TsdfIntegrator {
  public:
-  // The options as given, except that truncation holds the distance in metres (TruncationDistance).
-  explicit TsdfIntegrator(const TsdfOptions& options) : options_(options) {
-    options_.truncation = options.TruncationDistance();
-  }
+  // The options as given (τ itself is options().TruncationDistance()).
+  explicit TsdfIntegrator(const TsdfOptions& options) : options_(options) {}
   virtual ~TsdfIntegrator() = default;
   const TsdfOptions& options() const { return options_; }
 

@@ -357,8 +357,9 @@ TEST(TsdfIntegrator, RejectsFramesThatDoNotMatchTheCamera) {
           << e.what();
     }
   }
-  bad.truncation = 0.0f;  // control: 0 is 4 voxels
-  EXPECT_FLOAT_EQ(MakeTsdfIntegrator(bad)->options().truncation, 4 * bad.voxel_size);
+  bad.truncation = 0.0f;  // control: 0 is 4 voxels, and the integrator keeps the option as given
+  EXPECT_FLOAT_EQ(MakeTsdfIntegrator(bad)->options().TruncationDistance(), 4 * bad.voxel_size);
+  EXPECT_EQ(MakeTsdfIntegrator(bad)->options().truncation, 0.0f);
 }
 
 }  // namespace

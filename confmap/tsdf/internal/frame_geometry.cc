@@ -80,7 +80,7 @@ std::vector<BlockIndex> BlocksNearSurface(const DepthFrame& frame, const GridGeo
   ForEachSampledRay(frame, options, [&](float z, const Eigen::Vector3f& ray) {
     const Eigen::Vector3f ray_world = R * ray;
     const Eigen::Vector3f q = ray_world * z + t;
-    const Eigen::Vector3f half_band = ray_world * (options.truncation / ray.norm());  // τ along the ray
+    const Eigen::Vector3f half_band = ray_world * (options.TruncationDistance() / ray.norm());  // τ along the ray
     const float margin = margin_per_metre * z + margin_voxel;
     const Eigen::Vector3f a = q - half_band, b = q + half_band;
     boxes.Insert(a.cwiseMin(b).array() - margin, a.cwiseMax(b).array() + margin);
@@ -101,7 +101,7 @@ std::vector<BlockIndex> BlocksInFreeSpace(const DepthFrame& frame, const GridGeo
     const float ray_norm = ray.norm();
     const Eigen::Vector3f dir = R * (ray / ray_norm);
     const float range = z * ray_norm;
-    const float end = range - options.truncation;
+    const float end = range - options.TruncationDistance();
     float s = options.free_space_distance > 0 ? std::max(0.0f, range - options.free_space_distance) : 0.0f;
     for (; s < end; s += piece) {
       const float e = std::min(s + piece, end);
@@ -176,7 +176,7 @@ VoxelProjector::VoxelProjector(const DepthFrame& frame, const GridGeometry& geom
   width_ = cam.width, height_ = cam.height;
   half_footprint_ = 0.5f * geometry.voxel_size() * std::max(fx_, fy_);
   min_depth_ = options.min_depth, max_depth_ = options.max_depth;
-  truncation_ = options.truncation;
+  truncation_ = options.TruncationDistance();
   depth_data_ = frame.depth.data;
   depth_step_ = frame.depth.step;
 }
@@ -285,7 +285,7 @@ std::size_t MarkFreeSpace(const DepthFrame& frame, const std::vector<TsdfBlock*>
         block, /*in_front_matters=*/true, [](const TsdfVoxel& voxel) { return voxel.weight > 0.0f; },
         [&](TsdfVoxel& voxel, const Eigen::Vector3f& p, float inv_z, int u, int v, float depth) {
           const float along = (depth - p.z()) * p.norm() * inv_z;
-          if (along <= o.truncation || (o.free_space_distance > 0 && along > o.free_space_distance)) return;
+          if (along <= o.TruncationDistance() || (o.free_space_distance > 0 && along > o.free_space_distance)) return;
           if (has_confidence && !(frame.confidence.ptr<float>(v)[u] >= 0.0f)) return;  // NaN: no confidence
           MarkFree(voxel, o);
           ++count;

@@ -28,7 +28,7 @@ inline float StoredDistance(const Eigen::Vector3f& p, const Eigen::Vector3f& q, 
 
 // A never-observed voxel seen through becomes observed free space (see free_space_weight).
 inline void MarkFree(TsdfVoxel& v, const TsdfOptions& o) {
-  v.distance = o.truncation;
+  v.distance = o.TruncationDistance();
   v.weight = o.free_space_weight;
   v.confidence = 0.0f;
   v.free_space = true;

@@ -51,7 +51,7 @@ std::vector<Candidate> SelectBlocks(const DepthFrame& frame, TsdfLayer& layer, c
   layer.ForEachBlockUnordered([&](TsdfBlock& block) {
     if (!block.summary.holds_inside) return;
     const Eigen::Vector3f center = g.BlockOrigin(block.index()) + Eigen::Vector3f::Constant(half);
-    if (!BlockMayBeVisible(R * center + t, radius, frame.camera, o.max_depth + o.truncation)) return;
+    if (!BlockMayBeVisible(R * center + t, radius, frame.camera, o.max_depth + o.TruncationDistance())) return;
     if (listed(touched.near_indices, block.index()) || listed(touched.free_indices, block.index())) return;
     blocks.push_back({&block, false, false});
   });
@@ -68,6 +68,7 @@ class VoxelUpdater {
         normals_(frame.depth, frame.camera, o.min_depth, o.max_depth),
         local_depth_(frame.depth, o.depth_window, o.min_depth, o.max_depth),
         mu_(g.voxel_size()),
+        tau_(o.TruncationDistance()),
         half_footprint_px_(0.5f * g.voxel_size() * static_cast<float>(std::max(frame.camera.fx, frame.camera.fy))),
         plane_model_(o.distance == DistanceModel::kPlane),
         has_confidence_(!frame.confidence.empty()),
@@ -76,7 +77,7 @@ class VoxelUpdater {
   // Whether the voxel changed: fused with the pixel's measurement inside the band, carved or
   // marked free in front of it.
   bool Update(TsdfVoxel& voxel, const Eigen::Vector3f& p, float inv_z, int u, int v, float depth) const {
-    const float tau = o_.truncation;
+    const float tau = tau_;
     // ρ along the ray through the voxel is the depth difference times ‖p‖/z ≥ 1, so the depth
     // difference alone settles the voxels behind the band and in front of it without a root.
     float dz = depth - p.z();
@@ -182,7 +183,7 @@ class VoxelUpdater {
   const VoxelProjector& projector_;
   const DepthNormals normals_;
   const LocalDepth local_depth_;
-  const float mu_;
+  const float mu_, tau_;           // voxel size μ and truncation τ, metres
   const float half_footprint_px_;  // half a voxel's width in pixels at 1 m
   const bool plane_model_, has_confidence_, has_intensity_;
 };

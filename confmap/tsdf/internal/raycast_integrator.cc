@@ -76,7 +76,7 @@ std::vector<Bundle> BundlePoints(const DepthFrame& frame, const GridGeometry& g,
       Bundle& b = bundles[last_bundle];
       const Eigen::Vector3d q = qf.cast<double>();
       // A point's own weight: the weighting at the surface, where the voxel's pixel is the point's.
-      const double point_weight = ComputeWeight(o.weighting, WeightInputs{0.0f, o.truncation, g.voxel_size(), z, c, c});
+      const double point_weight = ComputeWeight(o.weighting, WeightInputs{0.0f, o.TruncationDistance(), g.voxel_size(), z, c, c});
       b.point_sum += q;
       b.weighted_point_sum += point_weight * q;
       b.point_weight_sum += point_weight;
@@ -167,7 +167,7 @@ class RayCaster {
   }
 
   void Cast(const Bundle& b, std::vector<VoxelUpdate>& out) const {
-    const float mu = g_.voxel_size(), tau = o_.truncation;
+    const float mu = g_.voxel_size(), tau = o_.TruncationDistance();
     const Eigen::Vector3f q =
         (b.point_weight_sum > 0 ? b.weighted_point_sum / b.point_weight_sum : b.point_sum / b.count).cast<float>();
     const float depth = static_cast<float>(b.depth_sum / b.count);
@@ -216,7 +216,7 @@ class RayCaster {
   void Visit(const Bundle& b, const Eigen::Vector3f& q, const Eigen::Vector3f& dir, float range, const Eigen::Vector3f& normal,
              float depth, float c_point, float intensity, TsdfBlock& block, const GlobalVoxelIndex& gv,
              std::vector<VoxelUpdate>& out) const {
-    const float mu = g_.voxel_size(), tau = o_.truncation;
+    const float mu = g_.voxel_size(), tau = o_.TruncationDistance();
     const Eigen::Vector3f center = g_.VoxelCenter(gv);
     const float along = range - (center - origin_).dot(dir);
     const int linear = g_.LinearIndex(g_.LocalOf(gv));
