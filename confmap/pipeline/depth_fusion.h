@@ -18,7 +18,7 @@ namespace confmap {
 
 // Depth sensors are noisy too, so fuse-depth stores the distance along the ray rather than to a
 // tangent plane fitted to noisy neighbours: on the 300-frame tank sequence with σ = 0.005·z²
-// depth noise (bench/tsdf_bench, docs/configuration.md) the plane distance more than doubles the
+// depth noise (bench/tsdf_bench, docs/benchmarks.md) the plane distance more than doubles the
 // mean mesh error. The other TSDF fields keep the plain struct's defaults.
 inline TsdfOptions DepthTsdfDefaults() {
   TsdfOptions o;

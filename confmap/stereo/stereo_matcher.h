@@ -79,10 +79,7 @@ struct SgbmOptions {
   // Also run the matcher on the upside-down pair and average the two where they agree within a
   // pixel. OpenCV's single-pass modes aggregate vertical paths from above only, so on a surface
   // whose disparity changes down the image (a floor, a road) every match lags the rows above it;
-  // the flipped run lags the other way. On the real stereo suite it lowers the mean end-point
-  // error from 0.610 to 0.596 px at the same density; on the simulated tank lap it takes the floor's
-  // depth bias from +5.6 to −0.1 mm and the map's error from 7.2 to 4.5 mm (docs/configuration.md).
-  // Costs a second matching per view.
+  // the flipped run lags the other way. Costs a second matching per view (docs/benchmarks.md).
   bool bidirectional = true;
 };
 

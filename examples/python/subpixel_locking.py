@@ -5,7 +5,7 @@ this runs the default SGBM mode and the census mode and, over the pixels within 
 prints: the share of estimates within 1/8 px of a whole pixel (0.25 when they are spread evenly),
 their mean error, and the mean left-right term of the confidence. A matcher whose two views lock
 to the same whole pixels gets a high left-right term even where both views are off by a few
-tenths (docs/configuration.md, "Why the census mode's confidence is lower").
+tenths (docs/benchmarks.md, "Why the census mode's confidence is lower").
 
     python3 examples/python/subpixel_locking.py --manifest ../shared/real/stereo/pairs.tsv
 """

@@ -84,8 +84,8 @@ struct RaftOptions {
   RaftSwitch slow_fast_gru = RaftSwitch::kAuto;    // auto = the preset's (realtime: true)
   RaftNorm context_norm = RaftNorm::kAuto;         // auto = from the checkpoint (instance if it has no norm tensors)
   bool save_network_outputs = false;               // keep the raw flow and feature maps of the last frame
-  // float32, or bfloat16: about 1.5x as fast where the CPU has AVX512-BF16, the flow within about
-  // 0.1 px of float32's (docs/configuration.md)
+  // float32, or bfloat16 convolutions (float32 accumulation): faster only where the CPU has
+  // AVX512-BF16 (docs/benchmarks.md has the speed and the error against float32)
   RaftPrecision precision = RaftPrecision::kFloat32;
 };
 
