@@ -49,32 +49,21 @@ if(CONFMAP_BUILD_TESTS)
   add_test(NAME LayeringIncludes.EveryStageIncludesOnlyTheStagesItLinks
            COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DALLOWED=${allowed_file}
                    -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
-  # Control: a tree with one upward include must fail, naming the file, line and stages.
-  add_test(NAME LayeringIncludes.AnUpwardIncludeIsReportedWithItsLine
-           COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/tests/layering_violation
-                   -DALLOWED=${allowed_file} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
-  set_tests_properties(LayeringIncludes.AnUpwardIncludeIsReportedWithItsLine PROPERTIES
-                       PASS_REGULAR_EXPRESSION "confmap/map/layer.h:4: stage 'map' includes stage 'pipeline'")
-  # Control: the same tree also reaches into another stage's internal/ folder.
-  add_test(NAME LayeringIncludes.AnotherStagesInternalHeaderIsReported
-           COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/tests/layering_violation
-                   -DALLOWED=${allowed_file} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
-  set_tests_properties(LayeringIncludes.AnotherStagesInternalHeaderIsReported PROPERTIES
-                       PASS_REGULAR_EXPRESSION "confmap/mesh/reach_in.h:5: stage 'mesh' includes an internal header of stage 'tsdf'")
-  # Controls: the same tree has a shell that reaches into internal/ and rectifies by itself.
-  add_test(NAME LayeringIncludes.AShellIncludingAnInternalHeaderIsReported
-           COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/tests/layering_violation
-                   -DALLOWED=${allowed_file} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
-  set_tests_properties(LayeringIncludes.AShellIncludingAnInternalHeaderIsReported PROPERTIES
-                       PASS_REGULAR_EXPRESSION "apps/rectify_by_hand.cc:3: a shell includes an internal header of stage 'tsdf'")
-  add_test(NAME LayeringIncludes.AShellThatRectifiesByItselfIsReported
-           COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/tests/layering_violation
-                   -DALLOWED=${allowed_file} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
-  set_tests_properties(LayeringIncludes.AShellThatRectifiesByItselfIsReported PROPERTIES
-                       PASS_REGULAR_EXPRESSION "apps/rectify_by_hand.cc:6: rectifies by itself \\(StereoRectifier\\)")
-  set_tests_properties(LayeringIncludes.EveryStageIncludesOnlyTheStagesItLinks
-                       LayeringIncludes.AnUpwardIncludeIsReportedWithItsLine
-                       LayeringIncludes.AnotherStagesInternalHeaderIsReported
-                       LayeringIncludes.AShellIncludingAnInternalHeaderIsReported
-                       LayeringIncludes.AShellThatRectifiesByItselfIsReported PROPERTIES LABELS unit)
+  set_tests_properties(LayeringIncludes.EveryStageIncludesOnlyTheStagesItLinks PROPERTIES LABELS unit)
+  # Controls: the check on tests/layering_violation, a tree that breaks each rule once, must report
+  # that break with its file and line.
+  function(confmap_layering_control name expected)
+    add_test(NAME LayeringIncludes.${name}
+             COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/tests/layering_violation
+                     -DALLOWED=${allowed_file} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
+    set_tests_properties(LayeringIncludes.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${expected}" LABELS unit)
+  endfunction()
+  confmap_layering_control(AnUpwardIncludeIsReportedWithItsLine
+                           "confmap/map/layer.h:4: stage 'map' includes stage 'pipeline'")
+  confmap_layering_control(AnotherStagesInternalHeaderIsReported
+                           "confmap/mesh/reach_in.h:5: stage 'mesh' includes an internal header of stage 'tsdf'")
+  confmap_layering_control(AShellIncludingAnInternalHeaderIsReported
+                           "apps/rectify_by_hand.cc:3: a shell includes an internal header of stage 'tsdf'")
+  confmap_layering_control(AShellThatRectifiesByItselfIsReported
+                           "apps/rectify_by_hand.cc:6: rectifies by itself \\(StereoRectifier\\)")
 endif()
