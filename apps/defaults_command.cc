@@ -3,9 +3,9 @@
 #include <memory>
 
 #include "apps/command.h"
-#include "confmap/pipeline/dataset_run.h"
-#include "confmap/pipeline/map_tools.h"
-#include "confmap/pipeline/depth_fusion.h"
+#include "confmap/jobs/dataset_run.h"
+#include "confmap/jobs/map_tools.h"
+#include "confmap/jobs/depth_fusion.h"
 #include "confmap/sim/simulator.h"
 #include "confmap/stereo/stereo.h"
 

@@ -3,7 +3,7 @@
 #include <memory>
 
 #include "apps/command.h"
-#include "confmap/pipeline/demo.h"
+#include "confmap/jobs/demo.h"
 
 namespace confmap::cli {
 

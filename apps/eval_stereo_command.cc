@@ -8,7 +8,7 @@
 #include "apps/command.h"
 #include "apps/stereo_eval_options.h"
 #include "confmap/core/options.h"
-#include "confmap/pipeline/stereo_evaluation.h"
+#include "confmap/jobs/stereo_evaluation.h"
 
 namespace confmap::cli {
 namespace {

@@ -14,7 +14,7 @@
 #include "confmap/core/error.h"
 #include "confmap/core/options.h"
 #include "confmap/core/atomic_file.h"
-#include "confmap/pipeline/stereo_evaluation.h"
+#include "confmap/jobs/stereo_evaluation.h"
 
 namespace confmap::cli {
 namespace {

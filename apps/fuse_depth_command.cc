@@ -4,7 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "apps/command.h"
-#include "confmap/pipeline/depth_fusion.h"
+#include "confmap/jobs/depth_fusion.h"
 
 namespace confmap::cli {
 namespace {

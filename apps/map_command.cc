@@ -6,7 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "apps/command.h"
-#include "confmap/pipeline/map_tools.h"
+#include "confmap/jobs/map_tools.h"
 
 namespace confmap::cli {
 namespace {

@@ -4,7 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "apps/command.h"
-#include "confmap/pipeline/dataset_run.h"
+#include "confmap/jobs/dataset_run.h"
 #ifdef CONFMAP_WITH_ROS
 #include "ros/bag_run.h"
 #endif

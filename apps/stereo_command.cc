@@ -19,7 +19,7 @@
 #include "confmap/core/atomic_file.h"
 #include "confmap/core/npy.h"
 #include "confmap/io/ply.h"
-#include "confmap/pipeline/stereo_evaluation.h"
+#include "confmap/jobs/stereo_evaluation.h"
 #include "confmap/stereo/calibration.h"
 #include "confmap/stereo/pfm.h"
 #include "confmap/stereo/stereo_rig.h"

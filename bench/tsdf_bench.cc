@@ -12,7 +12,7 @@
 #include "confmap/core/timer.h"
 #include "confmap/eval/mesh_metrics.h"
 #include "confmap/mesh/marching_cubes.h"
-#include "confmap/pipeline/depth_fusion.h"
+#include "confmap/jobs/depth_fusion.h"
 #include "confmap/sim/render.h"
 #include "confmap/sim/visibility.h"
 

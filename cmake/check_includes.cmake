@@ -2,7 +2,7 @@
 # the stage does not depend on (ALLOWED: the generated confmap_layering.cmake). Tests (*_test.cc)
 # are checked too: they test their stage from below the stages above it. A stage's internal/ headers
 # are its own: no other stage may include them, and neither may the shells (apps/, ros/,
-# python/src/). Rectifying is the stereo stage's (StereoRig): no shell and no pipeline file outside
+# python/src/). Rectifying is the stereo stage's (StereoRig): no shell and no pipeline or jobs file outside
 # a test names StereoRectifier, stereoRectify or initUndistortRectifyMap (tests may, to build the
 # independent truth a ROS driver or OpenCV would give).
 cmake_minimum_required(VERSION 3.16)
@@ -32,7 +32,8 @@ foreach(stage ${CONFMAP_STAGES})
 endforeach()
 file(GLOB_RECURSE shell_files RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/apps/*.h ${SOURCE_DIR}/apps/*.cc
      ${SOURCE_DIR}/ros/*.h ${SOURCE_DIR}/ros/*.cc ${SOURCE_DIR}/python/src/*.h ${SOURCE_DIR}/python/src/*.cc)
-file(GLOB_RECURSE pipeline_files RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/confmap/pipeline/*.h ${SOURCE_DIR}/confmap/pipeline/*.cc)
+file(GLOB_RECURSE pipeline_files RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/confmap/pipeline/*.h ${SOURCE_DIR}/confmap/pipeline/*.cc
+     ${SOURCE_DIR}/confmap/jobs/*.h ${SOURCE_DIR}/confmap/jobs/*.cc)
 foreach(file ${shell_files} ${pipeline_files})
   set(is_shell OFF)
   if(NOT file MATCHES "^confmap/")

@@ -13,10 +13,14 @@ foreach(lib rosbag_storage roscpp_serialization rostime cpp_common class_loader 
   list(APPEND confmap_ros_libraries ${confmap_ros_lib_${lib}})
 endforeach()
 
-add_library(confmap_ros STATIC messages.cc bag_run.cc)
-target_include_directories(confmap_ros SYSTEM PUBLIC ${confmap_ros_include_dirs})
-target_link_libraries(confmap_ros PUBLIC confmap ${confmap_ros_libraries})
-target_compile_definitions(confmap_ros PUBLIC CONFMAP_WITH_ROS=1)
+# The message conversions (what the live node needs: the Mapper, no jobs) and, above them, the
+# bag reader and writer (the run job and the simulator).
+add_library(confmap_ros_messages STATIC messages.cc)
+target_include_directories(confmap_ros_messages SYSTEM PUBLIC ${confmap_ros_include_dirs})
+target_link_libraries(confmap_ros_messages PUBLIC confmap_pipeline ${confmap_ros_libraries})
+target_compile_definitions(confmap_ros_messages PUBLIC CONFMAP_WITH_ROS=1)
+add_library(confmap_ros STATIC bag_run.cc)
+target_link_libraries(confmap_ros PUBLIC confmap_ros_messages confmap_jobs)
 
 confmap_add_test(ros_test LABEL ros bag_run_test.cc)
 if(TARGET ros_test)
@@ -32,7 +36,7 @@ foreach(lib roscpp rosconsole xmlrpcpp message_filters tf2_ros boost_system)
   list(APPEND confmap_node_libraries ${confmap_ros_lib_${lib}})
 endforeach()
 add_executable(confmap_node confmap_node.cc)
-target_link_libraries(confmap_node PRIVATE confmap_ros ${confmap_node_libraries})
+target_link_libraries(confmap_node PRIVATE confmap_ros_messages ${confmap_node_libraries})
 
 confmap_add_test(ros_node_test LABEL ros confmap_node_test.cc)
 if(TARGET ros_node_test)

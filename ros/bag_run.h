@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "confmap/pipeline/dataset_run.h"
+#include "confmap/jobs/dataset_run.h"
 #include "confmap/sim/dataset.h"
 
 namespace confmap::ros1 {

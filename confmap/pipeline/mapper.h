@@ -2,7 +2,7 @@
 // TSDF map out. Owns: running rectify → matcher → confidence → depth → TSDF per frame through one
 // StereoRig, per-stage timings and filtering counts, meshes / surface voxels on request, and the
 // map file of its own map (SaveMap / LoadMap). Does not own: reading data sets or calibration
-// files, or the run's other outputs (dataset_run.h).
+// files, or the run's other outputs (jobs/dataset_run.h).
 #pragma once
 
 #include <memory>

@@ -11,7 +11,7 @@
 #include "confmap/eval/sparsification.h"
 #include "confmap/eval/stereo_metrics.h"
 #include "confmap/io/ply.h"
-#include "confmap/pipeline/stereo_evaluation.h"
+#include "confmap/jobs/stereo_evaluation.h"
 #include "confmap/sim/dataset.h"
 #include "confmap/sim/simulator.h"
 #include "python/src/common.h"

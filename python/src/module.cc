@@ -15,7 +15,7 @@
 #include "confmap/core/error.h"
 #include "confmap/esdf/esdf_query.h"
 #include "confmap/io/ply.h"
-#include "confmap/pipeline/dataset_run.h"
+#include "confmap/jobs/dataset_run.h"
 #include "confmap/pipeline/mapper.h"
 #include "confmap/stereo/calibration.h"
 #include "confmap/sim/simulator.h"

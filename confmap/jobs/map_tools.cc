@@ -1,4 +1,4 @@
-#include "confmap/pipeline/map_tools.h"
+#include "confmap/jobs/map_tools.h"
 
 #include <cmath>
 

@@ -1,7 +1,7 @@
 // Fuzz target: the options YAML of `confmap run --config` (every Mapper, stereo, TSDF, mesh and
 // ESDF field), loaded and then checked as the run checks it.
 #include "confmap/core/options.h"
-#include "confmap/pipeline/dataset_run.h"
+#include "confmap/jobs/dataset_run.h"
 #include "tests/fuzz/fuzz.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {

@@ -1,7 +1,7 @@
 // `RunDataset` on real recordings: EuRoC MAV V1_01 (raw radtan images, T_BS, body-frame ground
 // truth). The truth the maps are held to comes from outside confmap: gravity (the Vicon frame's z
 // is up, so the floor must come out level) and a second, independent calibration of the same rig.
-#include "confmap/pipeline/dataset_run.h"
+#include "confmap/jobs/dataset_run.h"
 
 #include <gtest/gtest.h>
 

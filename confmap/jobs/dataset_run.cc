@@ -1,4 +1,4 @@
-#include "confmap/pipeline/dataset_run.h"
+#include "confmap/jobs/dataset_run.h"
 
 #include <unistd.h>
 

@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "confmap/pipeline/dataset_run.h"
+#include "confmap/jobs/dataset_run.h"
 #include "confmap/sim/simulator.h"
 
 namespace confmap {

@@ -1,7 +1,7 @@
 // Saved maps: a run interrupted mid-sequence and resumed from its checkpoint ends with the map of
 // the uninterrupted run, two halves of a sequence merged give the map of all of it, and a saved
 // map re-meshes and describes itself without the images.
-#include "confmap/pipeline/map_tools.h"
+#include "confmap/jobs/map_tools.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 
 #include "confmap/core/error.h"
 #include "confmap/io/map_file.h"
-#include "confmap/pipeline/dataset_run.h"
+#include "confmap/jobs/dataset_run.h"
 #include "confmap/sim/simulator.h"
 #include "tests/support/cli.h"
 #include "tests/support/scenes.h"

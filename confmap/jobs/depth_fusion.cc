@@ -1,4 +1,4 @@
-#include "confmap/pipeline/depth_fusion.h"
+#include "confmap/jobs/depth_fusion.h"
 
 #include <unistd.h>
 

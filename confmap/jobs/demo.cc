@@ -1,4 +1,4 @@
-#include "confmap/pipeline/demo.h"
+#include "confmap/jobs/demo.h"
 
 #include <spdlog/spdlog.h>
 

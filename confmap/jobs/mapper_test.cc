@@ -9,7 +9,7 @@
 #include <map>
 
 #include "confmap/eval/mesh_metrics.h"
-#include "confmap/pipeline/demo.h"
+#include "confmap/jobs/demo.h"
 #include "confmap/sim/visibility.h"
 #include "confmap/sim/worlds.h"
 #include "confmap/sim/material.h"

@@ -1,4 +1,4 @@
-#include "confmap/pipeline/stereo_evaluation.h"
+#include "confmap/jobs/stereo_evaluation.h"
 
 #include <algorithm>
 #include <cmath>
