@@ -185,27 +185,57 @@ class PoseLookup {
       }
     }
     if (poses_.empty() || t < poses_.front().time || t > poses_.back().time) return std::nullopt;
+    if (AcrossARejectedPose(t)) return std::nullopt;
     return InterpolatePose(poses_, t, o_.path + ": " + o_.pose_topic);
   }
   const std::string& child_frame() const { return child_frame_; }
+  std::size_t rejected() const { return rejected_; }  // poses skipped as not rigid
   std::string source() const { return tf_ ? "tf " + o_.tf_parent + " -> " + o_.tf_child : o_.pose_topic; }
 
  private:
   void ReadPoseTopic(const rosbag::Bag& bag, const TopicTypes& topics) {
     RequireTopic(topics, o_.path, o_.pose_topic, {kOdometry, kPoseStamped, kTransformStamped});
     rosbag::View view(bag, rosbag::TopicQuery(o_.pose_topic));
+    // A pose that is not rigid (a zero or NaN quaternion) is skipped and counted, and the frames it
+    // would have placed are not interpolated across it (AcrossARejectedPose).
     for (const rosbag::MessageInstance& m : view) {
       if (const auto odom = m.instantiate<nav_msgs::Odometry>()) {
-        Add(odom->header.stamp, odom->child_frame_id, FromPose(odom->pose.pose));
+        if (IsRigidPose(odom->pose.pose)) Add(odom->header.stamp, odom->child_frame_id, FromPose(odom->pose.pose));
+        else Reject(odom->header.stamp);
       } else if (const auto pose = m.instantiate<geometry_msgs::PoseStamped>()) {
-        Add(pose->header.stamp, "", FromPose(pose->pose));
+        if (IsRigidPose(pose->pose)) Add(pose->header.stamp, "", FromPose(pose->pose));
+        else Reject(pose->header.stamp);
       } else if (const auto tf = m.instantiate<geometry_msgs::TransformStamped>()) {
-        Add(tf->header.stamp, tf->child_frame_id, FromTransform(tf->transform));
+        if (IsRigidPose(tf->transform)) Add(tf->header.stamp, tf->child_frame_id, FromTransform(tf->transform));
+        else Reject(tf->header.stamp);
       }
     }
     std::sort(poses_.begin(), poses_.end(), [](const StampedPose& a, const StampedPose& b) { return a.time < b.time; });
+    std::sort(rejected_times_.begin(), rejected_times_.end());
+    if (poses_.empty() && rejected_ > 0)
+      Fail("{}: topic {} holds no rigid pose ({} with a zero, NaN or non-unit quaternion or a non-finite position)",
+           o_.path, o_.pose_topic, rejected_);
     if (poses_.empty()) Fail("{}: topic {} holds no message", o_.path, o_.pose_topic);
+    if (rejected_ > 0)
+      spdlog::warn("{}: {} poses of {} are not rigid (zero, NaN or non-unit quaternion) and are skipped", o_.path, rejected_,
+                   o_.pose_topic);
   }
+  // Whether the two poses around `t` have a rejected one between them: the pose at t would then be
+  // interpolated over a gap the odometry did not mean, so the frame counts as outside the poses.
+  bool AcrossARejectedPose(double t) const {
+    if (rejected_times_.empty()) return false;
+    const auto after = std::lower_bound(poses_.begin(), poses_.end(), t,
+                                        [](const StampedPose& p, double time) { return p.time < time; });
+    if (after == poses_.end() || after->time == t || after == poses_.begin()) return false;
+    const double before = std::prev(after)->time;
+    const auto r = std::upper_bound(rejected_times_.begin(), rejected_times_.end(), before);
+    return r != rejected_times_.end() && *r < after->time;
+  }
+  void Reject(const ::ros::Time& stamp) {
+    rejected_times_.push_back(stamp.toSec());
+    ++rejected_;
+  }
+
   void Add(const ::ros::Time& stamp, const std::string& child, const Transform& T) {
     poses_.push_back({stamp.toSec(), T});
     if (child_frame_.empty()) child_frame_ = child;
@@ -235,6 +265,8 @@ class PoseLookup {
   std::vector<StampedPose> poses_;
   std::unique_ptr<tf2::BufferCore> tf_;
   std::string child_frame_;
+  std::size_t rejected_ = 0;
+  std::vector<double> rejected_times_;  // sorted
 };
 
 // Reads the selected pairs in order in one pass over the image topics, decoding only those.
@@ -338,6 +370,7 @@ nlohmann::json BagReport(const RunOptions& options, const TopicTypes& topics, co
           {"pairs", pairs},
           {"unpaired_left", index.left.size() - pairs},
           {"frames_outside_poses", outside},
+          {"poses_rejected", poses.rejected()},
           {"frames_mapped", mapped}};
 }
 

@@ -7,12 +7,15 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include <cv_bridge/cv_bridge.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <nav_msgs/Odometry.h>
 #include <rosbag/bag.h>
+#include <rosbag/view.h>
 
 #include "confmap/core/error.h"
 #include "ros/messages.h"
@@ -107,6 +110,46 @@ TEST(BagRun, SimulatedBagMapsLikeTheFolderByOdometryAndByTf) {
     EXPECT_LT(m["accuracy_mean_m"].get<double>(), 0.02) << what;
     EXPECT_TRUE(fs::is_regular_file(out + "/mesh.ply") && fs::is_regular_file(out + "/metrics.json")) << what;
   }
+}
+
+// A copy of the simulated bag, beside it (with its ground truth), whose odometry messages for
+// which spoil(k) holds get a zero quaternion (k counts them from 0). Returns the copy's path.
+std::string BagWithSpoiledOdometry(const std::string& name, const std::function<bool(int)>& spoil) {
+  const Written& lap = SimulatedLap();
+  const std::string path = lap.bag_dir + "/" + name;
+  rosbag::Bag in(lap.bag, rosbag::bagmode::Read), out(path, rosbag::bagmode::Write);
+  int k = 0;
+  for (const rosbag::MessageInstance& m : rosbag::View(in)) {
+    if (m.getTopic() != T::kOdometry) {
+      out.write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
+      continue;
+    }
+    nav_msgs::Odometry odom = *m.instantiate<nav_msgs::Odometry>();
+    if (spoil(k++)) odom.pose.pose.orientation.w = odom.pose.pose.orientation.x = odom.pose.pose.orientation.y =
+        odom.pose.pose.orientation.z = 0.0;
+    out.write(m.getTopic(), m.getTime(), odom);
+  }
+  return path;
+}
+
+// Zero quaternions in a bag's odometry are skipped and counted, and the frames they would have
+// placed are left out rather than interpolated across the gap: the rest map as accurately as the
+// clean bag (taken as rotations, they mapped at 145 mm). A bag with no rigid pose is refused by name.
+TEST(BagRun, OdometryWithZeroQuaternionsIsSkippedAndCounted) {
+  const std::string spoiled = BagWithSpoiledOdometry("spoiled.bag", [](int k) { return k % 3 == 1; });
+  const nlohmann::json m = RunBag(BagOptionsFor(spoiled), testing::FreshTempDir("bag_spoiled_out"));
+  EXPECT_EQ(m["bag"]["poses_rejected"], 3);
+  EXPECT_EQ(m["bag"]["frames_mapped"], 7);  // the odometry is stamped with the images: one frame each
+  EXPECT_EQ(m["bag"]["frames_outside_poses"], 3);
+  ASSERT_TRUE(m.contains("accuracy_mean_m"));
+  EXPECT_LT(m["accuracy_mean_m"].get<double>(), 0.02);
+  const nlohmann::json clean = RunBag(BagOptionsFor(SimulatedLap().bag), testing::FreshTempDir("bag_clean_out"));
+  EXPECT_EQ(clean["bag"]["poses_rejected"], 0);  // control
+
+  const std::string none = BagWithSpoiledOdometry("no_rigid_pose.bag", [](int) { return true; });
+  const std::string e = ErrorOf(BagOptionsFor(none));
+  EXPECT_NE(e.find(none + ": topic /odom holds no rigid pose (10 with a zero, NaN or non-unit quaternion"), std::string::npos)
+      << e;
 }
 
 // A real EuRoC recording (raw radtan images, body-frame Vicon poses) written to a bag by Debian's

@@ -144,6 +144,11 @@ class MappingNode {
 
   void AddOdometry(const nav_msgs::OdometryConstPtr& odom) {
     std::lock_guard<std::mutex> lock(odom_mutex_);
+    if (!IsRigidPose(odom->pose.pose)) {
+      ROS_WARN_THROTTLE(5.0, "confmap_node: odom pose at %.3f is not rigid (zero, NaN or non-unit quaternion); skipped",
+                        odom->header.stamp.toSec());
+      return;
+    }
     odom_.push_back({odom->header.stamp.toSec(), FromPose(odom->pose.pose)});
     if (odom_.size() > 400) odom_.pop_front();
   }

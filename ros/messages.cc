@@ -124,6 +124,20 @@ Transform FromPose(const geometry_msgs::Pose& pose) {
   return T;
 }
 
+bool IsRigidPose(const geometry_msgs::Pose& pose) {
+  const auto& p = pose.position;
+  const auto& q = pose.orientation;
+  const double norm = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::abs(norm - 1.0) <= 1e-3;
+}
+
+bool IsRigidPose(const geometry_msgs::Transform& t) {
+  geometry_msgs::Pose pose;
+  pose.position.x = t.translation.x, pose.position.y = t.translation.y, pose.position.z = t.translation.z;
+  pose.orientation = t.rotation;
+  return IsRigidPose(pose);
+}
+
 Transform FromTransform(const geometry_msgs::Transform& t) {
   geometry_msgs::Pose pose;
   pose.position.x = t.translation.x, pose.position.y = t.translation.y, pose.position.z = t.translation.z;

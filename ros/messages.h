@@ -37,6 +37,10 @@ StereoCalibration CalibrationFromCameraInfo(const sensor_msgs::CameraInfo& left,
 sensor_msgs::CameraInfo RectifiedCameraInfo(const PinholeCamera& camera, double baseline, bool right, const std::string& frame_id);
 
 Transform FromPose(const geometry_msgs::Pose& pose);
+// A pose that can be taken as rigid: finite position and quaternion, the quaternion of unit length
+// within 1e-3 (as the TUM and EuRoC readers ask).
+bool IsRigidPose(const geometry_msgs::Pose& pose);
+bool IsRigidPose(const geometry_msgs::Transform& transform);
 Transform FromTransform(const geometry_msgs::Transform& transform);
 geometry_msgs::Pose ToPose(const Transform& T);
 geometry_msgs::Transform ToTransform(const Transform& T);
