@@ -23,7 +23,8 @@ std::function<void()> SetupEvalMesh(CLI::App& app) {
   app.add_option("--tolerance", a->tolerance, "Completeness tolerance, metres")->capture_default_str();
   app.add_option("--sample-spacing", a->spacing, "Spacing of ground-truth surface samples, metres")->capture_default_str();
   return [a] {
-    if (!(a->tolerance > 0)) Fail("--tolerance: must be positive, got {}", a->tolerance);
+    if (!(a->tolerance > 0 && a->tolerance <= kMaxEvaluationDistance))
+      Fail("--tolerance: must be more than 0 and at most {} m, got {}", kMaxEvaluationDistance, a->tolerance);
     if (!(a->spacing > 0)) Fail("--sample-spacing: must be positive, got {}", a->spacing);
     const Mesh mesh = ReadPlyMesh(a->mesh);
     const Mesh truth = ReadPlyMesh(a->gt);

@@ -104,6 +104,14 @@ void WriteTextFileAtomically(const std::string& path, const std::string& text) {
   WriteFileAtomically(path, [&](std::ostream& out) { out << text; });
 }
 
+void RemoveStaleOutputs(const std::string& dir, const std::vector<std::string>& names) {
+  for (const std::string& name : names) {
+    std::error_code ec;
+    std::filesystem::remove(dir + "/" + name, ec);
+    if (ec) Fail("{}/{}: cannot remove the previous job's file: {}", dir, name, ec.message());
+  }
+}
+
 void EnsureDirectory(const std::string& path) {
   std::error_code ec;
   std::filesystem::create_directories(path, ec);

@@ -6,6 +6,7 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 namespace confmap {
 
@@ -33,6 +34,11 @@ class TemporaryRegistration {
  private:
   int slot_ = -1;
 };
+
+// Removes the files `names` from `dir` where they exist: outputs an earlier job wrote into a folder
+// that this job does not write (the ESDF's, when it is off), so the folder describes one job.
+// Throws naming a file that cannot be removed.
+void RemoveStaleOutputs(const std::string& dir, const std::vector<std::string>& names);
 
 // Creates the folder (and parents) or throws naming it.
 void EnsureDirectory(const std::string& path);

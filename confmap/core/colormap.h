@@ -11,12 +11,13 @@
 namespace confmap {
 
 // Violet, indigo, blue, green, yellow, orange, red, linearly interpolated over [lo, hi]; values
-// outside clamp to the ends, NaN gives grey.
+// outside clamp to the ends, NaN gives grey; a range that is not one (NaN ends) gives violet.
 inline Rgb Vibgyor(float value, float lo, float hi) {
   static constexpr float kStops[7][3] = {{148, 0, 211}, {75, 0, 130}, {0, 0, 255}, {0, 255, 0},
                                          {255, 255, 0}, {255, 127, 0}, {255, 0, 0}};
   if (std::isnan(value)) return {128, 128, 128};
-  const float t = std::clamp((value - lo) / std::max(hi - lo, 1e-12f), 0.0f, 1.0f) * 6.0f;
+  const float s = (value - lo) / std::max(hi - lo, 1e-12f);
+  const float t = (s >= 0.0f ? std::min(s, 1.0f) : 0.0f) * 6.0f;  // NaN (from the range) → 0
   const int i = std::min(static_cast<int>(t), 5);
   const float f = t - i;
   Rgb out;

@@ -130,11 +130,15 @@ std::vector<Eigen::Vector3f> SampleSurface(const Mesh& mesh, double spacing) {
 }
 
 MeshAccuracy EvaluateMesh(const Mesh& mesh, const Mesh& truth, double tolerance, double spacing) {
+  if (!(tolerance > 0 && tolerance <= kMaxEvaluationDistance))
+    Fail("tolerance: expected more than 0 and at most {} m (distances are measured up to it), got {}",
+         kMaxEvaluationDistance, tolerance);
+  if (!(spacing > 0 && std::isfinite(spacing))) Fail("sample spacing: expected a positive number of metres, got {}", spacing);
   MeshAccuracy out;
   out.tolerance = tolerance;
   out.vertices = mesh.vertices.size();
   if (mesh.vertices.empty() || truth.triangles.empty()) return out;
-  const MeshDistance to_truth(truth, 1.0, 0.1);
+  const MeshDistance to_truth(truth, kMaxEvaluationDistance, 0.1);
   std::vector<double> d;
   d.reserve(mesh.vertices.size());
   for (const auto& v : mesh.vertices) d.push_back(to_truth.Distance(v));

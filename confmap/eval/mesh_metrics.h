@@ -43,7 +43,11 @@ struct MeshAccuracy {
   std::size_t vertices = 0, truth_samples = 0;
 };
 
+// Distances to the truth are measured up to this, so a completeness tolerance is at most this.
+inline constexpr double kMaxEvaluationDistance = 1.0;  // metres
+
 // Accuracy of `mesh` against `truth`; completeness from truth samples every `spacing` metres.
+// Throws confmap::Error unless 0 < tolerance ≤ kMaxEvaluationDistance and spacing > 0.
 MeshAccuracy EvaluateMesh(const Mesh& mesh, const Mesh& truth, double tolerance, double spacing = 0.02);
 
 // Does the map's confidence rank the map's error? The sparsification of surface voxels' errors

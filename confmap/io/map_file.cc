@@ -211,6 +211,8 @@ MapFileInfo ReadHeader(Reader& r, const std::string& path) {
     Fail("{}: the header options are not YAML ({})", path, e.what());
   }
   info.tsdf.Validate(path + ": header tsdf");
+  if (info.frames < 0) Fail("{}: header frames: expected 0 or more, got {}", path, info.frames);
+  if (!std::isfinite(info.last_time)) Fail("{}: header last_time: expected a finite stamp, got {}", path, info.last_time);
   return info;
 }
 

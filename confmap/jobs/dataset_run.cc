@@ -259,6 +259,7 @@ bool CheckMemory(const Mapper& mapper, const StereoSequence& sequence, const Run
 struct ResumePoint {
   std::size_t first = 0;
   int64_t frames_before = 0;
+  double last_time = 0;  // of the loaded map's last frame
 };
 
 // Loads options.resume (if any) into the mapper; the frames up to its last stamp are skipped.
@@ -268,6 +269,7 @@ ResumePoint Resume(Mapper& mapper, const StereoSequence& sequence, const RunOpti
   const MapFileInfo saved = mapper.LoadMap(options.resume);
   while (point.first < sequence.times.size() && sequence.times[point.first] <= saved.last_time + 1e-9) ++point.first;
   point.frames_before = saved.frames;
+  point.last_time = saved.last_time;
   metrics["resumed"] = {{"map", options.resume}, {"frames_in_map", saved.frames}, {"frames_skipped", point.first}};
   spdlog::info("run: resuming {} ({} frames fused); {} of {} frames left", options.resume, saved.frames,
                sequence.times.size() - point.first, sequence.times.size());
@@ -319,6 +321,8 @@ void WriteOutputs(const Mapper& mapper, const MapOutputs& map, const RunOptions&
     WritePly(out_dir + "/esdf.ply", esdf_cloud);
     WritePng(out_dir + "/esdf_slice.png", RenderEsdfSlice(mapper.esdf(), {options.mapper.esdf.slice_height,
                                                                           options.mapper.esdf.max_distance, 4}));
+  } else {
+    RemoveStaleOutputs(out_dir, {"esdf.ply", "esdf_slice.png"});
   }
   RunOptions effective = options;
   effective.mapper.tsdf.allocate_free_space = mapper.options().tsdf.allocate_free_space;
@@ -349,7 +353,9 @@ void RunOptions::Validate() const {
   if (frames_in_flight < 1 || frames_in_flight > 8)
     Fail("frames_in_flight: must be in [1, 8], got {}", frames_in_flight);
   mapper.tsdf.Validate("mapper.tsdf");
-  if (!(evaluation.tolerance > 0)) Fail("evaluation.tolerance: must be positive, got {}", evaluation.tolerance);
+  mapper.mesh.Validate("mapper.mesh");
+  if (!(evaluation.tolerance > 0 && evaluation.tolerance <= kMaxEvaluationDistance))
+    Fail("evaluation.tolerance: must be more than 0 and at most {} m, got {}", kMaxEvaluationDistance, evaluation.tolerance);
   if (!(evaluation.sample_spacing > 0)) Fail("evaluation.sample_spacing: must be positive, got {}", evaluation.sample_spacing);
 }
 
@@ -393,7 +399,8 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
   const LoopTotals totals = FuseFrames(mapper, sequence, first, options.frames_in_flight, checkpoint);
   const double esdf_ms = options.mapper.esdf.enabled ? mapper.UpdateEsdf() : 0.0;
   if (!options.save_map.empty()) {
-    const double last = first < sequence.times.size() ? sequence.times.back() : 0.0;
+    // With no frame left to fuse the map keeps its own last stamp, so the next resume skips them too.
+    const double last = first < sequence.times.size() ? sequence.times.back() : resume.last_time;
     mapper.SaveMap(options.save_map, frames_fused(sequence.times.size()), last);
   }
   const MapOutputs map = ExtractOutputs(mapper, options.mapper.mesh);

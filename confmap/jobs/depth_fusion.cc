@@ -35,8 +35,7 @@ void DepthFusionOptions::Validate() const {
   if (!(max_time_difference > 0)) Fail("max_time_difference: must be positive, got {}", max_time_difference);
   tsdf.Validate("tsdf");
   esdf.Validate("esdf");
-  if (!(mesh.confidence_max > mesh.confidence_min))
-    Fail("mesh.confidence_max: must exceed mesh.confidence_min ({}), got {}", mesh.confidence_min, mesh.confidence_max);
+  mesh.Validate("mesh");
 }
 
 namespace {
@@ -122,6 +121,8 @@ void WriteOutputs(Mapper& mapper, const DepthFusionOptions& options, const std::
     WritePly(out_dir + "/esdf.ply", esdf_cloud);
     WritePng(out_dir + "/esdf_slice.png",
              RenderEsdfSlice(mapper.esdf(), {options.esdf.slice_height, options.esdf.max_distance, 4}));
+  } else {
+    RemoveStaleOutputs(out_dir, {"esdf.ply", "esdf_slice.png"});
   }
   DepthFusionOptions effective = options;  // the Mapper's rule: the ESDF makes the TSDF keep free space
   effective.tsdf = mapper.options().tsdf;

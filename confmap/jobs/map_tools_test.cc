@@ -95,6 +95,19 @@ TEST(MapTools, ARunResumedFromItsLastCheckpointEndsWithTheUninterruptedMap) {
   // Control: the checkpoint alone is not that map.
   EXPECT_FALSE(BitIdentical(a.tsdf, checkpoint.tsdf));
 
+  // A resume with no frame left (a kill after the final checkpoint) keeps the map as it is, its
+  // last stamp included, so resuming it once more fuses nothing either.
+  RunOptions finished = o;
+  finished.resume = dir + "/resumed.cmap";
+  finished.save_map = dir + "/resumed.cmap";
+  for (int round = 0; round < 2; ++round) {
+    EXPECT_EQ(MapSequence(SimulatedSequence(sim), finished, dir + "/finished")["frames"], 0) << round;
+    const LoadedMap again = LoadMap(dir + "/resumed.cmap");
+    EXPECT_EQ(again.info.frames, 10) << round;
+    EXPECT_DOUBLE_EQ(again.info.last_time, b.info.last_time) << round;
+    EXPECT_TRUE(BitIdentical(a.tsdf, again.tsdf)) << round;
+  }
+
   // Re-meshing the saved map needs no images and gives the run's mesh.
   MeshMapOptions mesh;
   mesh.map = dir + "/whole.cmap";

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>  // cross products
 
 #include "confmap/core/colormap.h"
+#include "confmap/core/error.h"
 #include "confmap/core/parallel.h"
 
 namespace confmap {
@@ -16,6 +17,17 @@ const std::vector<std::pair<MeshColor, std::string>>& EnumNames<MeshColor>::Get(
   static const std::vector<std::pair<MeshColor, std::string>> names{
       {MeshColor::kGrey, "grey"}, {MeshColor::kIntensity, "intensity"}, {MeshColor::kConfidence, "confidence"}};
   return names;
+}
+
+void MeshOptions::Validate(const std::string& context) const {
+  if (!(std::isfinite(min_weight) && min_weight >= 0))
+    Fail("{}.min_weight: expected a finite weight of 0 or more, got {}", context, min_weight);
+  if (!std::isfinite(min_confidence)) Fail("{}.min_confidence: expected a finite number, got {}", context, min_confidence);
+  if (!std::isfinite(confidence_min)) Fail("{}.confidence_min: expected a finite number, got {}", context, confidence_min);
+  if (!(std::isfinite(confidence_max) && confidence_max > confidence_min))
+    Fail("{}.confidence_max: must be finite and exceed {}.confidence_min ({}), got {}", context, context, confidence_min,
+         confidence_max);
+  if (threads < 0) Fail("{}.threads: expected 0 (all cores) or more, got {}", context, threads);
 }
 
 namespace {
@@ -208,6 +220,7 @@ std::vector<BlockMesh> MeshBlocks(const TsdfLayer& layer, const std::vector<Bloc
 }  // namespace
 
 Mesh ExtractMesh(const TsdfLayer& layer, const MeshOptions& options) {
+  options.Validate("mesh");
   return JoinParts(MeshBlocks(layer, layer.SortedIndices(), options), options);
 }
 
@@ -244,6 +257,7 @@ Mesh IncrementalMesher::Assemble() const {
 }
 
 PointCloud ExtractSurfaceVoxels(const TsdfLayer& layer, const MeshOptions& options) {
+  options.Validate("mesh");
   const GridGeometry& g = layer.geometry();
   PointCloud cloud;
   cloud.properties = {{"confidence", {}}, {"weight", {}}, {"distance", {}}};

@@ -28,6 +28,11 @@ struct MeshOptions {
   float confidence_min = 0.0f;  // VIBGYOR scale: violet at this confidence
   float confidence_max = 1.0f;  // VIBGYOR scale: red at this confidence
   int threads = 0;              // 0 = all cores
+
+  // Throws naming `context`.field: a weight or confidence threshold that is not a finite number
+  // (NaN would let every voxel through), a colour range that is not finite or not increasing, or
+  // negative threads.
+  void Validate(const std::string& context) const;
 };
 
 template <class V>
@@ -58,7 +63,7 @@ struct BlockMesh {
 // border cubes read them. Assemble() is identical to ExtractMesh of the same layer.
 class IncrementalMesher {
  public:
-  explicit IncrementalMesher(const MeshOptions& options) : options_(options) {}
+  explicit IncrementalMesher(const MeshOptions& options) : options_(options) { options.Validate("mesh"); }
 
   struct UpdateStats {
     std::size_t blocks_changed = 0;  // TSDF blocks changed since the last update

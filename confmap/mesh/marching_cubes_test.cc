@@ -3,8 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
+#include <limits>
 #include <map>
+#include <string>
+#include <utility>
+#include <vector>
 
+#include "confmap/core/error.h"
 #include "tests/support/scenes.h"
 
 namespace confmap {
@@ -107,6 +113,34 @@ TEST(MarchingCubes, SurfaceVoxelsLieOnTheSphereAndCarryConfidence) {
     // |Φ| < μ/2 and Φ accurate: the centre is within a voxel of the surface.
     EXPECT_LT(std::abs(cloud.points[i].cast<double>().norm() - 0.7), kVoxel);
     EXPECT_GT(cloud.properties[0].values[i], 0.0f);
+  }
+}
+
+// NaN passes no comparison, so a NaN threshold would keep every voxel and a NaN colour range would
+// index outside the scale: both are refused by name. Control: the same map meshes with the defaults.
+TEST(MeshOptions, NonFiniteThresholdsAndRangesAreRefusedByName) {
+  const TsdfLayer layer = FuseSphere(Eigen::Vector3d::Zero(), 0.7, 8);
+  EXPECT_FALSE(ExtractMesh(layer, MeshOptions()).triangles.empty());
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const std::vector<std::pair<std::function<void(MeshOptions&)>, std::string>> bad = {
+      {[&](MeshOptions& o) { o.min_weight = nan; }, "mesh.min_weight"},
+      {[&](MeshOptions& o) { o.min_confidence = nan; }, "mesh.min_confidence"},
+      {[&](MeshOptions& o) { o.confidence_min = nan; }, "mesh.confidence_min"},
+      {[&](MeshOptions& o) { o.confidence_max = inf; }, "mesh.confidence_max"},
+      {[&](MeshOptions& o) { o.confidence_max = -1.0f; }, "mesh.confidence_max"},
+      {[&](MeshOptions& o) { o.threads = -1; }, "mesh.threads"}};
+  for (const auto& [spoil, field] : bad) {
+    MeshOptions o;
+    spoil(o);
+    for (int call = 0; call < 2; ++call) {
+      try {
+        if (call == 0) ExtractMesh(layer, o);
+        else ExtractSurfaceVoxels(layer, o);
+        ADD_FAILURE() << field << " accepted";
+      } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()).rfind(field + ":", 0), 0u) << e.what();
+      }
+    }
   }
 }
 

@@ -13,6 +13,7 @@ namespace {
 
 // The effective options: one thread count for every stage, free space for the ESDF.
 MapperOptions Effective(MapperOptions o) {
+  if (o.threads < 0) Fail("mapper.threads: expected 0 (all cores) or more, got {}", o.threads);
   if (o.threads != 0) o.stereo.threads = o.tsdf.threads = o.mesh.threads = o.esdf.threads = o.threads;
   if (o.esdf.enabled) o.tsdf.allocate_free_space = true;
   return o;

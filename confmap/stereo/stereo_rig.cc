@@ -22,6 +22,9 @@ bool StereoRig::IsRectified(const StereoCalibration& c) {
 }
 
 StereoRig StereoRig::From(const StereoCalibration& calibration, cv::Size image_size, const RectifyOptions& options) {
+  // Checked for every rig, not only those rectified here, so a bad value never waits for one.
+  if (!(options.alpha >= 0 && options.alpha <= 1))
+    Fail("rectify.alpha: expected a number in [0, 1], got {}", options.alpha);
   const StereoCalibration& c = calibration;
   if (!IsRectified(c)) {
     StereoRig rig;

@@ -289,7 +289,8 @@ void BindMeshEvaluation(py::module_& ev) {
   ev.def(
       "eval_mesh",
       [](const py::object& mesh, const py::object& truth, double tolerance, double spacing) {
-        if (!(tolerance > 0)) ArgumentError("tolerance", fmt::format("must be positive, got {}", tolerance));
+        if (!(tolerance > 0 && tolerance <= kMaxEvaluationDistance))
+          ArgumentError("tolerance", fmt::format("must be more than 0 and at most {} m, got {}", kMaxEvaluationDistance, tolerance));
         if (!(spacing > 0)) ArgumentError("spacing", fmt::format("must be positive, got {}", spacing));
         const Mesh a = MeshFrom(mesh, "mesh"), t = MeshFrom(truth, "truth");
         if (t.triangles.empty()) ArgumentError("truth", "the ground truth has no triangles");

@@ -418,6 +418,7 @@ const std::map<std::string, Case>& Cases() {
       {"map-no-file", [](const std::string& d) { return "info --map " + d + "/none.cmap"; }},
       {"map-not-a-map", [](const std::string& d) { return Info(d, "ply\nformat ascii 1.0\n"); }},
       {"map-version", [](const std::string& d) { return Info(d, MapFile(kMapMeta, 2)); }},
+      {"map-header-frames", [](const std::string& d) { return Info(d, MapFile(kMapMeta + "frames: -5\n")); }},
       {"map-block-checksum",
        [](const std::string& d) {
          std::string map = MapFile();
@@ -488,6 +489,12 @@ const std::map<std::string, Case>& Cases() {
          Write(d + "/map.cmap", MapFile());
          return "mesh --map " + d + "/map.cmap --render-width 10 --out " + d + "/out";
        }},
+      {"range-mesh-confidence-nan",
+       [](const std::string& d) {
+         Write(d + "/map.cmap", MapFile());
+         return "mesh --map " + d + "/map.cmap --confidence-min nan --out " + d + "/out";
+       }},
+      {"range-tolerance", [](const std::string& d) { WriteDataset(d); return Run(d, "--tolerance 1e9"); }},
   };
   return cases;
 }

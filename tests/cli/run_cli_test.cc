@@ -66,6 +66,13 @@ TEST(RunCli, MapsASimulatedLapAndReportsAccuracy) {
   const auto em = nlohmann::json::parse(e.output);
   EXPECT_NEAR(em.at("accuracy_mean_m").get<double>(), m.at("accuracy_mean_m").get<double>(), 1e-6);
   EXPECT_NEAR(em.at("completeness").get<double>(), m.at("completeness").get<double>(), 1e-4);  // float vs double tolerance
+
+  // A run without the ESDF into the same folder leaves no ESDF files of the one before.
+  const auto again = RunCommand(CONFMAP_CLI_PATH, "run --dataset " + Dataset() + " --max-frames 2 --threads 2 --out " + out);
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_TRUE(fs::exists(out + "/metrics.json"));
+  EXPECT_FALSE(fs::exists(out + "/esdf.ply"));
+  EXPECT_FALSE(fs::exists(out + "/esdf_slice.png"));
 }
 
 // The same lap mapped from an OpenCV stereo calibration and a TUM trajectory of cam0 instead of
