@@ -162,6 +162,8 @@ StereoCalibration BagCalibration(const rosbag::Bag& bag, const TopicTypes& topic
 class PoseLookup {
  public:
   PoseLookup(const rosbag::Bag& bag, const TopicTypes& topics, const BagOptions& o) : o_(o) {
+    if (!o.pose_topic.empty() && (!o.tf_parent.empty() || !o.tf_child.empty()))
+      Fail("{}: give poses with --pose-topic or with --tf-frames, not both", o.path);
     if (!o.pose_topic.empty()) {
       ReadPoseTopic(bag, topics);
     } else if (!o.tf_parent.empty() && !o.tf_child.empty()) {
@@ -389,6 +391,8 @@ std::string GroundTruthBeside(const BagOptions& o) {
 StereoSequence ReadBagSequence(const RunOptions& options, nlohmann::json& report) {
   const BagOptions& o = options.bag;
   if (o.left_topic.empty() || o.right_topic.empty()) Fail("{}: --left-topic and --right-topic are required", o.path);
+  if (o.left_topic == o.right_topic)
+    Fail("{}: --left-topic and --right-topic are both {}; give the left and the right camera's topics", o.path, o.left_topic);
   if (!(o.max_pair_dt >= 0)) Fail("bag.max_pair_dt: must be 0 or more seconds, got {}", o.max_pair_dt);
   options.Validate();
   StereoSequence sequence;

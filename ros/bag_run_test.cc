@@ -258,6 +258,15 @@ TEST(BagMessages, RawCameraInfoPairsGiveBackTheirRealRig) {
 
 TEST(BagRun, BadBagsGetOneLineNamingTheBagAndTopic) {
   const Written& lap = SimulatedLap();
+  RunOptions both = BagOptionsFor(lap.bag);
+  both.bag.tf_parent = T::kWorldFrame;
+  both.bag.tf_child = T::kLeftFrame;
+  EXPECT_EQ(ErrorOf(both), lap.bag + ": give poses with --pose-topic or with --tf-frames, not both");
+  RunOptions one_camera = BagOptionsFor(lap.bag);
+  one_camera.bag.right_topic = one_camera.bag.left_topic;
+  EXPECT_EQ(ErrorOf(one_camera), lap.bag + ": --left-topic and --right-topic are both " + one_camera.bag.left_topic +
+                                     "; give the left and the right camera's topics");
+
   RunOptions missing = BagOptionsFor(lap.bag);
   missing.bag.left_topic = "/camera/left";
   std::string e = ErrorOf(missing);

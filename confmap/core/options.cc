@@ -26,6 +26,14 @@ void OptionsReader::Finish() const {
     if (std::find(taken_.begin(), taken_.end(), key) == taken_.end())
       Fail("{}: unknown option '{}'", path_, key);
   }
+  // YAML leaves a repeated key to the reader, and yaml-cpp keeps the first: say so instead.
+  std::vector<std::string> keys;
+  for (const auto& entry : node_) {
+    const std::string key = entry.first.Scalar();
+    if (std::find(keys.begin(), keys.end(), key) != keys.end())
+      Fail("{}: line {}: option '{}' is given twice", path_, entry.first.Mark().line + 1, key);
+    keys.push_back(key);
+  }
 }
 
 std::string FindConfigArgument(int argc, const char* const* argv) {

@@ -75,6 +75,14 @@ TEST(Options, UnknownKeyNamesItsPath) {
   EXPECT_EQ(ErrorOf("inner: {cuont: 7}\n"), "cfg.yaml.inner: unknown option 'cuont'");
 }
 
+// yaml-cpp keeps the first of two equal keys; the second must not be dropped silently. Control:
+// the same keys once each load.
+TEST(Options, ARepeatedKeyIsAnErrorWithItsLine) {
+  EXPECT_EQ(ErrorOf("size: 0.5\ninner: {count: 2}\nsize: 0.75\n"), "cfg.yaml: line 3: option 'size' is given twice");
+  EXPECT_EQ(ErrorOf("inner: {count: 2, count: 3}\n"), "cfg.yaml.inner: line 1: option 'count' is given twice");
+  EXPECT_EQ(ErrorOf("size: 0.5\ninner: {count: 2}\n"), "");
+}
+
 TEST(Options, WrongTypeNamesKeyAndExpectation) {
   EXPECT_EQ(ErrorOf("size: big\n"), "cfg.yaml.size: expected a number, got 'big'");
   EXPECT_EQ(ErrorOf("inner: {count: 1.5}\n"), "cfg.yaml.inner.count: expected an integer, got '1.5'");

@@ -1,6 +1,7 @@
 #include "confmap/jobs/map_tools.h"
 
 #include <cmath>
+#include <filesystem>
 
 #include "confmap/core/atomic_file.h"
 #include "confmap/core/error.h"
@@ -105,8 +106,23 @@ nlohmann::json MapInfo(const std::string& path) {
           {"options", ToJson(YAML::Load(OptionsToYaml(info)))}};
 }
 
+namespace {
+
+// Whether two paths name one file (after links and `..`); false when either does not exist.
+bool SameFile(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  return std::filesystem::equivalent(a, b, ec) && !ec;
+}
+
+}  // namespace
+
 nlohmann::json MergeMaps(const std::string& a_path, const std::string& b_path, const std::string& out) {
   if (out.empty()) Fail("--out: a map file to write is required");
+  // One dive's map merged with itself would count every observation twice, and writing over an
+  // input would lose it if the merge failed half-way.
+  if (SameFile(a_path, b_path)) Fail("{} and {}: the same map twice; merge two different maps", a_path, b_path);
+  for (const std::string& input : {a_path, b_path})
+    if (SameFile(out, input)) Fail("--out {}: is the input {}; write the merged map to a new file", out, input);
   LoadedMap a = LoadMap(a_path);
   const LoadedMap b = LoadMap(b_path);
   const GridGeometry& ga = a.tsdf.geometry();

@@ -58,5 +58,20 @@ TEST(MapperDepth, ADepthMapperRefusesStereoAndTheEsdfRuleApplies) {
   }
 }
 
+// mapper.threads sets every stage's; a negative one is named as the Mapper's option, not as the
+// first stage that would have refused it. Control: 1 thread is taken.
+TEST(MapperDepth, NegativeThreadsAreNamedAsTheMappersOption) {
+  MapperOptions options;
+  options.threads = -1;
+  try {
+    Mapper mapper(options, testing::SmallCamera());
+    ADD_FAILURE() << "threads -1 accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "mapper.threads: expected 0 (all cores) or more, got -1");
+  }
+  options.threads = 1;
+  EXPECT_EQ(Mapper(options, testing::SmallCamera()).options().tsdf.threads, 1);
+}
+
 }  // namespace
 }  // namespace confmap

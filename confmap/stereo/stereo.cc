@@ -26,7 +26,18 @@ std::unique_ptr<StereoMatcher> MakeStereoMatcher(const StereoOptions& options) {
   throw Error("internal: unknown matcher");
 }
 
-StereoDepth::StereoDepth(const StereoOptions& options) : options_(options), matcher_(MakeStereoMatcher(options)) {
+namespace {
+
+// The threads are checked before the matcher is made from them.
+const StereoOptions& CheckedThreads(const StereoOptions& options) {
+  if (options.threads < 0) Fail("stereo.threads: expected 0 (all cores) or more, got {}", options.threads);
+  return options;
+}
+
+}  // namespace
+
+StereoDepth::StereoDepth(const StereoOptions& options)
+    : options_(CheckedThreads(options)), matcher_(MakeStereoMatcher(options)) {
   // Checked here, before a run's first frame, rather than by the depth stage at it.
   const DepthOptions& d = options.depth;
   if (!(d.z_min >= 0 && d.z_max > d.z_min && std::isfinite(d.z_max)))

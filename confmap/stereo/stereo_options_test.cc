@@ -1,3 +1,4 @@
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -6,6 +7,7 @@
 #include "confmap/core/error.h"
 #include "confmap/core/options.h"
 #include "confmap/stereo/stereo.h"
+#include "confmap/stereo/stereo_rig.h"
 
 namespace confmap {
 namespace {
@@ -38,6 +40,34 @@ TEST(StereoOptions, YamlRoundTripAndUnknownKeysNamed) {
   std::ofstream(path) << "features:\n  kind: sift\n";
   EXPECT_THROW(LoadOptionsFile(path, back), Error);
   std::filesystem::remove(path);
+}
+
+// Negative thread counts are refused by the stage's own key (they were taken for "all cores" by
+// some loops and refused by others); the rig's alpha is checked for a rig that needs no
+// rectification too. Controls: 0 threads and alpha 1 are accepted.
+TEST(StereoOptions, NegativeThreadsAndAnAlphaOutsideTheUnitRangeAreRefusedByName) {
+  StereoOptions options;
+  options.threads = -1;
+  try {
+    StereoDepth depth(options);
+    ADD_FAILURE() << "threads -1 accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("stereo.threads:", 0), 0u) << e.what();
+  }
+  options.threads = 0;
+  EXPECT_NO_THROW(StereoDepth{options});
+  StereoCalibration c;
+  c.cam0.K = c.cam1.K = cv::Matx33d(400, 0, 319.5, 0, 400, 239.5, 0, 0, 1);
+  c.cam0.size = c.cam1.size = cv::Size(640, 480);
+  c.T = cv::Vec3d(-0.1, 0, 0);
+  for (double alpha : {std::nan(""), 2.0, -0.5}) {
+    RectifyOptions r;
+    r.alpha = alpha;
+    EXPECT_THROW(StereoRig::From(c, cv::Size(), r), Error) << alpha;
+  }
+  RectifyOptions keep_all;
+  keep_all.alpha = 1.0;
+  EXPECT_FALSE(StereoRig::From(c, cv::Size(), keep_all).rectifies());
 }
 
 }  // namespace

@@ -432,6 +432,17 @@ const std::map<std::string, Case>& Cases() {
          Write(d + "/map.cmap", MapFile());
          return Run(d, "--resume " + d + "/map.cmap");
        }},
+      {"map-merge-twice",
+       [](const std::string& d) {
+         Write(d + "/a.cmap", MapFile());
+         return "merge " + d + "/a.cmap " + d + "/a.cmap --out " + d + "/out.cmap";
+       }},
+      {"map-merge-over-input",
+       [](const std::string& d) {
+         Write(d + "/a.cmap", MapFile());
+         Write(d + "/b.cmap", MapFile());
+         return "merge " + d + "/a.cmap " + d + "/b.cmap --out " + d + "/a.cmap";
+       }},
       {"map-merge-grid",
        [](const std::string& d) {
          Write(d + "/a.cmap", MapFile());
@@ -464,6 +475,7 @@ const std::map<std::string, Case>& Cases() {
       {"config-syntax", [](const std::string& d) { return Config(d, "mapper:\n  tsdf:\n    voxel_size: [0.1\n"); }},
       {"config-unknown-key", [](const std::string& d) { return Config(d, "mapper:\n  tsdf:\n    voxel_sise: 0.1\n"); }},
       {"config-not-an-integer", [](const std::string& d) { return Config(d, "max_frames: many\n"); }},
+      {"config-duplicate-key", [](const std::string& d) { return Config(d, "max_frames: 2\nmax_frames: 3\n"); }},
 
       // Option ranges
       {"range-voxel-size", [](const std::string& d) { WriteDataset(d); return Run(d, "--voxel-size 0"); }},
