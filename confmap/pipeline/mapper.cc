@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include <opencv2/imgproc.hpp>
 
@@ -57,14 +58,14 @@ Mapper::PreparedPair Mapper::Prepare(const cv::Mat& left, const cv::Mat& right, 
   if (stereo_.empty()) Fail("mapper: built for depth input (no stereo baseline); use IntegrateDepth");
   if (slot >= stereo_.size()) Fail("mapper: stereo slot {} of {}", slot, stereo_.size());
   if (left.size() != right.size()) Fail("stereo pair: left is {}x{}, right {}x{}", left.cols, left.rows, right.cols, right.rows);
+  // Grey first: a colour pair is then remapped on one channel rather than three.
+  cv::Mat left_grey = left, right_grey = right;
+  if (left.channels() == 3) cv::cvtColor(left, left_grey, cv::COLOR_BGR2GRAY);
+  if (right.channels() == 3) cv::cvtColor(right, right_grey, cv::COLOR_BGR2GRAY);
   PreparedPair pair;
   Timer rectify;
-  auto [left_rect, right_rect] = rig_->Rectify(left, right);
+  std::tie(pair.left_grey, right_grey) = rig_->Rectify(left_grey, right_grey);
   pair.rectify_ms = rig_->rectifies() ? 1e3 * rectify.Seconds() : 0.0;
-  pair.left_grey = left_rect;
-  cv::Mat right_grey = right_rect;
-  if (left_rect.channels() == 3) cv::cvtColor(left_rect, pair.left_grey, cv::COLOR_BGR2GRAY);
-  if (right_rect.channels() == 3) cv::cvtColor(right_rect, right_grey, cv::COLOR_BGR2GRAY);
   pair.stereo = stereo_[slot]->Compute(pair.left_grey, right_grey, camera_.fx, rig_->baseline());
   return pair;
 }
