@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "confmap/core/options.h"
+#include "confmap/pipeline/presets.h"
 
 namespace confmap::cli {
 
@@ -33,20 +34,46 @@ struct CommandRegistrar {
 int Argc();
 const char* const* Argv();
 
+// True when `app` is the subcommand on this process's command line.
+inline bool Invoked(const CLI::App& app) {
+  for (int i = 1; i < Argc(); ++i)
+    if (app.get_name() == Argv()[i]) return true;
+  return false;
+}
+
 // Options come from defaults, then the `--config` YAML file, then the command line. Subcommand
 // setup runs before parsing, so the file is loaded here when this subcommand is the one invoked;
 // the CLI options bound afterwards start from the file's values and override them.
 template <typename Options>
-void AddConfigOption(CLI::App& app, Options& options) {
+void AddConfigOption(CLI::App& app, Options& options, const PresetHook& on_preset = {}) {
   // The value was read from argv above; the option is declared so that parsing accepts it.
   app.add_option_function<std::string>("--config", [](const std::string&) {},
                                        "YAML file of options (keys as in the echoed config.yaml); "
                                        "command-line options override it");
-  bool invoked = false;
-  for (int i = 1; i < Argc(); ++i)
-    if (app.get_name() == Argv()[i]) invoked = true;
-  const std::string path = ::confmap::FindConfigArgument(Argc(), Argv());
-  if (invoked && !path.empty()) ::confmap::LoadOptionsFile(path, options);
+  const std::string path = ::confmap::FindArgument(Argc(), Argv(), "--config");
+  if (Invoked(app) && !path.empty()) ::confmap::LoadOptionsFile(path, options, on_preset);
+}
+
+// --preset and --config: the preset (the command line's, else the config file's `preset` key,
+// else realtime) is applied to `target` first, then the file, then the command line's values.
+// Returns the preset applied, for the echo.
+template <typename Options, typename Target>
+Preset AddPresetAndConfigOptions(CLI::App& app, Options& options, Target& target) {
+  app.add_option_function<std::string>("--preset", [](const std::string&) {},
+                                       "Named bundle of option values, applied before --config and the other "
+                                       "options (" + EnumChoices<Preset>() + "; docs/configuration.md)")
+      ->default_str(EnumToString(kDefaultPreset));
+  if (!Invoked(app)) return kDefaultPreset;
+  const std::string flag = FindArgument(Argc(), Argv(), "--preset");
+  Preset preset = flag.empty() ? kDefaultPreset : EnumFromString<Preset>(flag, "--preset");
+  ApplyPreset(preset, target);
+  AddConfigOption(app, options, [&](const std::string& name, const std::string& where) {
+    const Preset from_file = EnumFromString<Preset>(name, where);
+    if (!flag.empty()) return;  // --preset wins over the file's
+    preset = from_file;
+    ApplyPreset(preset, target);
+  });
+  return preset;
 }
 
 // An option taking one of an enum's names, listed in --help.

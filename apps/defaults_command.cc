@@ -14,25 +14,34 @@ namespace {
 
 std::function<void()> SetupDefaults(CLI::App& app) {
   auto which = std::make_shared<std::string>("run");
+  auto preset = std::make_shared<std::string>(EnumToString(kDefaultPreset));
   app.add_option("command", *which, "Command whose options to print")
       ->check(CLI::IsMember({"run", "fuse-depth", "simulate", "stereo", "mesh"}))
       ->capture_default_str();
-  return [which] {
+  app.add_option("--preset", *preset,
+                 "Print the options as this preset sets them (run and stereo; " + EnumChoices<Preset>() + ")")
+      ->capture_default_str();
+  return [which, preset] {
+    const Preset p = EnumFromString<Preset>(*preset, "--preset");
     std::string yaml;
     if (*which == "run") {
       RunOptions o;
-      yaml = OptionsToYaml(o);
+      ApplyPreset(p, o.mapper);
+      yaml = PresetYamlLine(p) + OptionsToYaml(o);
+    } else if (*which == "stereo") {
+      StereoOptions o;
+      ApplyPreset(p, o);
+      yaml = PresetYamlLine(p) + OptionsToYaml(o);
+    } else if (p != kDefaultPreset) {
+      Fail("--preset: only run and stereo take a preset, not {}", *which);
     } else if (*which == "fuse-depth") {
       DepthFusionOptions o;
       yaml = OptionsToYaml(o);
     } else if (*which == "mesh") {
       MeshMapOptions o;
       yaml = OptionsToYaml(o);
-    } else if (*which == "simulate") {
-      sim::SimulatorOptions o;
-      yaml = OptionsToYaml(o);
     } else {
-      StereoOptions o;
+      sim::SimulatorOptions o;
       yaml = OptionsToYaml(o);
     }
     std::fputs(yaml.c_str(), stdout);

@@ -18,6 +18,7 @@ std::function<void()> SetupDemo(CLI::App& app) {
   app.add_option("--frames", o->simulator.trajectory.frames, "Frames of the tank lap")->capture_default_str();
   app.add_option("--turbidity", o->simulator.image.turbidity, "Water attenuation beta, 1/m")->capture_default_str();
   app.add_option("--seed", o->simulator.seed, "Seed of textures and noise")->capture_default_str();
+  o->run.preset = AddPresetAndConfigOptions(app, o->run, o->run.mapper);
   AddMapperOptions(app, o->run.mapper);
   return [o, out] {
     sim::Validate(o->simulator);

@@ -22,6 +22,7 @@ void Run(EvalArgs& a) {
   const StereoOptions& options = a.stereo.Resolve();
   const StereoPairScores scores = EvaluateStereoPair(a.pair, options, a.stereo.num_disparities);
   nlohmann::json out = StereoScoresJson(scores);
+  out["preset"] = EnumToString(a.stereo.preset);
   out["confidence"] = EnumToString(options.confidence.mode);
   out["features"] = EnumToString(options.features.kind);
   std::printf("%s\n", out.dump().c_str());

@@ -79,7 +79,9 @@ void Run(SuiteArgs& a) {
   if (a.json.empty()) return;
   const nlohmann::json out = {
       {"manifest", a.manifest},
+      {"preset", EnumToString(a.stereo.preset)},
       {"matcher", EnumToString(options.matcher)},
+      {"sgbm_mode", EnumToString(options.sgbm.mode)},
       {"confidence", EnumToString(options.confidence.mode)},
       {"features", EnumToString(options.features.kind)},
       {"pairs", rows},

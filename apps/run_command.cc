@@ -95,7 +95,7 @@ void LogSummary(const nlohmann::json& m, const std::string& out) {
 std::function<void()> SetupRun(CLI::App& app) {
   auto o = std::make_shared<RunOptions>();
   auto out = std::make_shared<std::string>();
-  AddConfigOption(app, *o);
+  o->preset = AddPresetAndConfigOptions(app, *o, o->mapper);
   app.add_option("--dataset", o->dataset, "EuRoC/ASL data set folder (holding mav0/)");
   AddBagOptions(app, *o);
   app.add_option("--calib", o->calib,

@@ -15,6 +15,7 @@
 #include "confmap/core/colormap.h"
 #include "confmap/core/error.h"
 #include "confmap/core/options.h"
+#include "confmap/core/parallel.h"
 #include "confmap/core/timer.h"
 #include "confmap/core/atomic_file.h"
 #include "confmap/core/npy.h"
@@ -33,6 +34,7 @@ struct StereoArgs {
   std::string left, right, calib, out;
   double fx = 0, baseline = 0, cx = NAN, cy = NAN;
   StereoOptions options;
+  Preset preset = kDefaultPreset;
   RectifyOptions rectify;
 };
 
@@ -148,7 +150,8 @@ void WriteImages(const std::string& dir, const StereoArgs& a, const StereoDepth&
 
 void Run(StereoArgs& a) {
   StereoOptions& options = a.options;
-  if (options.threads > 0) cv::setNumThreads(options.threads);
+  CheckPresetInputs(a.preset, options, "raft.weights");
+  if (options.threads > 0) cv::setNumThreads(ResolveThreadCount(options.threads));
   auto [left, right] = ReadPair(a);
   const StereoRig rig = StereoRigOf(a, left.size());
   std::tie(left, right) = rig.Rectify(left, right);
@@ -164,7 +167,7 @@ void Run(StereoArgs& a) {
   for (const StereoPoint& p : points) cloud.colors.push_back(Vibgyor(std::isnan(p.confidence) ? 0.0f : p.confidence, 0.0f, 1.0f));
   WritePly(dir + "points.ply", cloud);
 
-  WriteTextFileAtomically(dir + "config.yaml", OptionsToYaml(options));
+  WriteTextFileAtomically(dir + "config.yaml", PresetYamlLine(a.preset) + OptionsToYaml(options));
   const nlohmann::json summary = {
       {"width", left.cols},
       {"height", left.rows},
@@ -187,7 +190,7 @@ void Run(StereoArgs& a) {
 
 std::function<void()> Setup(CLI::App& app) {
   auto a = std::make_shared<StereoArgs>();
-  AddConfigOption(app, a->options);
+  a->preset = AddPresetAndConfigOptions(app, a->options, a->options);
   StereoOptions& o = a->options;
   app.add_option("--left", a->left, "Left image")->required();
   app.add_option("--right", a->right, "Right image")->required();

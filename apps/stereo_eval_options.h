@@ -9,6 +9,7 @@
 
 #include "apps/command.h"
 #include "confmap/core/options.h"
+#include "confmap/core/parallel.h"
 #include "confmap/stereo/stereo.h"
 
 namespace confmap::cli {
@@ -17,6 +18,7 @@ struct StereoEvalOptions {
   std::string matcher, confidence, features, sgbm_mode;  // enum names, resolved by Resolve()
   int num_disparities = 0;  // 0: the ground truth's largest disparity, rounded up to a multiple of 16
   StereoOptions options;
+  Preset preset = kDefaultPreset;
 
   // The enum names into `options`; sets OpenCV's thread count. Throws naming the bad flag.
   const StereoOptions& Resolve() {
@@ -24,14 +26,15 @@ struct StereoEvalOptions {
     options.confidence.mode = EnumFromString<ConfidenceMode>(confidence, "--confidence");
     options.features.kind = EnumFromString<FeatureKind>(features, "--features");
     options.sgbm.mode = EnumFromString<SgbmMode>(sgbm_mode, "--sgbm-mode");
-    if (options.threads > 0) cv::setNumThreads(options.threads);
+    if (options.threads > 0) cv::setNumThreads(ResolveThreadCount(options.threads));
+    CheckPresetInputs(preset, options, "raft.weights");
     return options;
   }
 };
 
 // --config and the matcher/feature/confidence flags, bound to `a` (which must outlive the app).
 inline void AddStereoEvalOptions(CLI::App& app, StereoEvalOptions& a) {
-  AddConfigOption(app, a.options);
+  a.preset = AddPresetAndConfigOptions(app, a.options, a.options);
   StereoOptions& o = a.options;
   a.matcher = EnumToString(o.matcher);
   a.confidence = EnumToString(o.confidence.mode);
@@ -52,6 +55,13 @@ inline void AddStereoEvalOptions(CLI::App& app, StereoEvalOptions& a) {
   app.add_option("--bidirectional", o.sgbm.bidirectional,
                  "Also match the upside-down pair and average where both agree within a pixel (true|false)")
       ->capture_default_str();
+  app.add_option_function<std::string>(
+      "--weights",
+      [&a](const std::string& path) {
+        a.options.raft.weights = path;
+        a.matcher = EnumToString(MatcherKind::kRaft);
+      },
+      "RAFT-Stereo checkpoint in the official format; selects --matcher raft");
   app.add_option("--threads", o.threads, "Threads (0 = all cores)")->capture_default_str();
 }
 

@@ -32,3 +32,13 @@ target_link_libraries(render_bench PRIVATE confmap benchmark::benchmark)
 # A long dive under a memory cap: RSS and the map's blocks in memory and spilled, sampled over time.
 add_executable(soak_bench soak_bench.cc)
 target_link_libraries(soak_bench PRIVATE confmap)
+
+# confmap's TSDF against Open3D's VoxelBlockGrid on the same noisy depth, one thread each; built
+# where Debian's libopen3d-dev is installed (scripts/install-deps.sh installs it).
+find_package(Open3D QUIET)
+if(Open3D_FOUND)
+  add_executable(tsdf_peer_bench tsdf_peer_bench.cc)
+  target_link_libraries(tsdf_peer_bench PRIVATE confmap_bench_support Open3D::Open3D)
+else()
+  message(STATUS "Open3D not found: bench/tsdf_peer_bench is not built")
+endif()

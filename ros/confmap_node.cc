@@ -4,8 +4,9 @@
 //   publishes   ~mesh (Marker TRIANGLE_LIST, VIBGYOR by confidence), ~surface_voxels and
 //               ~esdf_slice (PointCloud2), ~depth and ~confidence (32FC1, per frame)
 //   services    ~generate_mesh (writes ~output_dir/mesh.ply), ~save_map (~output_dir/map.cmap), ~clear_map
-//   parameters  ~config (a YAML file of the Mapper's keys, as `confmap defaults run` prints under
-//               `mapper:`), ~mapper/... (the same keys, overriding it), ~world_frame (world),
+//   parameters  ~preset (realtime | quality | paper, applied first), ~config (a YAML file of the
+//               Mapper's keys, as `confmap defaults run` prints under `mapper:`), ~mapper/... (the
+//               same keys, overriding it), ~world_frame (world),
 //               ~pose_source (tf | odom), ~publish_period (1 s), ~output_dir (.)
 // It keeps up by fusing the newest pair and dropping older ones (a queue of one), and counts them.
 #include <atomic>
@@ -35,6 +36,7 @@
 #include "confmap/io/euroc.h"
 #include "confmap/io/ply.h"
 #include "confmap/pipeline/mapper.h"
+#include "confmap/pipeline/presets.h"
 #include "ros/messages.h"
 
 namespace confmap::ros1 {
@@ -66,12 +68,24 @@ YAML::Node ToYaml(XmlRpc::XmlRpcValue& value) {
   }
 }
 
+// The preset (~preset, else the config file's `preset`, else realtime), then the file, then ~mapper/...
 MapperOptions LoadMapperOptions(::ros::NodeHandle& pnh) {
   MapperOptions options;
   options.mesh.color = MeshColor::kConfidence;
+  std::string preset_name;
+  const bool preset_param = pnh.getParam("preset", preset_name);
+  Preset preset = preset_param ? EnumFromString<Preset>(preset_name, pnh.resolveName("preset")) : kDefaultPreset;
   std::string config;
+  YAML::Node root;
   if (pnh.getParam("config", config) && !config.empty()) {
-    YAML::Node root = YAML::LoadFile(config);
+    root = YAML::LoadFile(config);
+    TakePreset(root, config, [&](const std::string& name, const std::string& where) {
+      const Preset from_file = EnumFromString<Preset>(name, where);
+      if (!preset_param) preset = from_file;
+    });
+  }
+  ApplyPreset(preset, options);
+  if (root) {
     OptionsReader reader(root["mapper"] ? root["mapper"] : root, config);
     VisitFields(reader, options);
     reader.Finish();
@@ -82,6 +96,7 @@ MapperOptions LoadMapperOptions(::ros::NodeHandle& pnh) {
     VisitFields(reader, options);
     reader.Finish();
   }
+  CheckPresetInputs(preset, options.stereo, pnh.resolveName("mapper/stereo/raft/weights"));
   return options;
 }
 

@@ -206,6 +206,16 @@ TEST(ConfmapNode, PublishesMeshVoxelsEsdfSliceAndDepthFromASimulatedSequence) {
     confident += *c > 0.5f;
   }
   EXPECT_GT(confident, 0u);
+  // Each voxel also carries its distance spread and how many frames it fused.
+  std::size_t seen_often = 0;
+  sensor_msgs::PointCloud2ConstIterator<float> spread(voxels, "distance_std");
+  for (sensor_msgs::PointCloud2ConstIterator<float> n(voxels, "observations"); n != n.end(); ++n, ++spread) {
+    ASSERT_GE(*n, 1.0f);
+    ASSERT_GE(*spread, 0.0f);  // never NaN: this map kept its statistics from the first frame
+    ASSERT_LT(*spread, 0.5f);
+    seen_often += *n >= 3.0f;
+  }
+  EXPECT_GT(seen_often, 0u);
   // The slice (z = the ESDF slice height) crosses the tank wall: distances from a voxel near it up
   // into the open water, all within ±max_distance.
   float nearest = 1e9f, farthest = 0.0f;

@@ -191,22 +191,31 @@ sensor_msgs::PointCloud2 SurfaceVoxelCloud(const PointCloud& voxels, const std::
   sensor_msgs::PointCloud2 cloud;
   cloud.header.frame_id = frame_id;
   sensor_msgs::PointCloud2Modifier modifier(cloud);
-  modifier.setPointCloud2Fields(6, "x", 1, sensor_msgs::PointField::FLOAT32, "y", 1, sensor_msgs::PointField::FLOAT32, "z", 1,
+  modifier.setPointCloud2Fields(8, "x", 1, sensor_msgs::PointField::FLOAT32, "y", 1, sensor_msgs::PointField::FLOAT32, "z", 1,
                                 sensor_msgs::PointField::FLOAT32, "rgb", 1, sensor_msgs::PointField::FLOAT32, "confidence", 1,
-                                sensor_msgs::PointField::FLOAT32, "weight", 1, sensor_msgs::PointField::FLOAT32);
+                                sensor_msgs::PointField::FLOAT32, "weight", 1, sensor_msgs::PointField::FLOAT32,
+                                "distance_std", 1, sensor_msgs::PointField::FLOAT32, "observations", 1,
+                                sensor_msgs::PointField::FLOAT32);
   modifier.resize(voxels.points.size());
   const std::vector<float>* confidence = nullptr;
   const std::vector<float>* weight = nullptr;
+  const std::vector<float>* spread = nullptr;
+  const std::vector<float>* observations = nullptr;
   for (const auto& p : voxels.properties) {
     if (p.name == "confidence") confidence = &p.values;
     if (p.name == "weight") weight = &p.values;
+    if (p.name == "distance_std") spread = &p.values;
+    if (p.name == "observations") observations = &p.values;
   }
   sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z"), c(cloud, "confidence"), w(cloud, "weight");
+  sensor_msgs::PointCloud2Iterator<float> s(cloud, "distance_std"), n(cloud, "observations");
   sensor_msgs::PointCloud2Iterator<uint8_t> rgb(cloud, "rgb");  // packed b g r (RViz's order)
-  for (std::size_t i = 0; i < voxels.points.size(); ++i, ++x, ++y, ++z, ++c, ++w, ++rgb) {
+  for (std::size_t i = 0; i < voxels.points.size(); ++i, ++x, ++y, ++z, ++c, ++w, ++s, ++n, ++rgb) {
     *x = voxels.points[i].x(), *y = voxels.points[i].y(), *z = voxels.points[i].z();
     *c = confidence ? (*confidence)[i] : NAN;
     *w = weight ? (*weight)[i] : NAN;
+    *s = spread ? (*spread)[i] : NAN;
+    *n = observations ? (*observations)[i] : NAN;
     const Rgb colour = voxels.colors.empty() ? Rgb{128, 128, 128} : voxels.colors[i];
     rgb[0] = colour[2], rgb[1] = colour[1], rgb[2] = colour[0], rgb[3] = 0;
   }

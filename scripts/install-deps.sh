@@ -14,6 +14,7 @@ packages=(
   zlib1g-dev  # CRC-32 of map files
   libgtest-dev libgmock-dev
   libbenchmark-dev
+  libopen3d-dev  # bench/tsdf_peer_bench: Open3D's VoxelBlockGrid as the TSDF peer (the build skips it without)
   clang libclang-rt-14-dev  # scripts/sanitize.sh: ASan/UBSan/TSan with float-cast-overflow, libFuzzer
   libopenblas0-pthread  # an optimised libblas.so.3 for libtorch (Debian links it to the reference BLAS otherwise)
   libtorch-dev  # RAFT-Stereo matcher (optional for the build: -DCONFMAP_WITH_TORCH=OFF)

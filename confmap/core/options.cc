@@ -36,12 +36,23 @@ void OptionsReader::Finish() const {
   }
 }
 
-std::string FindConfigArgument(int argc, const char* const* argv) {
+std::string FindArgument(int argc, const char* const* argv, std::string_view flag) {
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--config") == 0 && i + 1 < argc) return argv[i + 1];
-    if (std::strncmp(argv[i], "--config=", 9) == 0) return argv[i] + 9;
+    const std::string_view arg = argv[i];
+    if (arg == flag && i + 1 < argc) return argv[i + 1];
+    if (arg.size() > flag.size() && arg.substr(0, flag.size()) == flag && arg[flag.size()] == '=')
+      return std::string(arg.substr(flag.size() + 1));
   }
   return {};
+}
+
+void TakePreset(YAML::Node& root, const std::string& path, const PresetHook& on_preset) {
+  if (!on_preset || !root.IsMap() || !root["preset"]) return;
+  const YAML::Node node = root["preset"];
+  if (!node.IsScalar()) Fail("{}.preset: expected a name", path);
+  const std::string name = node.Scalar();
+  root.remove("preset");
+  on_preset(name, path + ".preset");
 }
 
 }  // namespace confmap

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -115,9 +116,17 @@ class OptionsWriter {
   YAML::Emitter& out_;
 };
 
+// Called with a config file's top-level `preset: NAME` (and where it was read, for messages)
+// before any other key is read, so that the file's own values override the preset's
+// (pipeline/presets.h). Loaders without one refuse the key as unknown.
+using PresetHook = std::function<void(const std::string& name, const std::string& where)>;
+
+// Takes a top-level `preset` key out of `root` and hands it to `on_preset`, if both are there.
+void TakePreset(YAML::Node& root, const std::string& path, const PresetHook& on_preset);
+
 // Loads `options` from the YAML file at `path` (a map whose keys are the struct's fields).
 template <typename Options>
-void LoadOptionsFile(const std::string& path, Options& options) {
+void LoadOptionsFile(const std::string& path, Options& options, const PresetHook& on_preset = {}) {
   YAML::Node root;
   if (std::filesystem::is_directory(path)) Fail("{}: cannot open the config file (it is a folder)", path);
   try {
@@ -129,6 +138,7 @@ void LoadOptionsFile(const std::string& path, Options& options) {
   }
   if (root.IsNull()) return;
   if (!root.IsMap()) Fail("{}: expected a map of options at the top level", path);
+  TakePreset(root, path, on_preset);
   OptionsReader reader(root, path);
   VisitFields(reader, options);
   reader.Finish();
@@ -144,8 +154,9 @@ std::string OptionsToYaml(Options& options) {
   return std::string(out.c_str()) + "\n";
 }
 
-// Scans argv for `--config FILE` / `--config=FILE` so the file can be loaded before the command
-// line is parsed on top of it (command-line values win). Empty if absent.
-std::string FindConfigArgument(int argc, const char* const* argv);
+// Scans argv for `FLAG VALUE` / `FLAG=VALUE` (`--config`, `--preset`) so that the file or preset
+// can be applied before the command line is parsed on top of it (command-line values win). Empty
+// if absent.
+std::string FindArgument(int argc, const char* const* argv, std::string_view flag);
 
 }  // namespace confmap

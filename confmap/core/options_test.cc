@@ -1,6 +1,7 @@
 #include "confmap/core/options.h"
 
 #include <filesystem>
+#include <fstream>
 
 #include <gtest/gtest.h>
 
@@ -121,13 +122,43 @@ TEST(Options, WrittenYamlLoadsBackToTheSameValues) {
   EXPECT_EQ(back.inner.count, 11);
 }
 
+TEST(Options, APresetKeyIsHandedOnBeforeTheFileValuesThatOverrideIt) {
+  const std::string path = ::testing::TempDir() + "/preset_options.yaml";
+  {
+    std::ofstream(path) << "size: 0.25\npreset: big\n";
+  }
+  Outer o;
+  std::string seen_name, seen_where;
+  LoadOptionsFile(path, o, [&](const std::string& name, const std::string& where) {
+    seen_name = name;
+    seen_where = where;
+    o.size = 4.0f;  // what a preset sets; the file's own size must win
+    o.inner.count = 9;
+  });
+  EXPECT_EQ(seen_name, "big");
+  EXPECT_EQ(seen_where, path + ".preset");
+  EXPECT_FLOAT_EQ(o.size, 0.25f);
+  EXPECT_EQ(o.inner.count, 9);
+  // Control: a loader that takes no preset refuses the key by name.
+  Outer plain;
+  try {
+    LoadOptionsFile(path, plain);
+    ADD_FAILURE() << "a preset key was accepted without a preset hook";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("preset"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Options, FindsConfigArgumentInBothSpellings) {
   const char* a[] = {"confmap", "run", "--config", "a.yaml"};
   const char* b[] = {"confmap", "run", "--config=b.yaml"};
   const char* c[] = {"confmap", "run"};
-  EXPECT_EQ(FindConfigArgument(4, a), "a.yaml");
-  EXPECT_EQ(FindConfigArgument(3, b), "b.yaml");
-  EXPECT_EQ(FindConfigArgument(2, c), "");
+  EXPECT_EQ(FindArgument(4, a, "--config"), "a.yaml");
+  EXPECT_EQ(FindArgument(3, b, "--config"), "b.yaml");
+  EXPECT_EQ(FindArgument(2, c, "--config"), "");
+  const char* d[] = {"confmap", "run", "--configs=x", "--preset=paper"};
+  EXPECT_EQ(FindArgument(4, d, "--config"), "");
+  EXPECT_EQ(FindArgument(4, d, "--preset"), "paper");
 }
 
 }  // namespace

@@ -10,8 +10,11 @@
 namespace confmap {
 
 int ResolveThreadCount(int requested) {
-  if (requested > 0) return requested;
-  return std::max(1u, std::thread::hardware_concurrency());
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (requested <= 0) return cores;
+  // More threads than this only queue for the cores (--threads 10000 ran 4× slower); a few per
+  // core still let tests check that results do not depend on the thread count.
+  return std::min(requested, kMaxThreadsPerCore * cores);
 }
 
 void ParallelFor(std::size_t n, int threads, const std::function<void(std::size_t)>& fn) {

@@ -8,7 +8,9 @@
 
 namespace confmap {
 
-// Number of threads to use for `requested` (0 = all hardware threads).
+// Number of threads to use for `requested`: 0 (or less) = all hardware threads; more than
+// kMaxThreadsPerCore per hardware thread are capped there.
+inline constexpr int kMaxThreadsPerCore = 4;
 int ResolveThreadCount(int requested);
 
 // Calls fn(i) for every i in [0, n) on `threads` threads (0 = all cores). Exceptions thrown by fn

@@ -19,6 +19,15 @@ TEST(ParallelFor, VisitsEveryIndexExactlyOnce) {
   }
 }
 
+TEST(ParallelFor, ThreadCountsAreCappedAtAFewPerCore) {
+  const int cores = ResolveThreadCount(0);
+  EXPECT_GE(cores, 1);
+  EXPECT_EQ(ResolveThreadCount(1), 1);
+  EXPECT_EQ(ResolveThreadCount(-3), cores);
+  EXPECT_EQ(ResolveThreadCount(10000), kMaxThreadsPerCore * cores);
+  EXPECT_EQ(ResolveThreadCount(cores + 1), cores + 1);  // a few more than the cores stay as asked
+}
+
 TEST(ParallelFor, RethrowsWorkerErrors) {
   EXPECT_THROW(ParallelFor(100, 2, [](std::size_t i) { if (i == 57) Fail("item {}", i); }), Error);
 }

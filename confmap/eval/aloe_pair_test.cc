@@ -27,13 +27,15 @@ class AloePair : public ::testing::Test {
   cv::Mat left_, right_, gt_;
 };
 
-TEST_F(AloePair, DefaultSettingsMatchAccuratelyAndConfidenceRanksErrors) {
-  StereoOptions options;
+TEST_F(AloePair, QualityPresetMatchesAccuratelyAndItsConfidenceRanksErrors) {
+  StereoOptions options;  // the quality preset: OpenCV's 3-way SGBM with the combined confidence
+  options.sgbm.mode = SgbmMode::kThreeWay;
+  options.confidence.cosine_exponent = 0.1f;
   options.sgbm.num_disparities = 224;  // the pair's ground truth reaches 211 px
   const StereoMatch match = MakeStereoMatcher(options)->Match(left_, right_);
   const cv::Mat confidence = ComputeConfidence(match, options.confidence, 0);
   const StereoMetrics m = EvaluateDisparity(match.disparity, confidence, gt_);
-  std::printf("aloe default: epe %.3f bad2 %.4f bad2_est %.4f density %.4f auc %.5f auc_optimal %.5f ratio %.3f\n",
+  std::printf("aloe quality: epe %.3f bad2 %.4f bad2_est %.4f density %.4f auc %.5f auc_optimal %.5f ratio %.3f\n",
               m.epe, m.bad2, m.bad2_est, m.density, m.auc, m.auc_optimal, m.auc / m.auc_random);
   // Measured with OpenCV 4.6 SGBM_3WAY on the left-padded pair: bad-2 (est.) 3.0 %, density 86 %.
   EXPECT_LT(m.bad2_est, 0.035);
@@ -59,6 +61,7 @@ TEST_F(AloePair, DefaultSettingsMatchAccuratelyAndConfidenceRanksErrors) {
 
 TEST_F(AloePair, PaddingRaisesDensity) {
   StereoOptions options;
+  options.sgbm.mode = SgbmMode::kThreeWay;  // OpenCV's; census matches every column anyway
   options.sgbm.num_disparities = 224;
   options.sgbm.pad_left = false;
   const SgbmMatcher matcher(options.sgbm, options.features, false, 0);

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 
@@ -21,7 +22,9 @@ constexpr char kMagic[8] = {'C', 'O', 'N', 'F', 'M', 'A', 'P', '\x1a'};
 constexpr char kEnd[8] = {'C', 'M', 'A', 'P', 'E', 'N', 'D', '\0'};
 constexpr uint32_t kTsdfTag = 0x46445354;  // "TSDF" little-endian
 constexpr uint32_t kEsdfTag = 0x46445345;  // "ESDF"
-constexpr uint32_t kTsdfVoxelBytes = 14;   // distance, weight, confidence (f32), intensity, flags (u8)
+// distance, weight, confidence (f32), [format 2: distance variance (f32), observations (u16)],
+// intensity, flags (u8)
+constexpr uint32_t TsdfVoxelBytes(uint32_t version) { return version >= 2 ? 20 : 14; }
 constexpr uint32_t kEsdfVoxelBytes = 8;    // distance (f32), site (3 × i8), flags (u8)
 constexpr uint32_t kMaxMetaBytes = 1 << 20;
 
@@ -85,6 +88,8 @@ void PutTsdfVoxel(Writer& w, const TsdfVoxel& v) {
   w.Put<float>(v.distance);
   w.Put<float>(v.weight);
   w.Put<float>(v.confidence);
+  w.Put<float>(v.distance_variance);
+  w.Put<uint16_t>(v.observations);
   w.Put<uint8_t>(v.intensity);
   w.Put<uint8_t>(v.free_space ? 1 : 0);
 }
@@ -178,7 +183,7 @@ void SaveMap(const std::string& path, const TsdfLayer& tsdf, const EsdfLayer* es
   w.Put<uint32_t>(static_cast<uint32_t>(meta.size()));
   w.PutBytes(meta.data(), meta.size());
   w.PutCrc(0);
-  PutLayer(w, tsdf, kTsdfTag, kTsdfVoxelBytes, PutTsdfVoxel);
+  PutLayer(w, tsdf, kTsdfTag, TsdfVoxelBytes(kMapFormatVersion), PutTsdfVoxel);
   if (esdf) PutLayer(w, *esdf, kEsdfTag, kEsdfVoxelBytes, PutEsdfVoxel);
   const std::size_t end = w.size();
   w.PutBytes(kEnd, sizeof(kEnd));
@@ -191,7 +196,7 @@ void SaveMap(const std::string& path, const TsdfLayer& tsdf, const EsdfLayer* es
 namespace {
 
 // The header's options, after the signature and the format version.
-MapFileInfo ReadHeader(Reader& r, const std::string& path) {
+MapFileInfo ReadHeader(Reader& r, const std::string& path, uint32_t& version_out) {
   if (std::memcmp(r.Take(sizeof(kMagic), "the header"), kMagic, sizeof(kMagic)) != 0)
     Fail("{}: not a confmap map file (no CONFMAP signature)", path);
   const uint32_t version = r.Get<uint32_t>("the header");
@@ -202,6 +207,7 @@ MapFileInfo ReadHeader(Reader& r, const std::string& path) {
   r.CheckCrc(0, "the header");
   if (version == 0 || version > kMapFormatVersion)
     Fail("{}: map format version {}; this confmap reads versions 1 to {}", path, version, kMapFormatVersion);
+  version_out = version;
   MapFileInfo info;
   try {
     OptionsReader reader(YAML::Load(meta), path + ": header");
@@ -216,15 +222,31 @@ MapFileInfo ReadHeader(Reader& r, const std::string& path) {
   return info;
 }
 
-void GetTsdfVoxel(const char* p, TsdfVoxel& v, const std::string& path, const std::string& where, uint32_t i) {
+// Format 1 kept no distance statistics: its voxels load with them unknown (variance NaN,
+// observations 0).
+// `max_weight` bounds weight and confidence (the fusion clamps both there; confidence is at most 1
+// under decoupled): a value of 1e30 is damage, not a measurement.
+void GetTsdfVoxel(const char* p, TsdfVoxel& v, const std::string& path, const std::string& where, uint32_t i,
+                  uint32_t version, float max_weight) {
   v.distance = Load<float>(p);
   v.weight = Load<float>(p + 4);
   v.confidence = Load<float>(p + 8);
-  v.intensity = Load<uint8_t>(p + 12);
-  const uint8_t flags = Load<uint8_t>(p + 13);
-  if (!std::isfinite(v.distance) || !(v.weight >= 0) || !std::isfinite(v.weight) || !std::isfinite(v.confidence) || flags > 1)
-    Fail("{}: {} voxel {} holds an impossible value (distance {}, weight {}, confidence {}, flags {})", path, where, i,
-         v.distance, v.weight, v.confidence, flags);
+  const char* rest = p + 12;
+  v.distance_variance = std::numeric_limits<float>::quiet_NaN();
+  v.observations = 0;
+  if (version >= 2) {
+    v.distance_variance = Load<float>(p + 12);
+    v.observations = Load<uint16_t>(p + 16);
+    rest = p + 18;
+  }
+  v.intensity = Load<uint8_t>(rest);
+  const uint8_t flags = Load<uint8_t>(rest + 1);
+  const bool variance_ok = std::isnan(v.distance_variance) || (v.distance_variance >= 0 && std::isfinite(v.distance_variance));
+  const float bound = std::max(1.0f, max_weight) * (1.0f + 1e-5f);
+  if (!std::isfinite(v.distance) || !(v.weight >= 0 && v.weight <= bound) || !(v.confidence >= 0 && v.confidence <= bound) ||
+      !variance_ok || flags > 1)
+    Fail("{}: {} voxel {} holds an impossible value (distance {}, weight {}, confidence {}, variance {}, flags {})", path,
+         where, i, v.distance, v.weight, v.confidence, v.distance_variance, flags);
   v.free_space = flags == 1;
 }
 
@@ -245,11 +267,14 @@ LoadedMap LoadMap(const std::string& path) {
   if (!in) Fail("{}: cannot open: {}", path, std::strerror(errno));
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   Reader r(path, std::move(bytes));
-  const MapFileInfo info = ReadHeader(r, path);
+  uint32_t version = 0;
+  const MapFileInfo info = ReadHeader(r, path, version);
   const GridGeometry geometry(info.tsdf.voxel_size, info.tsdf.voxels_per_side);
-  LoadedMap map{info, TsdfLayer(geometry), std::nullopt};
-  auto tsdf_voxel = [&](const char* p, TsdfVoxel& v, const std::string& where, uint32_t i) { GetTsdfVoxel(p, v, path, where, i); };
-  GetLayer(r, path, map.tsdf, kTsdfTag, kTsdfVoxelBytes, "TSDF", tsdf_voxel);
+  LoadedMap map{info, TsdfLayer(geometry), std::nullopt, version};
+  auto tsdf_voxel = [&](const char* p, TsdfVoxel& v, const std::string& where, uint32_t i) {
+    GetTsdfVoxel(p, v, path, where, i, version, info.tsdf.max_weight);
+  };
+  GetLayer(r, path, map.tsdf, kTsdfTag, TsdfVoxelBytes(version), "TSDF", tsdf_voxel);
   for (const BlockIndex& index : map.tsdf.SortedIndices()) FinishBlockUpdate(*map.tsdf.Find(index));
   if (info.esdf.enabled) {
     map.esdf.emplace(geometry);

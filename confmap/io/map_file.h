@@ -14,7 +14,8 @@
 
 namespace confmap {
 
-inline constexpr uint32_t kMapFormatVersion = 1;
+// 2 added each voxel's distance variance and observation count; files of format 1 still load.
+inline constexpr uint32_t kMapFormatVersion = 2;
 
 // What a map file says about its map besides the voxels.
 struct MapFileInfo {
@@ -36,6 +37,7 @@ struct LoadedMap {
   MapFileInfo info;
   TsdfLayer tsdf;
   std::optional<EsdfLayer> esdf;
+  uint32_t format_version = kMapFormatVersion;  // of the file it came from
 };
 
 // Writes the map under a temporary name, fsyncs it and renames it into place. `esdf` may be null;

@@ -2,12 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <random>
 
 #include "confmap/core/error.h"
 #include "tests/support/cli.h"
+#include "tests/support/map_file_bytes.h"
 #include "tests/support/scenes.h"
 
 namespace confmap {
@@ -37,7 +39,8 @@ bool SameTsdf(const TsdfLayer& a, const TsdfLayer& b) {
     for (int i = 0; i < a.geometry().voxels_per_block(); ++i) {
       const TsdfVoxel &x = a.Find(index)->voxel(i), &y = b.Find(index)->voxel(i);
       if (std::memcmp(&x.distance, &y.distance, 4) || std::memcmp(&x.weight, &y.weight, 4) ||
-          std::memcmp(&x.confidence, &y.confidence, 4) || x.intensity != y.intensity || x.free_space != y.free_space)
+          std::memcmp(&x.confidence, &y.confidence, 4) || std::memcmp(&x.distance_variance, &y.distance_variance, 4) ||
+          x.observations != y.observations || x.intensity != y.intensity || x.free_space != y.free_space)
         return false;
     }
   return true;
@@ -77,6 +80,11 @@ TEST(MapFile, RoundTripKeepsEveryVoxelTheEsdfAndTheOptions) {
 
   const LoadedMap map = LoadMap(dir + "/a.cmap");
   EXPECT_TRUE(SameTsdf(map.tsdf, tsdf));
+  std::size_t with_statistics = 0;
+  for (const BlockIndex& index : map.tsdf.SortedIndices())
+    for (const TsdfVoxel& v : *map.tsdf.Find(index))
+      with_statistics += v.weight > 0 && !v.free_space && v.observations > 0 && v.distance_variance >= 0;
+  EXPECT_GT(with_statistics, 1000u);  // the statistics are there to keep
   EXPECT_EQ(map.info.tsdf.weighting, Weighting::kConfidence);
   EXPECT_EQ(map.info.tsdf.weight_update, WeightUpdate::kDecoupled);
   EXPECT_FLOAT_EQ(map.info.tsdf.truncation, o.truncation);
@@ -113,7 +121,14 @@ std::string SmallMapFile(const std::string& dir) {
   std::uniform_real_distribution<float> u(-0.3f, 0.3f);
   for (const BlockIndex& index : {BlockIndex{0, 0, 0}, BlockIndex{-3, 1, 7}, BlockIndex{2, -5, 0}}) {
     auto& block = tsdf.Allocate(index);
-    for (TsdfVoxel& v : block) v = TsdfVoxel{u(rng), 1.0f + u(rng), 0.5f + u(rng), static_cast<uint8_t>(rng() & 255), false};
+    for (TsdfVoxel& v : block) {
+      v.distance = u(rng);
+      v.weight = 1.0f + u(rng);
+      v.confidence = 0.5f + u(rng);
+      v.distance_variance = 0.01f * (0.3f + u(rng));
+      v.observations = static_cast<uint16_t>(rng() & 255);
+      v.intensity = static_cast<uint8_t>(rng() & 255);
+    }
   }
   MapFileInfo info;
   info.tsdf = o;
@@ -151,15 +166,39 @@ TEST(MapFile, EveryCorruptByteAndEveryTruncationGetsOneLineNamingTheFile) {
   EXPECT_NE(LoadError(bad).find("TSDF block ("), std::string::npos) << LoadError(bad);
   // A file from a later format version is refused by version, not as corrupt.
   bytes = good;
-  const uint32_t version = 2;
+  const uint32_t version = kMapFormatVersion + 1;
   std::memcpy(&bytes[8], &version, 4);
   uint32_t meta_bytes;
   std::memcpy(&meta_bytes, &bytes[12], 4);
   const uint32_t crc = Crc32(bytes.data(), 16 + meta_bytes);
   std::memcpy(&bytes[16 + meta_bytes], &crc, 4);
   WriteBytes(bad, bytes);
-  EXPECT_EQ(LoadError(bad), bad + ": map format version 2; this confmap reads versions 1 to 1");
+  EXPECT_EQ(LoadError(bad), bad + ": map format version 3; this confmap reads versions 1 to 2");
   EXPECT_EQ(LoadError(dir + "/absent.cmap"), dir + "/absent.cmap: no such map file");
+}
+
+// Format 1 had no distance statistics: its voxels load with them unknown (variance NaN, 0
+// observations), and keep them unknown through a save in format 2. Control: a map fused now has
+// them, and they survive the round trip (RoundTripKeepsEveryVoxelTheEsdfAndTheOptions).
+TEST(MapFile, AFormatOneFileLoadsWithItsDistanceStatisticsUnknown) {
+  const std::string dir = testing::FreshTempDir("map_file_v1");
+  const std::string v1 = dir + "/v1.cmap";
+  WriteBytes(v1, testing::HandWrittenMapFile());
+  const LoadedMap old = LoadMap(v1);
+  EXPECT_EQ(old.format_version, 1u);
+  std::size_t observed = 0;
+  for (const BlockIndex& index : old.tsdf.SortedIndices())
+    for (const TsdfVoxel& v : *old.tsdf.Find(index)) {
+      observed += v.weight > 0;
+      EXPECT_TRUE(std::isnan(v.distance_variance));
+      EXPECT_EQ(v.observations, 0);
+    }
+  EXPECT_EQ(observed, 8u);
+  SaveMap(dir + "/v2.cmap", old.tsdf, nullptr, old.info);
+  EXPECT_EQ(ReadBytes(dir + "/v2.cmap").substr(8, 4), std::string("\x02\x00\x00\x00", 4));
+  const LoadedMap again = LoadMap(dir + "/v2.cmap");
+  EXPECT_EQ(again.format_version, kMapFormatVersion);
+  EXPECT_TRUE(SameTsdf(again.tsdf, old.tsdf));
 }
 
 TEST(MapFile, Crc32IsTheStandardOne) {

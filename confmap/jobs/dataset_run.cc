@@ -3,12 +3,15 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <optional>
 #include <tuple>
 #include <utility>
 
@@ -33,12 +36,36 @@ namespace confmap {
 namespace {
 
 cv::Mat ReadGrey(const std::string& path) {
+  std::error_code ec;
+  // Checked first so that OpenCV prints no warning of its own for a missing file.
+  if (!std::filesystem::is_regular_file(path, ec)) Fail("{}: cannot read image (no such file)", path);
   cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
   if (image.empty()) Fail("{}: cannot read image", path);
   return image;
 }
 
+// A PNG's size from its IHDR chunk (bytes 16–23, big-endian), without decoding it; none for
+// anything else.
+std::optional<cv::Size> PngSize(const std::string& path) {
+  unsigned char head[24] = {};
+  std::ifstream in(path, std::ios::binary);
+  if (!in.read(reinterpret_cast<char*>(head), sizeof(head))) return std::nullopt;
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (std::memcmp(head, kSignature, 8) != 0 || std::memcmp(head + 12, "IHDR", 4) != 0) return std::nullopt;
+  auto be32 = [&](int at) {
+    return static_cast<uint32_t>(head[at]) << 24 | static_cast<uint32_t>(head[at + 1]) << 16 |
+           static_cast<uint32_t>(head[at + 2]) << 8 | static_cast<uint32_t>(head[at + 3]);
+  };
+  const uint32_t w = be32(16), h = be32(20);
+  if (w > static_cast<uint32_t>(INT32_MAX) || h > static_cast<uint32_t>(INT32_MAX)) return cv::Size(-1, -1);
+  return cv::Size(static_cast<int>(w), static_cast<int>(h));
+}
+
 cv::Mat ReadGrey(const std::string& path, const cv::Size& size, const std::string& calibration) {
+  // A PNG of the wrong size is refused from its header: a 30000×30000 image would otherwise be
+  // decoded (900 MB) before it could be refused.
+  if (const std::optional<cv::Size> header = PngSize(path); header && *header != size)
+    Fail("{}: image is {}x{}, {} says {}x{}", path, header->width, header->height, calibration, size.width, size.height);
   cv::Mat image = ReadGrey(path);
   if (image.size() != size)
     Fail("{}: image is {}x{}, {} says {}x{}", path, image.cols, image.rows, calibration, size.width, size.height);
@@ -294,6 +321,7 @@ void AddLoopMetrics(const Mapper& mapper, const MapOutputs& map, const LoopTotal
                {"mesh_triangles", map.mesh.triangles.size()}, {"surface_voxels", map.voxels.points.size()},
                {"surface_voxels_all", map.all_voxels.points.size()}}},
       {"peak_rss_mb", PeakRssMb()},
+      {"bytes_per_voxel", TsdfLayer::BytesPerVoxel()},
       {"memory",
        {{"max_memory_mb", options.mapper.max_memory_mb}, {"eviction", evict},
         {"peak_voxels_mb", mapper.peak_resident_mb()}, {"blocks_evicted", t.blocks_evicted},
@@ -326,7 +354,7 @@ void WriteOutputs(const Mapper& mapper, const MapOutputs& map, const RunOptions&
   }
   RunOptions effective = options;
   effective.mapper.tsdf.allocate_free_space = mapper.options().tsdf.allocate_free_space;
-  WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(effective));
+  WriteTextFileAtomically(out_dir + "/config.yaml", PresetYamlLine(options.preset) + OptionsToYaml(effective));
   WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
 }
 
@@ -354,6 +382,7 @@ void RunOptions::Validate() const {
     Fail("frames_in_flight: must be in [1, 8], got {}", frames_in_flight);
   mapper.tsdf.Validate("mapper.tsdf");
   mapper.mesh.Validate("mapper.mesh");
+  CheckPresetInputs(preset, mapper.stereo, "mapper.stereo.raft.weights");
   if (!(evaluation.tolerance > 0 && evaluation.tolerance <= kMaxEvaluationDistance))
     Fail("evaluation.tolerance: must be more than 0 and at most {} m, got {}", kMaxEvaluationDistance, evaluation.tolerance);
   if (!(evaluation.sample_spacing > 0)) Fail("evaluation.sample_spacing: must be positive, got {}", evaluation.sample_spacing);

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "confmap/pipeline/mapper.h"
+#include "confmap/pipeline/presets.h"
 
 namespace confmap {
 
@@ -68,6 +69,9 @@ struct RunOptions {
   int frames_in_flight = 1;
   MapperOptions mapper;
   EvaluationOptions evaluation;
+  // The preset the loader applied to `mapper` before the config file and the command line; not a
+  // field of its own but the line that heads the echoed config.yaml (`preset: realtime`).
+  Preset preset = kDefaultPreset;
 
   // Checks everything but the input (dataset or bag), which its reader checks.
   void Validate() const;

@@ -11,6 +11,8 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "confmap/eval/mesh_metrics.h"
+#include "confmap/eval/sparsification.h"
 #include "confmap/io/ply.h"
 #include "tests/support/cli.h"
 #include "tests/support/real_data.h"
@@ -101,6 +103,64 @@ TEST(EurocRealData, MapsTheViconRoomWithALevelFloor) {
   // sees is the origin's plane.
   EXPECT_NEAR(floor.offset / floor.normal.z(), 0.0, 0.08);
   EXPECT_LT(DegreesFromVertical(floor), 4.0);
+}
+
+// The reported confidence on real frames, which have no ground truth: an independent
+// reconstruction stands in for it, OpenCV's SGBM (the quality preset) fused by plain averaging
+// (constant weights, accumulated). Surface voxels far from it must report low confidence, and the
+// default (consistency) confidence must rank the distance to it better than the pixel mean alone
+// (control). Measured over every observed surface voxel of the 40 frames: 0.386 of random against
+// 0.402 (the oracle 0.232).
+TEST(EurocRealData, SurfaceVoxelsFarFromAnIndependentReconstructionReportLowConfidence) {
+  CONFMAP_REQUIRE_REAL_DATA(kEuroc);
+  RunOptions reference = EurocRun();
+  reference.max_frames = 0;
+  reference.frame_step = 1;
+  ApplyPreset(Preset::kQuality, reference.mapper);
+  reference.mapper.tsdf.weighting = Weighting::kConstant;
+  reference.mapper.tsdf.weight_update = WeightUpdate::kAccumulate;
+  const std::string ref_out = testing::FreshTempDir("euroc_reference");
+  RunDataset(reference, ref_out);
+  const Mesh reference_mesh = ReadPlyMesh(ref_out + "/mesh.ply");
+  ASSERT_GT(reference_mesh.triangles.size(), 1000u);
+
+  auto voxels_of = [&](VoxelConfidenceMode mode) {
+    RunOptions run = EurocRun();
+    run.max_frames = 0;
+    run.frame_step = 1;
+    run.mapper.mesh.min_weight = 1e-4f;
+    run.mapper.mesh.min_confidence = 0.0f;
+    run.mapper.mesh.voxel_confidence.mode = mode;
+    PointCloud voxels;
+    RunDataset(run, testing::FreshTempDir("euroc_voxels"), &voxels);
+    return voxels;
+  };
+  const PointCloud consistency = voxels_of(VoxelConfidenceMode::kConsistency);
+  const PointCloud pixel_mean = voxels_of(VoxelConfidenceMode::kPixelMean);
+  ASSERT_EQ(consistency.points.size(), pixel_mean.points.size());
+  const MeshDistance to_reference(reference_mesh, 1.0);
+  std::vector<float> error, c_consistency, c_pixel;
+  double near_sum = 0, far_sum = 0;
+  int near = 0, far = 0;
+  for (std::size_t i = 0; i < consistency.points.size(); ++i) {
+    const double d = to_reference.Distance(consistency.points[i]);
+    if (!std::isfinite(d)) continue;
+    error.push_back(static_cast<float>(d));
+    c_consistency.push_back(consistency.properties[0].values[i]);
+    c_pixel.push_back(pixel_mean.properties[0].values[i]);
+    if (d < 0.025) near_sum += c_consistency.back(), ++near;
+    if (d > 0.10) far_sum += c_consistency.back(), ++far;
+  }
+  ASSERT_GT(error.size(), 1000u);
+  ASSERT_GT(far, 20);
+  const Sparsification a = ComputeSparsification(error, c_consistency), b = ComputeSparsification(error, c_pixel);
+  std::printf("%zu voxels: consistency %.3f of random, pixel mean %.3f, oracle %.3f; mean confidence %.3f within "
+              "2.5 cm of the reference (%d), %.3f beyond 10 cm (%d)\n",
+              error.size(), a.auc / a.auc_random, b.auc / b.auc_random, a.auc_optimal / a.auc_random, near_sum / near,
+              near, far_sum / far, far);
+  EXPECT_LT(a.auc / a.auc_random, 0.72);
+  EXPECT_LT(a.auc, b.auc);
+  EXPECT_LT(far_sum / far, 0.8 * near_sum / near);
 }
 
 // The census mode on the same real frames: its map's floor must be the Vicon room's too, level

@@ -85,6 +85,7 @@ nlohmann::json Metrics(const DepthFusionReport& report, const DepthFusionOptions
       {"integration_ms_per_frame", 1e3 * report.integration_s / std::max<std::size_t>(1, report.frames)},
       {"mesh_s", report.mesh_s},
       {"blocks", report.blocks},
+      {"bytes_per_voxel", TsdfLayer::BytesPerVoxel()},
       {"bytes_per_block", grid.voxels_per_block() * TsdfLayer::BytesPerVoxel()},
       {"mesh_vertices", report.mesh_vertices},
       {"mesh_triangles", report.mesh_triangles},

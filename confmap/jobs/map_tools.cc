@@ -69,8 +69,9 @@ nlohmann::json MapInfo(const std::string& path) {
   LoadedMap map = LoadMap(path);
   const GridGeometry& g = map.tsdf.geometry();
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(INFINITY), hi = Eigen::Vector3f::Constant(-INFINITY);
-  std::vector<std::size_t> histogram(10, 0);
-  std::size_t observed = 0, free_marks = 0;
+  std::vector<std::size_t> histogram(10, 0), std_histogram(6, 0), observation_histogram(6, 0);
+  std::size_t observed = 0, free_marks = 0, unknown_statistics = 0;
+  const float truncation = map.info.tsdf.TruncationDistance();
   for (const BlockIndex& index : map.tsdf.SortedIndices()) {
     const Eigen::Vector3f origin = g.BlockOrigin(index);
     lo = lo.cwiseMin(origin);
@@ -81,6 +82,15 @@ nlohmann::json MapInfo(const std::string& path) {
       ++observed;
       const int bin = std::clamp(static_cast<int>(std::floor(v.confidence * 10.0f)), 0, 9);
       ++histogram[bin];
+      if (std::isnan(v.distance_variance) || v.observations == 0) {
+        ++unknown_statistics;
+        continue;
+      }
+      // Distance spread in tenths of τ: [0, 0.1τ) … [0.5τ, ∞); observations 1, 2, 3–4, 5–8, 9–16, 17+.
+      ++std_histogram[std::min(5, static_cast<int>(std::sqrt(v.distance_variance) / truncation * 10.0f))];
+      int o_bin = 0;
+      for (int n = v.observations - 1; n > 0 && o_bin < 5; n >>= 1) ++o_bin;
+      ++observation_histogram[o_bin];
     }
   }
   const double mib = 1.0 / (1024.0 * 1024.0);
@@ -91,7 +101,7 @@ nlohmann::json MapInfo(const std::string& path) {
     extent = {{"min", {lo.x(), lo.y(), lo.z()}}, {"max", {hi.x(), hi.y(), hi.z()}}};
   MapFileInfo info = map.info;
   return {{"map", path},
-          {"format_version", kMapFormatVersion},
+          {"format_version", map.format_version},
           {"frames", info.frames},
           {"last_time", info.last_time},
           {"voxel_size", g.voxel_size()},
@@ -103,6 +113,10 @@ nlohmann::json MapInfo(const std::string& path) {
           {"observed_voxels", observed},
           {"free_space_marks", free_marks},
           {"confidence_histogram", {{"bins", "[0, 0.1) … [0.9, 1]"}, {"counts", histogram}}},
+          {"distance_std_histogram",
+           {{"bins", "[0, 0.1) … [0.4, 0.5), [0.5, ∞) times the truncation"}, {"counts", std_histogram}}},
+          {"observations_histogram", {{"bins", "1, 2, 3-4, 5-8, 9-16, 17+"}, {"counts", observation_histogram}}},
+          {"voxels_without_statistics", unknown_statistics},
           {"options", ToJson(YAML::Load(OptionsToYaml(info)))}};
 }
 
@@ -150,7 +164,8 @@ nlohmann::json MergeMaps(const std::string& a_path, const std::string& b_path, c
       }
       if (w.free_space) w = TsdfVoxel{};
       shared += w.weight > 0;
-      FuseVoxel(w, o.weight_update, o.max_weight, v.distance, v.weight, v.confidence, v.intensity);
+      FuseVoxel(w, o.weight_update, o.max_weight, v.distance, v.weight, v.confidence, v.intensity, v.distance_variance,
+                v.observations);
     }
     FinishBlockUpdate(into);
   }

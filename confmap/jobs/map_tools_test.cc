@@ -22,7 +22,7 @@ bool BitIdentical(const TsdfLayer& a, const TsdfLayer& b) {
   for (const BlockIndex& index : a.SortedIndices())
     for (int i = 0; i < a.geometry().voxels_per_block(); ++i) {
       const TsdfVoxel &x = a.Find(index)->voxel(i), &y = b.Find(index)->voxel(i);
-      if (std::memcmp(&x, &y, 14) != 0) return false;
+      if (std::memcmp(&x, &y, sizeof(TsdfVoxel)) != 0) return false;  // 20 bytes, no padding
     }
   return true;
 }
@@ -125,6 +125,16 @@ TEST(MapTools, ARunResumedFromItsLastCheckpointEndsWithTheUninterruptedMap) {
   std::size_t counted = 0;
   for (const auto& n : info["confidence_histogram"]["counts"]) counted += n.get<std::size_t>();
   EXPECT_EQ(counted, info["observed_voxels"].get<std::size_t>());
+  // The spread and observation histograms count the same voxels: this map kept its statistics.
+  EXPECT_EQ(info["format_version"], kMapFormatVersion);
+  EXPECT_EQ(info["voxels_without_statistics"], 0);
+  for (const char* key : {"distance_std_histogram", "observations_histogram"}) {
+    std::size_t n = 0;
+    for (const auto& c : info[key]["counts"]) n += c.get<std::size_t>();
+    EXPECT_EQ(n, counted) << key;
+  }
+  // Ten frames spread over a whole lap barely overlap; none can have seen a voxel 17 times.
+  EXPECT_EQ(info["observations_histogram"]["counts"][5], 0);
   EXPECT_EQ(info["options"]["tsdf"]["weighting"], "confidence_inverse_square");
   EXPECT_LT(info["extent_m"]["min"][2].get<double>(), 0.1) << "the tank floor is at z = 0";
 
@@ -201,15 +211,26 @@ TEST(MapTools, TwoHalvesMergedGiveTheMapOfAllFrames) {
   EXPECT_EQ(merged.info.frames, 14);
   const TsdfLayer all = FuseSphere(poses, o);
   ASSERT_EQ(merged.tsdf.SortedIndices(), all.SortedIndices());
-  double worst_distance = 0, worst_weight = 0;
+  double worst_distance = 0, worst_weight = 0, worst_std = 0;
+  std::size_t other_counts = 0, spread = 0;
   for (const BlockIndex& index : all.SortedIndices())
     for (int i = 0; i < all.geometry().voxels_per_block(); ++i) {
       const TsdfVoxel &x = merged.tsdf.Find(index)->voxel(i), &y = all.Find(index)->voxel(i);
       worst_distance = std::max(worst_distance, static_cast<double>(std::abs(x.distance - y.distance)));
       worst_weight = std::max(worst_weight, static_cast<double>(std::abs(x.weight - y.weight)));
+      if (y.weight > 0 && !y.free_space) {
+        worst_std = std::max(worst_std, std::abs(std::sqrt(static_cast<double>(x.distance_variance)) -
+                                                 std::sqrt(static_cast<double>(y.distance_variance))));
+        other_counts += x.observations != y.observations;
+        spread += y.distance_variance > 1e-8;
+      }
     }
   EXPECT_LT(worst_distance, 1e-5);
   EXPECT_LT(worst_weight, 1e-4);
+  // The distance statistics too: the spread (Chan's parallel form) and the frame counts.
+  EXPECT_LT(worst_std, 1e-4);
+  EXPECT_EQ(other_counts, 0u);
+  EXPECT_GT(spread, 100u);
   // Control: either half alone is far from it.
   const LoadedMap half = LoadMap(dir + "/a.cmap");
   EXPECT_LT(half.tsdf.size(), all.size());

@@ -6,6 +6,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "confmap/core/error.h"
 #include "tests/support/cli.h"
@@ -139,6 +141,7 @@ TEST(RealStereoSuite, BothScanDirectionsLowerTheEndPointErrorAtTheSameDensity) {
   const auto pairs = ReadStereoManifest(testing::RealDataPath("stereo/pairs.tsv"));
   StereoOptions both;
   both.threads = 2;
+  both.sgbm.mode = SgbmMode::kThreeWay;
   both.confidence.mode = ConfidenceMode::kAgreement;  // the confidence plays no part here
   ASSERT_TRUE(both.sgbm.bidirectional);
   StereoOptions one_sided = both;
@@ -166,9 +169,11 @@ TEST(RealStereoSuite, CensusModeMatchesAsWellAsSgbmWithBothViewsFromOnePass) {
   const auto pairs = ReadStereoManifest(testing::RealDataPath("stereo/pairs.tsv"));
   StereoOptions sgbm;
   sgbm.threads = 2;
+  sgbm.sgbm.mode = SgbmMode::kThreeWay;
   sgbm.confidence.mode = ConfidenceMode::kAgreement;
   StereoOptions census = sgbm;
   census.sgbm.mode = SgbmMode::kCensus;
+  census.sgbm.census_smoothing = 0;  // the matcher's own precision, unblurred
   StereoOptions census_combined = census;
   census_combined.confidence.mode = ConfidenceMode::kCombined;  // the default, with the right view
   double epe = 0, density = 0, sgbm_epe = 0, sgbm_density = 0, auc = 0, combined_auc = 0;
@@ -193,6 +198,64 @@ TEST(RealStereoSuite, CensusModeMatchesAsWellAsSgbmWithBothViewsFromOnePass) {
   EXPECT_GT(density, sgbm_density - 0.002);
   EXPECT_LT(auc, 0.175);
   EXPECT_LT(combined_auc, 0.19);
+}
+
+// A real pair as a turbid tank would show it: contrast cut to 30 % over a backscatter veil that
+// brightens towards the top, and grey-level noise of σ = 2, each view its own.
+StereoPairFiles Turbid(const StereoPairFiles& pair, const std::string& dir) {
+  StereoPairFiles out = pair;
+  cv::RNG rng(17);
+  for (std::string* file : {&out.left, &out.right}) {
+    cv::Mat grey = ReadStereoImage(*file), veiled(grey.size(), CV_32F);
+    if (grey.channels() == 3) cv::cvtColor(grey, grey, cv::COLOR_BGR2GRAY);
+    cv::Mat noise(grey.size(), CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 2.0);
+    for (int y = 0; y < grey.rows; ++y) {
+      const float veil = 255.0f * (0.45f + 0.2f * (1.0f - static_cast<float>(y) / grey.rows));
+      for (int x = 0; x < grey.cols; ++x)
+        veiled.at<float>(y, x) = 0.3f * grey.at<uint8_t>(y, x) + 0.7f * veil + noise.at<float>(y, x);
+    }
+    cv::Mat bytes;
+    veiled.convertTo(bytes, CV_8U);
+    *file = dir + "/" + pair.name + (file == &out.left ? "_left.png" : "_right.png");
+    cv::imwrite(*file, bytes);
+  }
+  return out;
+}
+
+// The census words of a noisy low-contrast view flip in flat regions and match anywhere; a light
+// blur first (sgbm.census_smoothing) keeps such pairs matched. Control: the same pairs unblurred.
+// Measured: density 0.855 → 0.909 and bad-3 0.191 → 0.143 on the turbid pairs; on the clear ones
+// bad-3 0.0656 → 0.0662.
+TEST(RealStereoSuite, CensusSmoothingKeepsTurbidPairsMatched) {
+  CONFMAP_REQUIRE_REAL_DATA("stereo/pairs.tsv");
+  const auto pairs = ReadStereoManifest(testing::RealDataPath("stereo/pairs.tsv"));
+  const std::string dir = testing::FreshTempDir("turbid_pairs");
+  StereoOptions smoothed;  // the realtime preset's matcher
+  smoothed.threads = 2;
+  ASSERT_EQ(smoothed.sgbm.mode, SgbmMode::kCensus);
+  ASSERT_GT(smoothed.sgbm.census_smoothing, 0.0f);
+  StereoOptions sharp = smoothed;
+  sharp.sgbm.census_smoothing = 0;
+  double density[2] = {0, 0}, bad3[2] = {0, 0}, clear_bad3[2] = {0, 0};
+  for (const auto& pair : pairs) {
+    const StereoPairFiles turbid = Turbid(pair, dir);
+    const double n = static_cast<double>(pairs.size());
+    for (int i = 0; i < 2; ++i) {
+      const StereoOptions& o = i == 0 ? smoothed : sharp;
+      const StereoMetrics t = EvaluateStereoPair(turbid, o).metrics, c = EvaluateStereoPair(pair, o).metrics;
+      std::printf("%-20s %s: turbid density %.3f bad3 %.3f; clear bad3 %.4f\n", pair.name.c_str(),
+                  i == 0 ? "smoothed" : "sharp   ", t.density, t.bad3, c.bad3);
+      density[i] += t.density / n;
+      bad3[i] += t.bad3 / n;
+      clear_bad3[i] += c.bad3 / n;
+    }
+  }
+  std::printf("turbid: density %.4f / %.4f, bad3 %.4f / %.4f; clear bad3 %.4f / %.4f (smoothed / sharp)\n", density[0],
+              density[1], bad3[0], bad3[1], clear_bad3[0], clear_bad3[1]);
+  EXPECT_GT(density[0], density[1] + 0.03);
+  EXPECT_LT(bad3[0], bad3[1] - 0.03);
+  EXPECT_LT(clear_bad3[0], clear_bad3[1] + 0.005);
 }
 
 }  // namespace

@@ -18,7 +18,7 @@
 namespace confmap {
 
 // Voxel memory for blocks, carved out of 2 MiB chunks that are offered to the kernel as huge
-// pages: a map grows by thousands of 64 KiB blocks, and faulting them in 4 KiB pages at a time
+// pages: a map grows by thousands of 80 KiB blocks, and faulting them in 4 KiB pages at a time
 // costs more than the integration that fills them. Released slots are reused.
 class BlockArena {
  public:

@@ -18,7 +18,7 @@ TEST(Layer, AllocatesOnceAndFindsVoxelsAcrossBlocks) {
   ASSERT_NE(v, nullptr);
   EXPECT_FLOAT_EQ(v->distance, 0.5f);
   EXPECT_EQ(layer.FindVoxel(GlobalVoxelIndex{0, 0, 16}), nullptr);
-  EXPECT_EQ(Layer<TsdfVoxel>::BytesPerVoxel(), 16u);
+  EXPECT_EQ(Layer<TsdfVoxel>::BytesPerVoxel(), 20u);
 }
 
 TEST(Layer, SortedIndicesAreOrdered) {

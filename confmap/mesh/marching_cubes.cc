@@ -28,6 +28,11 @@ void MeshOptions::Validate(const std::string& context) const {
     Fail("{}.confidence_max: must be finite and exceed {}.confidence_min ({}), got {}", context, context, confidence_min,
          confidence_max);
   if (threads < 0) Fail("{}.threads: expected 0 (all cores) or more, got {}", context, threads);
+  const VoxelConfidenceOptions& c = voxel_confidence;
+  if (!(std::isfinite(c.spread_voxels) && c.spread_voxels > 0))
+    Fail("{}.voxel_confidence.spread_voxels: expected a positive number of voxels, got {}", context, c.spread_voxels);
+  if (!(std::isfinite(c.prior_spread_voxels) && c.prior_spread_voxels >= 0))
+    Fail("{}.voxel_confidence.prior_spread_voxels: expected 0 or more voxels, got {}", context, c.prior_spread_voxels);
 }
 
 namespace {
@@ -260,7 +265,7 @@ PointCloud ExtractSurfaceVoxels(const TsdfLayer& layer, const MeshOptions& optio
   options.Validate("mesh");
   const GridGeometry& g = layer.geometry();
   PointCloud cloud;
-  cloud.properties = {{"confidence", {}}, {"weight", {}}, {"distance", {}}};
+  cloud.properties = {{"confidence", {}}, {"weight", {}}, {"distance", {}}, {"distance_std", {}}, {"observations", {}}};
   for (const BlockIndex& index : layer.SortedIndices()) {
     const auto& block = *layer.Find(index);
     for (int i = 0; i < g.voxels_per_block(); ++i) {
@@ -268,11 +273,14 @@ PointCloud ExtractSurfaceVoxels(const TsdfLayer& layer, const MeshOptions& optio
       if (v.weight < options.min_weight || v.confidence < options.min_confidence ||
           std::abs(v.distance) >= 0.5f * g.voxel_size())
         continue;
+      const float confidence = ReportedConfidence(v, options.voxel_confidence, g.voxel_size());
       cloud.points.push_back(g.VoxelCenter(g.GlobalOf(index, g.FromLinear(i))));
-      cloud.colors.push_back(Vibgyor(v.confidence, options.confidence_min, options.confidence_max));
-      cloud.properties[0].values.push_back(v.confidence);
+      cloud.colors.push_back(Vibgyor(confidence, options.confidence_min, options.confidence_max));
+      cloud.properties[0].values.push_back(confidence);
       cloud.properties[1].values.push_back(v.weight);
       cloud.properties[2].values.push_back(v.distance);
+      cloud.properties[3].values.push_back(std::sqrt(v.distance_variance));  // NaN: unknown
+      cloud.properties[4].values.push_back(static_cast<float>(v.observations));
     }
   }
   return cloud;

@@ -11,6 +11,7 @@
 
 #include "confmap/core/options.h"
 #include "confmap/core/mesh.h"
+#include "confmap/mesh/voxel_confidence.h"
 #include "confmap/tsdf/tsdf_layer.h"
 
 namespace confmap {
@@ -28,6 +29,9 @@ struct MeshOptions {
   float confidence_min = 0.0f;  // VIBGYOR scale: violet at this confidence
   float confidence_max = 1.0f;  // VIBGYOR scale: red at this confidence
   int threads = 0;              // 0 = all cores
+  // What a surface voxel reports as its confidence (ExtractSurfaceVoxels); the thresholds above
+  // and the mesh's colours use the mean pixel confidence.
+  VoxelConfidenceOptions voxel_confidence;
 
   // Throws naming `context`.field: a weight or confidence threshold that is not a finite number
   // (NaN would let every voxel through), a colour range that is not finite or not increasing, or
@@ -43,6 +47,7 @@ void VisitFields(V& v, MeshOptions& o) {
   v("confidence_min", o.confidence_min);
   v("confidence_max", o.confidence_max);
   v("threads", o.threads);
+  v("voxel_confidence", o.voxel_confidence);
 }
 
 // Triangles CCW seen from free space; per-vertex normals (towards free space), colour and the

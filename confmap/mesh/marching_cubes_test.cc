@@ -107,13 +107,23 @@ TEST(MarchingCubes, SurfaceVoxelsLieOnTheSphereAndCarryConfidence) {
   MeshOptions options;
   const PointCloud cloud = ExtractSurfaceVoxels(layer, options);
   ASSERT_GT(cloud.points.size(), 1000u);
-  ASSERT_EQ(cloud.properties.size(), 3u);
+  ASSERT_EQ(cloud.properties.size(), 5u);
   EXPECT_EQ(cloud.properties[0].name, "confidence");
+  EXPECT_EQ(cloud.properties[3].name, "distance_std");
+  EXPECT_EQ(cloud.properties[4].name, "observations");
   for (std::size_t i = 0; i < cloud.points.size(); ++i) {
     // |Φ| < μ/2 and Φ accurate: the centre is within a voxel of the surface.
     EXPECT_LT(std::abs(cloud.points[i].cast<double>().norm() - 0.7), kVoxel);
     EXPECT_GT(cloud.properties[0].values[i], 0.0f);
+    EXPECT_GE(cloud.properties[3].values[i], 0.0f);  // never NaN
+    EXPECT_LE(cloud.properties[3].values[i], 4 * kVoxel);  // the distances are truncated to ±τ
+    EXPECT_GE(cloud.properties[4].values[i], 1.0f);
+    EXPECT_LE(cloud.properties[4].values[i], 12.0f);
   }
+  // Exact depth: most voxels' views agree on the distance within a fifth of a voxel.
+  std::vector<float> spread = cloud.properties[3].values;
+  std::nth_element(spread.begin(), spread.begin() + spread.size() / 2, spread.end());
+  EXPECT_LT(spread[spread.size() / 2], 0.2f * kVoxel);
 }
 
 // NaN passes no comparison, so a NaN threshold would keep every voxel and a NaN colour range would

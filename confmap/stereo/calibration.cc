@@ -331,8 +331,16 @@ StereoCalibration LoadAnyFormat(const std::string& path) {
     first = false;
     text << line << "\n";
   }
-  if (xml) return LoadOpenCvXml(path);
   const std::string content = text.str();
+  if (xml) {
+    // OpenCV 4.6's XML parser also reads past the end of a file cut off inside a tag (found by
+    // fuzzing); every file FileStorage writes ends with its closing root tag.
+    const std::size_t last = content.find_last_not_of(" \t\r\n");
+    const std::string close = "</opencv_storage>";
+    if (last == std::string::npos || last + 1 < close.size() || content.compare(last + 1 - close.size(), close.size(), close) != 0)
+      Fail("{}: the OpenCV calibration file is cut off (it does not end with {})", path, close);
+    return LoadOpenCvXml(path);
+  }
   YAML::Node root;
   try {
     root = YAML::Load(content);

@@ -36,7 +36,9 @@ struct ConfidenceOptions {
   int agreement_radius = 5;          // the square agreement window is (2r + 1)² pixels
   int agreement_line_radius = 15;    // the row and column agreement segments are 2r + 1 pixels
   float square_agreement_exponent = 0.25f;  // weight of the square window against the better segment
-  float cosine_exponent = 0.1f;             // combined: weight of the paper's cosine
+  // combined: weight of the paper's cosine; 0 (the realtime preset's) computes no features, the
+  // quality preset's 0.1 does (pipeline/presets.h)
+  float cosine_exponent = 0.0f;
 };
 
 template <class V>

@@ -258,6 +258,7 @@ TEST(ComputeConfidence, CombinedModeMultipliesCosineLrAndAgreement) {
   match.right_features.data.at<float>(4, 2 * 5) = 0.0f;  // right pixel (4, 5): feature (0, 1), cos 1/√2
   ConfidenceOptions o;
   ASSERT_EQ(o.mode, ConfidenceMode::kCombined);
+  o.cosine_exponent = 0.1f;  // the quality preset's
   ASSERT_TRUE(NeedsRightDisparity(o.mode));
   const cv::Mat c = ComputeConfidence(match, o, 1);
   const float agreement = AgreementConfidence(match.disparity, o, 1).at<float>(4, 6);

@@ -39,6 +39,8 @@ void ValidateSgbm(const SgbmOptions& o) {
     Fail("sgbm.p2: expected p2 > p1 ≥ 0, got p1 = {}, p2 = {}", o.p1, o.p2);
   if (o.uniqueness < -1 || o.uniqueness > 100)
     Fail("sgbm.uniqueness: expected 0..100 percent or -1 (the mode's default), got {}", o.uniqueness);
+  if (!(o.census_smoothing >= 0 && o.census_smoothing <= 5))
+    Fail("sgbm.census_smoothing: expected 0 (none) to 5 pixels, got {}", o.census_smoothing);
 }
 
 // OpenCV's constant for each of its SGBM variants; the census mode is confmap's own (census_sgm.h)
@@ -149,6 +151,16 @@ void SgbmMatcher::RunCensus(const cv::Mat& left, const cv::Mat& right, cv::Mat& 
   if (left.channels() == 3) {
     cv::cvtColor(left, l, cv::COLOR_BGR2GRAY);
     cv::cvtColor(right, r, cv::COLOR_BGR2GRAY);
+  }
+  if (sgbm_.census_smoothing > 0) {
+    // A light blur before the census words: in low contrast and backscatter the grey-level noise
+    // flips the comparisons of flat regions, and the words then match anywhere (docs/benchmarks.md,
+    // "Presets").
+    cv::Mat ls, rs;
+    cv::GaussianBlur(l, ls, cv::Size(0, 0), sgbm_.census_smoothing);
+    cv::GaussianBlur(r, rs, cv::Size(0, 0), sgbm_.census_smoothing);
+    l = ls;
+    r = rs;
   }
   cv::Mat fixed_left, fixed_right;
   census_->Match(l, r, threads_, fixed_left, disparity_right != nullptr ? &fixed_right : nullptr);

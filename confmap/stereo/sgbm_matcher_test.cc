@@ -25,7 +25,9 @@ std::pair<cv::Mat, cv::Mat> ShiftedTexture(int d) {
 
 TEST(SgbmMatcher, RecoversAConstantShiftOnEveryColumnWhenPadded) {
   const auto [left, right] = ShiftedTexture(9);
-  StereoOptions options;
+  StereoOptions options;  // OpenCV's 3-way mode with the cosine, as the quality preset runs it
+  options.sgbm.mode = SgbmMode::kThreeWay;
+  options.confidence.cosine_exponent = 0.1f;
   options.sgbm.num_disparities = 32;
   const StereoMatch match = MakeStereoMatcher(options)->Match(left, right);
   ASSERT_EQ(match.disparity.size(), left.size());
@@ -92,10 +94,11 @@ std::pair<double, double> SignedError(const SlantedPair& pair, const SgbmOptions
 // signed errors (what is common to both, the resampled right view's own offset, is not the
 // matcher's). Run upside down as well, the lags cancel. Control: one direction alone.
 TEST(SgbmMatcher, BothScanDirectionsCancelTheLagOnAVerticallySlantedPlane) {
-  SgbmOptions one_sided;
+  SgbmOptions both;
+  both.mode = SgbmMode::kThreeWay;
+  ASSERT_TRUE(both.bidirectional);  // the default
+  SgbmOptions one_sided = both;
   one_sided.bidirectional = false;
-  const SgbmOptions both;  // the default
-  ASSERT_TRUE(both.bidirectional);
   const SlantedPair growing = VerticallySlantedTexture(6.0f, 0.05f), shrinking = VerticallySlantedTexture(18.0f, -0.05f);
   auto lag = [&](const SgbmOptions& o, double* density) {
     const auto [bias_growing, density_growing] = SignedError(growing, o);
@@ -120,6 +123,7 @@ TEST(SgbmMatcher, CensusModeHasNoLagOnAVerticallySlantedPlane) {
   SgbmOptions census;
   census.mode = SgbmMode::kCensus;
   SgbmOptions one_sided;
+  one_sided.mode = SgbmMode::kThreeWay;
   one_sided.bidirectional = false;
   const SlantedPair growing = VerticallySlantedTexture(6.0f, 0.05f), shrinking = VerticallySlantedTexture(18.0f, -0.05f);
   auto lag = [&](const SgbmOptions& o) {
@@ -218,6 +222,7 @@ TEST(SgbmMatcher, BuildsFeaturesOnlyForConfidencesThatCompareThem) {
   cv::patchNaNs(b, -1);
   EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
   options.confidence.mode = ConfidenceMode::kCombined;
+  options.confidence.cosine_exponent = 0.1f;
   EXPECT_TRUE(NeedsFeatures(options.confidence));
   options.confidence.cosine_exponent = 0;
   EXPECT_FALSE(NeedsFeatures(options.confidence));

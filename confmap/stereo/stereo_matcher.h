@@ -73,7 +73,7 @@ struct SgbmOptions {
   int speckle_window = 100;          // pixels; 0 disables speckle filtering
   int speckle_range = 2;             // pixels of disparity
   int disp12_max_diff = -1;          // OpenCV's internal left-right check; -1 disables it
-  SgbmMode mode = SgbmMode::kThreeWay;
+  SgbmMode mode = SgbmMode::kCensus;  // the realtime preset's; quality: 3way (pipeline/presets.h)
   bool pad_left = true;              // pad the pair by num_disparities columns on the left so the
                                      // leftmost columns get matched (OpenCV leaves them invalid)
   // Also run the matcher on the upside-down pair and average the two where they agree within a
@@ -81,6 +81,9 @@ struct SgbmOptions {
   // whose disparity changes down the image (a floor, a road) every match lags the rows above it;
   // the flipped run lags the other way. Costs a second matching per view (docs/benchmarks.md).
   bool bidirectional = true;
+  // Census mode: σ in pixels of a Gaussian blur of both views before the census transform; 0 = none.
+  // Keeps noisy low-contrast views (turbid water) matched and tidy (docs/benchmarks.md, "Presets").
+  float census_smoothing = 0.7f;
 };
 
 template <class V>
@@ -96,6 +99,7 @@ void VisitFields(V& v, SgbmOptions& o) {
   v("mode", o.mode);
   v("pad_left", o.pad_left);
   v("bidirectional", o.bidirectional);
+  v("census_smoothing", o.census_smoothing);
 }
 
 // Handcrafted dense features for the confidence of classical matchers (computed on grey levels).

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "confmap/core/error.h"
 #include "tests/support/scenes.h"
@@ -321,6 +322,65 @@ TEST(TsdfIntegrator, AveragingRulesFuseOneObservationPerVoxelPerFrame) {
     std::cout << EnumToString(update) << ": mean |Δ confidence| " << sum / n << "\n";
     EXPECT_LT(sum / n, 1e-4) << EnumToString(update);  // measured 0 (0.0104 fused ray by ray)
   }
+}
+
+// Twenty noisy frames of a plane from one pose, and the same twenty with three of them 3σ deeper:
+// each band voxel counts twenty observations either way, and only the offset frames widen its
+// distance spread. Both integrators, all three weight updates.
+TEST(TsdfIntegrator, DistanceSpreadGrowsOnlyWhereFramesDisagree) {
+  const PinholeCamera cam = SmallCamera();
+  const Transform pose = testing::LookAt({0.2, -0.1, 1.6}, {0, 0, 0});
+  const DepthFrame exact = RenderFrame(testing::GroundPlaneScene(), cam, pose);
+  constexpr float kSigma = 0.01f;  // metres of depth noise per pixel
+  auto frames = [&](int seed, bool offset) {
+    std::vector<DepthFrame> out;
+    for (int k = 0; k < 20; ++k) {
+      DepthFrame f = exact;
+      f.depth = exact.depth.clone();
+      cv::Mat noise(f.depth.size(), CV_32F);
+      cv::RNG(seed * 100 + k).fill(noise, cv::RNG::NORMAL, 0.0, kSigma);
+      f.depth += noise;
+      if (offset && (k == 14 || k == 17 || k == 19)) f.depth += 3 * kSigma;
+      out.push_back(f);
+    }
+    return out;
+  };
+  // The median spread and the observation counts of the voxels near the plane.
+  auto spread = [&](const TsdfOptions& o, const std::vector<DepthFrame>& fs, int* observations) {
+    TsdfLayer layer(GridGeometry(o.voxel_size, o.voxels_per_side));
+    auto integrator = MakeTsdfIntegrator(o);
+    for (const DepthFrame& f : fs) integrator->Integrate(f, layer);
+    std::vector<double> stds;
+    *observations = 0;
+    ForEachObservedVoxel(layer, [&](const GlobalVoxelIndex&, const Eigen::Vector3d& c, const TsdfVoxel& v) {
+      if (std::abs(c.z()) > kVoxel) return;
+      stds.push_back(std::sqrt(v.distance_variance));
+      *observations = std::max<int>(*observations, v.observations);
+    });
+    EXPECT_GT(stds.size(), 500u);
+    return Percentile(stds, 0.5);
+  };
+  for (IntegratorKind kind : {IntegratorKind::kProjective, IntegratorKind::kRaycast})
+    for (WeightUpdate update : {WeightUpdate::kAccumulate, WeightUpdate::kAverage, WeightUpdate::kDecoupled}) {
+      SCOPED_TRACE(EnumToString(kind) + ", " + EnumToString(update));
+      TsdfOptions o = Options(kind, DistanceModel::kRay);
+      o.weight_update = update;
+      int n_consistent = 0, n_again = 0, n_offset = 0, n_once = 0;
+      const double consistent = spread(o, frames(1, false), &n_consistent);
+      const double again = spread(o, frames(2, false), &n_again);  // control: other noise, no offset
+      const double offset = spread(o, frames(1, true), &n_offset);
+      const double once = spread(o, {frames(1, false).front()}, &n_once);
+      std::printf("%s, %s: median distance std %.4f consistent, %.4f other noise, %.4f offset, %.4f once (m)\n",
+                  EnumToString(kind).c_str(), EnumToString(update).c_str(), consistent, again, offset, once);
+      EXPECT_EQ(n_consistent, 20);
+      EXPECT_EQ(n_offset, 20);
+      EXPECT_EQ(n_once, 1);
+      EXPECT_EQ(once, 0.0);
+      EXPECT_GT(consistent, 0.0);
+      EXPECT_LT(consistent, kSigma);
+      EXPECT_NEAR(again, consistent, 0.25 * consistent);
+      EXPECT_GT(offset, 1.5 * consistent);
+    }
 }
 
 TEST(TsdfIntegrator, ConfidenceImageSetsTheWeight) {

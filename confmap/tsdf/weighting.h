@@ -80,12 +80,27 @@ inline float ComputeWeight(Weighting weighting, const WeightInputs& in) {
 // The averaging rules start from the first measurement (Ω₁ = ω, confidence₁ = ω_C): averaging
 // with an unobserved voxel's 0 would count "never seen" as a confidence-0 observation, halving
 // every new surface and making confidence grow with revisits, which the rule exists to avoid.
+// A measurement is one frame (observations 1, no spread of its own) or, when maps merge, a whole
+// voxel with its own variance and observation count.
+//
+// The variance follows Φ's recursion with the old weight Ω as the past's: with T = Ω + ω and
+// δ = ρ − Φ, Φ' = Φ + (ω/T)·δ and var' = (Ω·var + ω·var_ρ)/T + (Ω·ω/T²)·δ² (West's weighted update
+// in normalised form: no difference of large sums, so float holds it over 10⁴ updates).
 inline void FuseVoxel(TsdfVoxel& voxel, WeightUpdate update, float max_weight, float sdf, float weight,
-                      float confidence_weight, float intensity) {
+                      float confidence_weight, float intensity, float sdf_variance = 0.0f, int observations = 1) {
   const float total = voxel.weight + weight;
   if (total <= 0.0f) return;
   const bool first = voxel.weight <= 0.0f;
   const float inv_total = 1.0f / total;
+  const float delta = sdf - voxel.distance;
+  if (first) {
+    voxel.distance_variance = sdf_variance;
+    voxel.observations = 0;
+  } else {
+    const float past = voxel.weight * inv_total, now = weight * inv_total;
+    voxel.distance_variance = past * voxel.distance_variance + now * sdf_variance + past * now * delta * delta;
+  }
+  voxel.observations = static_cast<uint16_t>(std::min(static_cast<int>(voxel.observations) + observations, 65535));
   voxel.distance = (voxel.weight * voxel.distance + weight * sdf) * inv_total;
   const float fused_intensity = (voxel.weight * voxel.intensity + weight * intensity) * inv_total;
   voxel.intensity = static_cast<uint8_t>(fused_intensity + 0.5f);

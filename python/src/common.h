@@ -42,6 +42,11 @@ std::vector<Eigen::Vector3f> Points(const py::handle& object, const char* name);
 // A 1-D float array (float32 or float64; copied).
 std::vector<float> Floats(const py::handle& object, const char* name);
 
+// ValueError naming `name` and the first entry that is NaN or infinite: where a NaN would come
+// back as a plausible number (a distance of max_distance) or poison a mean.
+void RequireFinite(const std::vector<float>& values, const char* name);
+void RequireFinite(const std::vector<Eigen::Vector3f>& points, const char* name);
+
 // A str or os.PathLike as a path; ValueError naming `name` for anything else.
 std::string PathOf(const py::object& object, const char* name);
 
@@ -64,9 +69,10 @@ YAML::Node ToYaml(const py::handle& object, const std::string& where);
 YAML::Node LoadYamlFile(const std::string& path);
 
 // Fills `options` from None (left as they are), a dict (keys as in config.yaml; `name` prefixes
-// errors) or a path to a YAML file. Unknown keys and wrong types raise confmap.Error.
+// errors) or a path to a YAML file. Unknown keys and wrong types raise confmap.Error. A top-level
+// `preset` goes to `on_preset` before the other keys are read (refused without one).
 template <typename Options>
-void ReadOptions(const py::handle& object, const char* name, Options& options) {
+void ReadOptions(const py::handle& object, const char* name, Options& options, const PresetHook& on_preset = {}) {
   if (object.is_none()) return;
   YAML::Node root;
   std::string where = name;
@@ -80,6 +86,7 @@ void ReadOptions(const py::handle& object, const char* name, Options& options) {
     ArgumentError(name, "expected a dict of options or a YAML file path, got " + Describe(object));
   }
   if (!root.IsMap()) Fail("{}: expected a map of options at the top level", where);
+  TakePreset(root, where, on_preset);
   OptionsReader reader(root, where);
   VisitFields(reader, options);
   reader.Finish();

@@ -174,6 +174,7 @@ void BindSparsification(py::module_& ev) {
       [](const py::object& error, const py::object& confidence, int steps) {
         const std::vector<float> e = Floats(error, "error"), c = Floats(confidence, "confidence");
         SameLength(e, c, "error", "confidence");
+        RequireFinite(e, "error");  // NaN confidences are allowed: they rank last
         if (steps < 1) ArgumentError("steps", fmt::format("must be at least 1, got {}", steps));
         Sparsification s;
         {
@@ -313,6 +314,7 @@ within `tolerance` of the mesh), as `confmap eval-mesh` prints them. mesh, truth
       "mesh_distance",
       [](const py::object& points, const py::object& truth, double max_distance) {
         const std::vector<Eigen::Vector3f> p = Points(points, "points");
+        RequireFinite(p, "points");
         const Mesh t = MeshFrom(truth, "truth");
         if (t.triangles.empty()) ArgumentError("truth", "the mesh has no triangles");
         if (!(max_distance > 0)) ArgumentError("max_distance", fmt::format("must be positive, got {}", max_distance));
@@ -336,6 +338,8 @@ void BindMapConfidenceQuality(py::module_& ev) {
         const std::vector<Eigen::Vector3f> p = Points(points, "points");
         const std::vector<float> d = Floats(distance, "distance");
         const std::vector<float> c = Floats(confidence, "confidence");
+        RequireFinite(p, "points");
+        RequireFinite(d, "distance");
         if (d.size() != p.size())
           ArgumentError("distance", fmt::format("expected one value per point ({}), got {}", p.size(), d.size()));
         if (c.size() != p.size())

@@ -17,6 +17,7 @@
 #include "confmap/io/ply.h"
 #include "confmap/jobs/dataset_run.h"
 #include "confmap/pipeline/mapper.h"
+#include "confmap/pipeline/presets.h"
 #include "confmap/stereo/calibration.h"
 #include "confmap/sim/simulator.h"
 #include "python/src/common.h"
@@ -133,6 +134,18 @@ std::vector<Eigen::Vector3f> Points(const py::handle& object, const char* name) 
     for (py::ssize_t i = 0; i < a.shape(0); ++i) out[i] = Eigen::Vector3d(p(i, 0), p(i, 1), p(i, 2)).cast<float>();
   }
   return out;
+}
+
+void RequireFinite(const std::vector<float>& values, const char* name) {
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if (!std::isfinite(values[i])) ArgumentError(name, fmt::format("entry {} is {}; expected finite values", i, values[i]));
+}
+
+void RequireFinite(const std::vector<Eigen::Vector3f>& points, const char* name) {
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!points[i].allFinite())
+      ArgumentError(name, fmt::format("point {} is ({}, {}, {}); expected finite coordinates", i, points[i].x(),
+                                      points[i].y(), points[i].z()));
 }
 
 std::vector<float> Floats(const py::handle& object, const char* name) {
@@ -334,25 +347,34 @@ YAML::Node LoadYamlFile(const std::string& path) {
 namespace {
 
 // Mapper options from None, a dict or a YAML file: the `mapper` keys (stereo, tsdf, mesh, esdf,
-// threads), or a whole `confmap run` config.yaml whose `mapper` section is taken.
+// threads), or a whole `confmap run` config.yaml whose `mapper` section is taken. Either may name a
+// `preset` at the top, applied before the other keys; none means realtime.
 MapperOptions MapperOptionsFrom(const py::object& object) {
   MapperOptions options;
+  Preset preset = kDefaultPreset;
+  const PresetHook apply = [&](const std::string& name, const std::string& where) {
+    preset = EnumFromString<Preset>(name, where);
+    ApplyPreset(preset, options);
+  };
   if (!object.is_none() && !py::isinstance<py::dict>(object) &&
       (py::isinstance<py::str>(object) || py::hasattr(object, "__fspath__"))) {
     const std::string path = py::str(py::module_::import("os").attr("fspath")(object)).cast<std::string>();
-    const YAML::Node root = LoadYamlFile(path);
+    YAML::Node root = LoadYamlFile(path);
     if (root.IsMap() && root["mapper"]) {
+      TakePreset(root, path, apply);
       RunOptions run;
+      run.mapper = options;
       OptionsReader reader(root, path);
       VisitFields(reader, run);
       reader.Finish();
       options = run.mapper;
     } else {
-      ReadOptions(object, "options", options);
+      ReadOptions(object, "options", options, apply);
     }
   } else {
-    ReadOptions(object, "options", options);
+    ReadOptions(object, "options", options, apply);
   }
+  CheckPresetInputs(preset, options.stereo, "options.stereo.raft.weights");
   options.tsdf.Validate("options.tsdf");
   if (options.esdf.enabled) options.esdf.Validate("options.esdf");
   return options;
@@ -575,7 +597,12 @@ class PyMapper {
 py::dict Stereo(const py::object& left, const py::object& right, const py::object& camera, double baseline,
                 const py::object& options, bool bgr) {
   StereoOptions o;
-  ReadOptions(options, "options", o);
+  Preset preset = kDefaultPreset;
+  ReadOptions(options, "options", o, [&](const std::string& name, const std::string& where) {
+    preset = EnumFromString<Preset>(name, where);
+    ApplyPreset(preset, o);
+  });
+  CheckPresetInputs(preset, o, "options.raft.weights");
   const PinholeCamera cam = CameraFrom(camera, "camera");
   if (!(std::isfinite(baseline) && baseline > 0)) ArgumentError("baseline", fmt::format("must be positive metres, got {}", baseline));
   const cv::Mat l = ImageView(left, "left", CV_8U, true, cam.height, cam.width);
@@ -597,12 +624,18 @@ py::dict Stereo(const py::object& left, const py::object& right, const py::objec
   return out;
 }
 
-py::dict DefaultOptions(const std::string& kind) {
-  if (kind == "mapper") return OptionsDict(MapperOptions());
-  if (kind == "stereo") return OptionsDict(StereoOptions());
+py::dict DefaultOptions(const std::string& kind, const std::string& preset_name) {
+  const Preset preset = EnumFromString<Preset>(preset_name, "preset");
+  if (kind == "mapper" || kind == "stereo" || kind == "run") {
+    RunOptions run;
+    ApplyPreset(preset, run.mapper);
+    py::dict out = kind == "mapper" ? OptionsDict(run.mapper) : kind == "stereo" ? OptionsDict(run.mapper.stereo) : OptionsDict(run);
+    out["preset"] = preset_name;
+    return out;
+  }
+  if (preset != kDefaultPreset) ArgumentError("preset", "only mapper, stereo and run take a preset, not " + kind);
   if (kind == "mesh") return OptionsDict(MeshOptions());
   if (kind == "simulate") return OptionsDict(sim::SimulatorOptions());
-  if (kind == "run") return OptionsDict(RunOptions());
   ArgumentError("kind", "expected one of mapper, stereo, mesh, simulate, run; got '" + kind + "'");
 }
 
@@ -650,7 +683,8 @@ A confidence-aware TSDF map built from stereo pairs (or depth) and camera poses.
 options: None (the defaults of `confmap run`), a dict with the keys of the `mapper` section of
   `confmap run`'s config.yaml (stereo, tsdf, mesh, esdf, threads; nested dicts, unknown keys
   rejected as in YAML), or the path of such a YAML file (a whole config.yaml also works: its
-  `mapper` section is used). confmap.default_options("mapper") lists every key.
+  `mapper` section is used). confmap.default_options("mapper") lists every key. A top-level
+  "preset" (realtime, the default; quality; paper) is applied before the other keys.
 camera: a confmap.PinholeCamera or a dict fx fy cx cy width height (the rectified left camera).
 baseline: the stereo baseline in metres; None makes a depth mapper (integrate_depth only).
 calibration: instead of camera and baseline, a Kalibr camchain or OpenCV stereo calibration file;
@@ -701,7 +735,9 @@ options: a dict overriding the Mapper's mesh options for this call (min_weight, 
       .def("surface_voxels", &PyMapper::SurfaceVoxels, py::arg("options") = py::none(), R"doc(
 Voxels on the surface (|distance| < half a voxel) that pass the mesh thresholds, as a dict of
 numpy arrays: points N×3 float32 (voxel centres), colors N×3 uint8 (VIBGYOR by confidence),
-confidence, weight and distance N float32. options: as for mesh().)doc")
+confidence (as mesh.voxel_confidence reports it), weight, distance, distance_std (the spread of
+the frames' signed distances, metres; NaN for voxels from a format-1 map file) and observations
+(frames fused) N float32. options: as for mesh().)doc")
       .def("update_esdf", [](PyMapper& self) { return self.UpdateEsdf(false); }, R"doc(
 Brings the ESDF up to date with the TSDF blocks changed since the last call (incremental) and
 returns the milliseconds it took. Needs options {'esdf': {'enabled': True}}; queries see the ESDF
@@ -803,14 +839,16 @@ Runs the stereo stage on one rectified pair: matcher, confidence and depth.
 
 left, right: uint8 H×W or H×W×3 arrays as for Mapper.integrate. camera: PinholeCamera or dict
 (its fx and size are used). baseline: metres. options: a dict with the keys of the `stereo`
-section (matcher, sgbm, features, confidence, depth, threads) or a YAML file of them.
+section (matcher, sgbm, features, confidence, depth, threads; "preset" first, as for Mapper) or
+a YAML file of them.
 Returns a dict: disparity (pixels), confidence ([0, 1]) and depth (metres), float32 H×W with NaN
 where there is none (views, no copy), and the stage times in ms.)doc");
 
-  m.def("default_options", &DefaultOptions, py::arg("kind") = "mapper", R"doc(
+  m.def("default_options", &DefaultOptions, py::arg("kind") = "mapper", py::arg("preset") = "realtime", R"doc(
 The default options of `kind` as a dict with the keys of config.yaml: "mapper" (Mapper), "stereo"
 (confmap.stereo), "mesh" (Mapper.mesh overrides), "simulate" (confmap.simulate) or "run" (the
-whole `confmap run` config).)doc");
+whole `confmap run` config). For mapper, stereo and run, `preset` (realtime, quality or paper)
+gives the values that preset sets, and the dict names it under "preset".)doc");
 }
 
 }  // namespace

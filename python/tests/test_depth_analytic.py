@@ -103,10 +103,11 @@ def test_tilted_plane_mesh_vertices_within_a_fifth_of_a_voxel():
 
 @pytest.mark.parametrize("update", ["average", "decoupled"])
 def test_own_confidence_sets_the_voxel_confidence(update):
-    """A network's constant confidence c: averaged per voxel, every surface voxel holds c."""
+    """A network's constant confidence c: averaged per voxel, every surface voxel holds c (the
+    paper's pixel mean; the default consistency confidence also weighs the voxel's own spread)."""
     center, radius = np.zeros(3), 0.8
     options = {"tsdf": {**ANALYTIC["tsdf"], "weighting": "confidence", "weight_update": update},
-               "mesh": {"min_weight": 1e-4, "min_confidence": 0.0}}
+               "mesh": {"min_weight": 1e-4, "min_confidence": 0.0, "voxel_confidence": {"mode": "pixel_mean"}}}
     mapper = confmap.Mapper(options, CAMERA)
     for T in sphere_poses(center)[:8]:
         depth = sphere_depth(T, center, radius)
@@ -115,6 +116,26 @@ def test_own_confidence_sets_the_voxel_confidence(update):
     assert len(voxels["points"]) > 500
     np.testing.assert_allclose(voxels["confidence"], 0.625, atol=1e-5)
     assert np.abs(np.linalg.norm(voxels["points"] - center, axis=1) - radius).max() < VOXEL / 2 + VOXEL * np.sqrt(3) / 2
+
+
+def test_surface_voxels_carry_their_distance_spread_and_observation_count():
+    """Eight exact views: every surface voxel has 1 to 8 observations and little spread; the same
+    views with every other one 3 cm too deep spread it (control)."""
+    center, radius = np.zeros(3), 0.8
+    spreads = {}
+    for offset in (0.0, 0.03):
+        mapper = confmap.Mapper({**ANALYTIC, "mesh": {"min_weight": 1e-4, "min_confidence": 0.0}}, CAMERA)
+        for k, T in enumerate(sphere_poses(center)[:8]):
+            depth = sphere_depth(T, center, radius)
+            depth[depth > 0] += offset if k % 2 else 0.0
+            mapper.integrate_depth(depth, T)
+        voxels = mapper.surface_voxels()
+        assert len(voxels["points"]) > 500
+        assert voxels["observations"].min() >= 1 and voxels["observations"].max() <= 8
+        assert np.isfinite(voxels["distance_std"]).all()
+        spreads[offset] = np.median(voxels["distance_std"][voxels["observations"] >= 2])
+    assert spreads[0.0] < 0.005
+    assert spreads[0.03] > 2 * spreads[0.0] + 0.005
 
 
 def test_a_saved_map_loads_back_into_the_same_mesh_and_a_corrupt_one_is_refused(tmp_path):

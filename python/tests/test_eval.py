@@ -38,6 +38,21 @@ def test_ties_enter_together_and_bad_lengths_are_refused():
         confmap.eval.sparsification(np.zeros((3, 1)), np.zeros(3))
 
 
+def test_non_finite_errors_and_points_are_refused_not_scored():
+    """A NaN error would make the mean nan and a NaN point would come back as max_distance: both are
+    refused by name. Control: NaN confidences still rank last, as documented."""
+    with pytest.raises(ValueError, match=r"error: entry 1 is nan; expected finite values"):
+        confmap.eval.sparsification(np.array([0.1, np.nan, 0.3]), np.ones(3))
+    ranked = confmap.eval.sparsification(np.array([0.1, 0.2, 0.3]), np.array([1.0, np.nan, 0.5]), steps=3)
+    assert np.isfinite(ranked["auc"])
+    truth = {"vertices": np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32), "triangles": np.array([[0, 1, 2]])}
+    with pytest.raises(ValueError, match=r"points: point 1 is \(nan, 0, 0\)"):
+        confmap.eval.mesh_distance(np.array([[0.2, 0.2, 0.0], [np.nan, 0.0, 0.0]]), truth)
+    with pytest.raises(ValueError, match=r"points: point 0 is \(inf"):
+        confmap.eval.map_confidence_quality(np.array([[np.inf, 0, 0]]), np.zeros(1), np.ones(1), truth)
+    np.testing.assert_allclose(confmap.eval.mesh_distance(np.array([[0.2, 0.2, 0.5]]), truth), [0.5], atol=1e-6)
+
+
 def write_pfm(path, image):
     with open(path, "wb") as f:
         f.write(b"Pf\n%d %d\n-1\n" % (image.shape[1], image.shape[0]))

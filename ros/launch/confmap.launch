@@ -6,6 +6,7 @@
   <arg name="world_frame" default="world"/>
   <arg name="pose_source" default="tf" doc="tf or odom"/>
   <arg name="odom" default="/odom" doc="nav_msgs/Odometry topic when pose_source is odom"/>
+  <arg name="preset" default="realtime" doc="realtime, quality or paper (paper needs mapper/stereo/raft/weights)"/>
   <arg name="config" default="" doc="YAML of the Mapper's keys, as confmap defaults run prints them under mapper:"/>
   <arg name="publish_period" default="1.0" doc="seconds between mesh, voxel and ESDF updates"/>
   <arg name="esdf" default="true"/>
@@ -19,6 +20,7 @@
     <remap from="odom" to="$(arg odom)"/>
     <param name="world_frame" value="$(arg world_frame)"/>
     <param name="pose_source" value="$(arg pose_source)"/>
+    <param name="preset" value="$(arg preset)"/>
     <param name="config" value="$(arg config)"/>
     <param name="publish_period" value="$(arg publish_period)"/>
     <param name="mapper/esdf/enabled" value="$(arg esdf)"/>

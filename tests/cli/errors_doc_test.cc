@@ -21,6 +21,7 @@
 
 #include "confmap/io/map_file.h"
 #include "tests/support/cli.h"
+#include "tests/support/map_file_bytes.h"
 
 namespace confmap {
 namespace {
@@ -178,51 +179,10 @@ std::string EvalMesh(const std::string& d, const std::string& ply) {
   return "eval-mesh --mesh " + d + "/mesh.ply --gt " + d + "/mesh.ply";
 }
 
-// A map file as docs/map_format.md lays it out: a 2-voxel-per-side grid, so a block is 128 bytes.
-const std::string kMapMeta = "tsdf:\n  voxel_size: 0.05\n  voxels_per_side: 2\n";
-
-template <typename T>
-void Put(std::string& out, T value) {
-  char bytes[sizeof(T)];
-  std::memcpy(bytes, &value, sizeof(T));  // x86/ARM little-endian hosts, as the format
-  out.append(bytes, sizeof(T));
-}
-
-void PutCrc(std::string& out, std::size_t from) { Put<uint32_t>(out, Crc32(out.data() + from, out.size() - from)); }
-
-// The one block of the map: index (0, 0, 0), 8 voxels 1 cm in front of a surface, seen once.
-std::string MapBlock() {
-  std::string b;
-  for (int k = 0; k < 3; ++k) Put<int32_t>(b, 0);
-  for (int i = 0; i < 8; ++i) {
-    Put<float>(b, 0.01f);  // distance
-    Put<float>(b, 1.0f);   // weight
-    Put<float>(b, 0.5f);   // confidence
-    Put<uint8_t>(b, 0);    // intensity
-    Put<uint8_t>(b, 0);    // flags
-  }
-  PutCrc(b, 0);
-  return b;
-}
+const std::string& kMapMeta = testing::kHandWrittenMapMeta;
 
 std::string MapFile(const std::string& meta = kMapMeta, uint32_t version = 1) {
-  std::string m = std::string("CONFMAP\x1a", 8);
-  Put<uint32_t>(m, version);
-  Put<uint32_t>(m, static_cast<uint32_t>(meta.size()));
-  m += meta;
-  PutCrc(m, 0);
-  const std::size_t layer = m.size();
-  m += "TSDF";
-  Put<uint32_t>(m, 8);   // voxels per block
-  Put<uint32_t>(m, 14);  // bytes per voxel
-  Put<uint64_t>(m, 1);   // blocks
-  PutCrc(m, layer);
-  m += MapBlock();
-  const std::size_t end = m.size();
-  m += std::string("CMAPEND\0", 8);
-  Put<uint64_t>(m, end + 20);  // the file's length
-  PutCrc(m, end);
-  return m;
+  return testing::HandWrittenMapFile(meta, version);
 }
 
 std::string Info(const std::string& d, const std::string& map) {
@@ -291,6 +251,14 @@ const std::map<std::string, Case>& Cases() {
                 "/ds/mav0/cam1/data/1000000000.png --out " + d + "/out";
        }},
 
+      {"cli-paper-no-weights", [](const std::string& d) { WriteDataset(d); return Run(d, "--preset paper"); }},
+      {"config-preset-name",
+       [](const std::string& d) {
+         WriteDataset(d);
+         std::ofstream(d + "/cfg.yaml") << "preset: fastest\n";
+         return Run(d, "--config " + d + "/cfg.yaml");
+       }},
+
       // EuRoC folder
       {"euroc-not-a-folder", [](const std::string& d) { return "run --dataset " + d + "/none --out " + d + "/out"; }},
       {"euroc-no-mav0", [](const std::string& d) { fs::create_directories(d + "/ds"); return Run(d); }},
@@ -319,6 +287,16 @@ const std::map<std::string, Case>& Cases() {
          WriteDataset(d);
          for (const std::string cam : {"cam0", "cam1"})
            BreakSensor(d, cam, "resolution: [96, 72]", "resolution: [128, 72]");
+         return Run(d);
+       }},
+
+      {"euroc-image-header",
+       [](const std::string& d) {
+         WriteDataset(d);
+         // A PNG signature and IHDR chunk that claim 30000×30000, and no image data: refused from
+         // the header, before any decode (which would fail differently, as "cannot read image").
+         std::string png("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\x75\x30\0\0\x75\x30\x08\0\0\0\0", 29);
+         Write(d + "/ds/mav0/cam0/data/1000000000.png", png);
          return Run(d);
        }},
 
@@ -417,8 +395,10 @@ const std::map<std::string, Case>& Cases() {
       // Map files
       {"map-no-file", [](const std::string& d) { return "info --map " + d + "/none.cmap"; }},
       {"map-not-a-map", [](const std::string& d) { return Info(d, "ply\nformat ascii 1.0\n"); }},
-      {"map-version", [](const std::string& d) { return Info(d, MapFile(kMapMeta, 2)); }},
+      {"map-version", [](const std::string& d) { return Info(d, MapFile(kMapMeta, 3)); }},
       {"map-header-frames", [](const std::string& d) { return Info(d, MapFile(kMapMeta + "frames: -5\n")); }},
+      {"map-voxel-confidence",
+       [](const std::string& d) { return Info(d, testing::HandWrittenMapFile(kMapMeta, 1, 1e30f)); }},
       {"map-block-checksum",
        [](const std::string& d) {
          std::string map = MapFile();

@@ -35,6 +35,35 @@ std::vector<std::string> Fields(const std::string& line) {
   return fields;
 }
 
+// The default (realtime) preset on the real pairs against the quality preset: its confidence ranks
+// errors at most 0.20 of random on average and no pair's above 0.5, and no pair's bad-3 is worse
+// than the quality preset's by more than 0.02.
+TEST(EvalStereoSuiteCli, RealPairsHoldTheRealtimePresetToTheQualityPresetsBad3) {
+  CONFMAP_REQUIRE_REAL_DATA("stereo/pairs.tsv");
+  auto suite = [](const std::string& flags) {
+    const auto r = RunCommand(CONFMAP_CLI_PATH, "eval-stereo-suite --manifest " +
+                                                    testing::RealDataPath("stereo/pairs.tsv") + " --threads 2 --json - " + flags);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    // The table goes to stderr with --json -, so the JSON document is what follows the table.
+    const auto start = r.output.find("{\n");
+    return nlohmann::json::parse(r.output.substr(start == std::string::npos ? 0 : start));
+  };
+  const nlohmann::json realtime = suite(""), quality = suite("--preset quality");
+  EXPECT_EQ(realtime.at("preset"), "realtime");
+  EXPECT_EQ(realtime.at("sgbm_mode"), "census");
+  EXPECT_EQ(quality.at("preset"), "quality");
+  EXPECT_EQ(quality.at("sgbm_mode"), "3way");
+  ASSERT_EQ(realtime.at("pairs").size(), quality.at("pairs").size());
+  EXPECT_LE(realtime.at("mean").at("auc_ratio").get<double>(), 0.20);
+  for (std::size_t i = 0; i < realtime.at("pairs").size(); ++i) {
+    const auto& r = realtime.at("pairs")[i];
+    const auto& q = quality.at("pairs")[i];
+    SCOPED_TRACE(r.at("name").get<std::string>());
+    EXPECT_LE(r.at("auc_ratio").get<double>(), 0.5);
+    EXPECT_LE(r.at("bad3").get<double>(), q.at("bad3").get<double>() + 0.02);
+  }
+}
+
 TEST(EvalStereoSuiteCli, RealManifestGivesATableOfEightPairsAndTheMeanAsJson) {
   CONFMAP_REQUIRE_REAL_DATA("stereo/pairs.tsv");
   const std::string out = testing::FreshTempDir("suite_cli");

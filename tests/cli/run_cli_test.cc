@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include "confmap/io/euroc.h"
 #include "confmap/io/ply.h"
@@ -140,6 +141,43 @@ void ExpectRunError(const std::string& args, const std::string& expected) {
   EXPECT_EQ(r.output.find('\n', at), r.output.size() - 1) << r.output;
   EXPECT_FALSE(fs::exists(out + "/metrics.json"));
   EXPECT_FALSE(fs::exists(out + "/mesh.ply"));
+}
+
+// A preset comes first: the config file's keys and then the command line override it, and the
+// echoed config.yaml names it and holds the values it set.
+TEST(RunCli, APresetIsAppliedBeforeTheConfigFileAndTheCommandLine) {
+  const auto realtime = RunCommand(CONFMAP_CLI_PATH, "defaults run");
+  ASSERT_EQ(realtime.exit_code, 0) << realtime.output;
+  const YAML::Node r = YAML::Load(realtime.output);
+  EXPECT_EQ(r["preset"].as<std::string>(), "realtime");
+  EXPECT_EQ(r["mapper"]["stereo"]["sgbm"]["mode"].as<std::string>(), "census");
+  const YAML::Node q = YAML::Load(RunCommand(CONFMAP_CLI_PATH, "defaults run --preset quality").output);
+  EXPECT_EQ(q["preset"].as<std::string>(), "quality");
+  EXPECT_EQ(q["mapper"]["stereo"]["sgbm"]["mode"].as<std::string>(), "3way");
+  EXPECT_GT(q["mapper"]["stereo"]["confidence"]["cosine_exponent"].as<double>(), 0.0);
+
+  const std::string dir = testing::FreshTempDir("run_cli_preset");
+  std::ofstream(dir + "/cfg.yaml") << "preset: quality\nmapper:\n  stereo:\n    sgbm:\n      num_disparities: 64\n";
+  auto echoed = [&](const std::string& flags) {
+    const std::string out = dir + "/out";
+    const auto run = RunCommand(CONFMAP_CLI_PATH, "run --dataset " + Dataset() + " --max-frames 2 --threads 2 --config " +
+                                                      dir + "/cfg.yaml " + flags + " --out " + out);
+    EXPECT_EQ(run.exit_code, 0) << run.output;
+    return YAML::LoadFile(out + "/config.yaml");
+  };
+  const YAML::Node file = echoed("");
+  EXPECT_EQ(file["preset"].as<std::string>(), "quality");
+  EXPECT_EQ(file["mapper"]["stereo"]["sgbm"]["mode"].as<std::string>(), "3way");    // from the preset
+  EXPECT_EQ(file["mapper"]["stereo"]["sgbm"]["num_disparities"].as<int>(), 64);   // the file over it
+  const YAML::Node flag = echoed("--preset realtime --confidence agreement");
+  EXPECT_EQ(flag["preset"].as<std::string>(), "realtime");                         // --preset over the file's
+  EXPECT_EQ(flag["mapper"]["stereo"]["sgbm"]["mode"].as<std::string>(), "census");
+  EXPECT_EQ(flag["mapper"]["stereo"]["sgbm"]["num_disparities"].as<int>(), 64);
+  EXPECT_EQ(flag["mapper"]["stereo"]["confidence"]["mode"].as<std::string>(), "agreement");  // the flag over both
+  // The echo reads back as the same options.
+  std::ofstream(dir + "/cfg.yaml") << testing::ReadFile(dir + "/out/config.yaml");
+  const YAML::Node again = echoed("");
+  EXPECT_EQ(YAML::Dump(again), YAML::Dump(flag));
 }
 
 TEST(RunCli, BadInputNamesTheFileAndLeavesNoFinishedFolder) {
