@@ -1,14 +1,20 @@
 // ESDF on the 720×540 tank sequence at 5 cm voxels, 2 m maximum distance: what free-space
 // allocation adds to TSDF integration per frame, the batch ESDF of the whole map and the incremental
-// update after every frame, for both variants on 1 and 2 threads. Wall and process CPU time.
+// update after every frame, for both variants on 1 and 2 threads. Wall and process CPU time. And
+// the ESDF's error against the scene's exact signed distance on noisy depth (σ = 0.005·z²), in
+// free space and inside obstacles.
 //   build/bench/esdf_bench            (CONFMAP_BENCH_FRAMES=300 for the full sequence)
+//   CONFMAP_BENCH_FRAMES=300 build/bench/esdf_bench --benchmark_filter=Accuracy
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <ctime>
 
 #include "bench/tank_sequence.h"
 #include "confmap/core/timer.h"
 #include "confmap/esdf/esdf_integrator.h"
+#include "confmap/jobs/depth_fusion.h"
+#include "confmap/sim/render.h"
 
 namespace confmap::bench {
 namespace {
@@ -162,6 +168,71 @@ void BM_EsdfIncremental(benchmark::State& state) {
 
 BENCHMARK(BM_EsdfIncremental)
     ->ArgsProduct({{static_cast<int>(EsdfVariant::kSite), static_cast<int>(EsdfVariant::kQuasiEuclidean)}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->UseRealTime();
+
+// |ESDF − exact signed distance| (the truth clamped to ±max_distance) over the observed voxels.
+struct ErrorQuantiles {
+  std::vector<double> all, inside, outside;
+  std::size_t inside_at_max = 0;  // inside voxels holding −max_distance where the truth is nearer
+
+  static double Quantile(std::vector<double>& v, double q) {
+    if (v.empty()) return 0;
+    const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()));
+    std::nth_element(v.begin(), v.begin() + k, v.end());
+    return v[k];
+  }
+};
+
+ErrorQuantiles CompareWithScene(const EsdfLayer& esdf, const sim::Scene& scene, float max_distance) {
+  const GridGeometry& g = esdf.geometry();
+  ErrorQuantiles e;
+  for (const BlockIndex& b : esdf.SortedIndices())
+    for (int i = 0; i < g.voxels_per_block(); ++i) {
+      const EsdfVoxel& v = esdf.Find(b)->voxel(i);
+      if (!v.observed()) continue;
+      const Eigen::Vector3f c = g.VoxelCenter(g.GlobalOf(b, g.FromLinear(i)));
+      const double truth = std::clamp(scene.SignedDistance(c.cast<double>()), -double(max_distance), double(max_distance));
+      const double error = std::abs(v.distance - truth);
+      e.all.push_back(error);
+      (v.inside() ? e.inside : e.outside).push_back(error);
+      e.inside_at_max += v.inside() && v.distance <= -max_distance && truth > -0.5 * max_distance;
+    }
+  return e;
+}
+
+// fuse-depth's TSDF defaults with free space on noisy depth, then the batch ESDF.
+void BM_EsdfAccuracy(benchmark::State& state) {
+  const auto variant = static_cast<EsdfVariant>(state.range(0));
+  TsdfOptions o = DepthFusionOptions{}.tsdf;
+  o.voxel_size = 0.05f;
+  o.truncation = 0.20f;
+  o.max_depth = 6.0f;
+  o.allocate_free_space = true;
+  const auto integrator = MakeTsdfIntegrator(o);
+  TsdfLayer tsdf(GridGeometry(0.05f, 16));
+  for (std::size_t k = 0; k < Sequence().frames.size(); ++k) {
+    DepthFrame f = Sequence().frames[k];
+    f.depth = sim::AddDepthNoise(f.depth, 0.005, 1000 + k);
+    integrator->Integrate(f, tsdf);
+  }
+  EsdfLayer esdf(tsdf.geometry());
+  for (auto _ : state) EsdfIntegrator(Esdf(variant, 0)).UpdateAll(tsdf, esdf);
+  ErrorQuantiles e = CompareWithScene(esdf, Sequence().scene, 2.0f);
+  state.counters["observed_voxels"] = e.all.size();
+  state.counters["inside_voxels"] = e.inside.size();
+  state.counters["inside_at_max"] = e.inside_at_max;
+  state.counters["p50_mm"] = 1e3 * ErrorQuantiles::Quantile(e.all, 0.5);
+  state.counters["p99_mm"] = 1e3 * ErrorQuantiles::Quantile(e.all, 0.99);
+  state.counters["p99_inside_mm"] = 1e3 * ErrorQuantiles::Quantile(e.inside, 0.99);
+  state.counters["p99_outside_mm"] = 1e3 * ErrorQuantiles::Quantile(e.outside, 0.99);
+  state.SetLabel(EnumToString(variant) + ", noisy depth, " + std::to_string(Sequence().frames.size()) + " frames");
+}
+
+BENCHMARK(BM_EsdfAccuracy)
+    ->Arg(static_cast<int>(EsdfVariant::kSite))
+    ->Arg(static_cast<int>(EsdfVariant::kQuasiEuclidean))
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
     ->UseRealTime();
