@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "confmap/core/options.h"
+#include "confmap/pipeline/mapper.h"
 #include "confmap/pipeline/presets.h"
 
 namespace confmap::cli {
@@ -77,6 +78,16 @@ Preset AddPresetAndConfigOptions(CLI::App& app, Options& options, Target& target
 }
 
 // An option taking one of an enum's names, listed in --help.
+// --map-origin X,Y,Z: a fixed map origin (mapper.origin) instead of the automatic one.
+inline void AddMapOriginOption(CLI::App& app, MapOriginOptions& origin) {
+  app.add_option_function<std::vector<double>>(
+         "--map-origin", [&origin](const std::vector<double>& xyz) { origin = {false, xyz[0], xyz[1], xyz[2]}; },
+         "World X,Y,Z of the map's (0, 0, 0), metres: a global shift for surveys far from the world origin. "
+         "Default: zero, or the first camera's position in whole blocks when it lies over 1 km out")
+      ->expected(3)
+      ->delimiter(',');
+}
+
 template <typename E>
 CLI::Option* AddEnumOption(CLI::App& app, const std::string& flag, E& value, const std::string& description) {
   return app

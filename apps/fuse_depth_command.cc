@@ -38,6 +38,7 @@ std::function<void()> SetupFuseDepth(CLI::App& app) {
   AddEnumOption(app, "--esdf-variant", o->esdf.variant, "ESDF distance propagation");
   app.add_option("--esdf-slice-height", o->esdf.slice_height, "ESDF: world height of the slice picture, metres")
       ->capture_default_str();
+  AddMapOriginOption(app, o->origin);
   app.add_option("--threads", o->tsdf.threads, "Worker threads, 0 = all cores")->capture_default_str();
   app.add_option("--max-memory-mb", o->max_memory_mb,
                  "MiB the map's voxels may take: blocks far from the camera then move to a spill file and back "

@@ -42,6 +42,7 @@ void AddMapperOptions(CLI::App& app, MapperOptions& o) {
   app.add_option("--esdf-slice-height", o.esdf.slice_height, "World z of esdf_slice.png, metres")->capture_default_str();
   app.add_option("--rectify-alpha", o.rectify.alpha,
                  "Rectification of raw rigs: 0 crops to pixels valid in both views, 1 keeps all")->capture_default_str();
+  AddMapOriginOption(app, o.origin);
   app.add_option("--threads", o.threads, "Worker threads for every stage, 0 = all cores")->capture_default_str();
   app.add_option("--max-memory-mb", o.max_memory_mb,
                  "MiB the map's voxels may take: blocks far from the camera then move to a spill file and back "

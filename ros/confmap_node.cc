@@ -276,6 +276,7 @@ class MappingNode {
       if (options_.esdf.enabled) {
         mapper_->UpdateEsdf();
         esdf = ExtractEsdfCloud(mapper_->esdf());
+        esdf.origin = mapper_->origin().vector();
       }
     }
     const ::ros::Time now = ::ros::Time::now();

@@ -169,6 +169,8 @@ visualization_msgs::Marker MeshMarker(const Mesh& mesh, const std::string& frame
   marker.type = visualization_msgs::Marker::TRIANGLE_LIST;
   marker.action = visualization_msgs::Marker::ADD;
   marker.pose.orientation.w = 1.0;
+  // The vertices are relative to the map origin; the marker's pose carries it, in double.
+  marker.pose.position.x = mesh.origin.x(), marker.pose.position.y = mesh.origin.y(), marker.pose.position.z = mesh.origin.z();
   marker.scale.x = marker.scale.y = marker.scale.z = 1.0;
   marker.color.a = 1.0;
   marker.points.reserve(3 * mesh.triangles.size());
@@ -211,7 +213,8 @@ sensor_msgs::PointCloud2 SurfaceVoxelCloud(const PointCloud& voxels, const std::
   sensor_msgs::PointCloud2Iterator<float> s(cloud, "distance_std"), n(cloud, "observations");
   sensor_msgs::PointCloud2Iterator<uint8_t> rgb(cloud, "rgb");  // packed b g r (RViz's order)
   for (std::size_t i = 0; i < voxels.points.size(); ++i, ++x, ++y, ++z, ++c, ++w, ++s, ++n, ++rgb) {
-    *x = voxels.points[i].x(), *y = voxels.points[i].y(), *z = voxels.points[i].z();
+    const Eigen::Vector3f p = (voxels.points[i].cast<double>() + voxels.origin).cast<float>();  // world, as the frame
+    *x = p.x(), *y = p.y(), *z = p.z();
     *c = confidence ? (*confidence)[i] : NAN;
     *w = weight ? (*weight)[i] : NAN;
     *s = spread ? (*spread)[i] : NAN;
@@ -227,7 +230,8 @@ sensor_msgs::PointCloud2 EsdfSliceCloud(const PointCloud& esdf, float z_slice, f
   for (const auto& p : esdf.properties)
     if (p.name == "distance") distance = &p.values;
   std::vector<std::size_t> kept;
-  const float layer = std::floor(z_slice / voxel_size);  // the one layer of voxels that holds the height
+  // The one layer of voxels that holds the (world) height, in the map's frame.
+  const float layer = std::floor(static_cast<float>(z_slice - esdf.origin.z()) / voxel_size);
   for (std::size_t i = 0; i < esdf.points.size() && distance; ++i)
     if (std::floor(esdf.points[i].z() / voxel_size) == layer) kept.push_back(i);
   sensor_msgs::PointCloud2 cloud;
@@ -238,7 +242,8 @@ sensor_msgs::PointCloud2 EsdfSliceCloud(const PointCloud& esdf, float z_slice, f
   modifier.resize(kept.size());
   sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z"), d(cloud, "distance");
   for (std::size_t i : kept) {
-    *x = esdf.points[i].x(), *y = esdf.points[i].y(), *z = esdf.points[i].z(), *d = (*distance)[i];
+    const Eigen::Vector3f p = (esdf.points[i].cast<double>() + esdf.origin).cast<float>();
+    *x = p.x(), *y = p.y(), *z = p.z(), *d = (*distance)[i];
     ++x, ++y, ++z, ++d;
   }
   return cloud;

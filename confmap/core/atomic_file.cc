@@ -79,7 +79,15 @@ bool Sync(const std::string& path, int flags) {
 
 }  // namespace
 
-void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
+void WriteFileAtomically(const std::string& given, const std::function<void(std::ostream&)>& write) {
+  // A symbolic link is followed: the rename replaces the file it names, not the link (which
+  // would leave the target stale and the link turned into a copy).
+  std::error_code ec;
+  std::string path = given;
+  if (std::filesystem::is_symlink(std::filesystem::symlink_status(given, ec))) {
+    path = std::filesystem::weakly_canonical(given, ec).string();
+    if (ec) Fail("{}: cannot follow the link: {}", given, ec.message());
+  }
   const std::string temp = path + ".tmp-" + std::to_string(::getpid());
   const TemporaryRegistration registration(temp);
   try {
@@ -88,7 +96,7 @@ void WriteFileAtomically(const std::string& path, const std::function<void(std::
       if (!out) Fail("{}: cannot open for writing: {}", path, std::strerror(errno));
       write(out);
       out.close();
-      if (!out) Fail("{}: write failed", path);
+      if (!out) Fail("{}: write failed: {}", path, std::strerror(errno != 0 ? errno : EIO));
     }
     if (!Sync(temp, O_RDONLY)) Fail("{}: cannot flush to disk: {}", path, std::strerror(errno));
     if (std::rename(temp.c_str(), path.c_str()) != 0) Fail("{}: cannot rename into place: {}", path, std::strerror(errno));
@@ -118,23 +126,37 @@ void EnsureDirectory(const std::string& path) {
   if (ec || !std::filesystem::is_directory(path)) Fail("{}: cannot create output folder: {}", path, ec.message());
 }
 
+FileLock::FileLock(const std::string& lock_path, const std::string& held) {
+  fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) Fail("{}: cannot create the lock file: {}", lock_path, std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd_);
+    fd_ = -1;
+    Fail("{}", held);
+  }
+}
+
+FileLock::~FileLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the lock; the empty lock file stays, harmless
+}
+
+MapFileLock::MapFileLock(const std::string& map_path) {
+  const std::filesystem::path p = std::filesystem::absolute(map_path);
+  lock_ = std::make_unique<FileLock>((p.parent_path() / ("." + p.filename().string() + ".lock")).string(),
+                                     fmt::format("{}: another confmap job is saving this map; give each job its own "
+                                                 "map file", map_path));
+}
+
 OutputFolder::OutputFolder(const std::string& path) {
   EnsureDirectory(path);
   const std::string lock = path + "/.confmap.lock";
-  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0) Fail("{}: cannot write into the output folder: {}", path, std::strerror(errno));
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    ::close(lock_fd_);
-    lock_fd_ = -1;
-    Fail("{}: another confmap job is writing into this output folder", path);
-  }
+  if (::access(path.c_str(), W_OK) != 0) Fail("{}: cannot write into the output folder: {}", path, std::strerror(errno));
+  lock_ = std::make_unique<FileLock>(lock, path + ": another confmap job is writing into this output folder");
   std::error_code ec;
   std::filesystem::remove(path + "/metrics.json", ec);
   if (ec) Fail("{}: cannot remove the previous run's metrics.json: {}", path, ec.message());
 }
 
-OutputFolder::~OutputFolder() {
-  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock; the empty lock file stays, harmless
-}
+OutputFolder::~OutputFolder() = default;
 
 }  // namespace confmap

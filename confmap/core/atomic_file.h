@@ -4,15 +4,16 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <ostream>
 #include <string>
 #include <vector>
 
 namespace confmap {
 
-// Calls write(stream) on a temporary file next to `path`, syncs it and renames it to `path`. On any
-// error (thrown by write, a failed stream or sync) the temporary is removed and confmap::Error names
-// `path`.
+// Calls write(stream) on a temporary file next to `path`, syncs it and renames it to `path` (to the
+// file a symbolic link at `path` names). On any error (thrown by write, a failed stream or sync)
+// the temporary is removed and confmap::Error names `path` and the system's reason.
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 
 void WriteTextFileAtomically(const std::string& path, const std::string& text);
@@ -43,6 +44,29 @@ void RemoveStaleOutputs(const std::string& dir, const std::vector<std::string>& 
 // Creates the folder (and parents) or throws naming it.
 void EnsureDirectory(const std::string& path);
 
+// An exclusive advisory lock (flock) on `lock_path`, created if absent, for the object's lifetime;
+// throws confmap::Error(`held`) when another process holds it.
+class FileLock {
+ public:
+  FileLock(const std::string& lock_path, const std::string& held);
+  ~FileLock();
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+// A map file claimed by one job while it checkpoints and saves it (`.<name>.lock` beside it), so
+// that two runs given one --save-map refuse instead of racing. Throws naming the map.
+class MapFileLock {
+ public:
+  explicit MapFileLock(const std::string& map_path);
+
+ private:
+  std::unique_ptr<FileLock> lock_;
+};
+
 // An output folder claimed by one job for its lifetime, before its first frame: created, checked
 // writable, locked against a second confmap writing into it at the same time (flock on
 // OUT/.confmap.lock), and cleared of a stale metrics.json, so that a folder holding metrics.json
@@ -55,7 +79,7 @@ class OutputFolder {
   OutputFolder& operator=(const OutputFolder&) = delete;
 
  private:
-  int lock_fd_ = -1;
+  std::unique_ptr<FileLock> lock_;
 };
 
 }  // namespace confmap

@@ -2,10 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -46,6 +49,53 @@ TEST(OutputFolder, OneJobAtATimeAndNoStaleMetrics) {
   const std::string file = testing::FreshTempDir("output_file") + "/plain";
   std::ofstream(file) << "x";
   EXPECT_EQ(ErrorOf(file + "/out").rfind(file + "/out: cannot create output folder", 0), 0u) << ErrorOf(file + "/out");
+}
+
+TEST(MapFileLock, TwoJobsSavingOneMapRefuseInsteadOfRacing) {
+  const std::string dir = testing::FreshTempDir("map_lock");
+  {
+    const MapFileLock first(dir + "/dive.cmap");
+    try {
+      const MapFileLock second(dir + "/dive.cmap");  // flock locks per open file: a second job
+      ADD_FAILURE() << "two jobs hold one map";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), dir + "/dive.cmap: another confmap job is saving this map; give each job its own map file");
+    }
+    const MapFileLock other(dir + "/other.cmap");  // control: another map is free
+  }
+  const MapFileLock again(dir + "/dive.cmap");  // released with its job
+}
+
+TEST(WriteFileAtomically, ALinkIsFollowedAndAFailedWriteSaysWhy) {
+  const std::string dir = testing::FreshTempDir("atomic_link");
+  fs::create_directories(dir + "/maps");
+  WriteTextFileAtomically(dir + "/maps/site.cmap", "old\n");
+  fs::create_symlink("maps/site.cmap", dir + "/latest.cmap");
+  WriteTextFileAtomically(dir + "/latest.cmap", "new\n");
+  EXPECT_TRUE(fs::is_symlink(dir + "/latest.cmap")) << "the link stays a link";
+  std::ifstream in(dir + "/maps/site.cmap");
+  std::string text;
+  std::getline(in, text);
+  EXPECT_EQ(text, "new") << "and the file it names is the one written";
+
+  // A full disk, as a file-size limit: the error gives the system's reason, not only that it failed.
+  ::signal(SIGXFSZ, SIG_IGN);
+  rlimit old{};
+  ::getrlimit(RLIMIT_FSIZE, &old);
+  rlimit small = old;
+  small.rlim_cur = 4096;
+  ::setrlimit(RLIMIT_FSIZE, &small);
+  std::string message;
+  try {
+    WriteTextFileAtomically(dir + "/big.cmap", std::string(1 << 20, 'x'));
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  ::signal(SIGXFSZ, SIG_DFL);
+  EXPECT_EQ(message, dir + "/big.cmap: write failed: " + std::strerror(EFBIG));
+  EXPECT_FALSE(fs::exists(dir + "/big.cmap"));
+  EXPECT_FALSE(fs::exists(dir + "/big.cmap.tmp-" + std::to_string(::getpid())));
 }
 
 // A child process is stopped by SIGTERM in the middle of an atomic write (its writer has written

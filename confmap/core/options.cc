@@ -5,6 +5,14 @@
 
 namespace confmap {
 
+void CheckConfigFileSize(const std::string& path) {
+  std::error_code ec;
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  if (!ec && bytes > kMaxConfigBytes)
+    Fail("{}: the config file holds {:.1f} MiB; a confmap config is at most {} MiB (a few KiB of options)", path,
+         bytes / 1048576.0, kMaxConfigBytes >> 20);
+}
+
 OptionsReader::OptionsReader(YAML::Node node, std::string path) : node_(std::move(node)), path_(std::move(path)) {}
 
 YAML::Node OptionsReader::Take(const char* key) {

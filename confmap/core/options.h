@@ -4,6 +4,7 @@
 // that echoes the effective options into every output folder.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -12,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include "confmap/core/error.h"
@@ -124,15 +126,23 @@ using PresetHook = std::function<void(const std::string& name, const std::string
 // Takes a top-level `preset` key out of `root` and hands it to `on_preset`, if both are there.
 void TakePreset(YAML::Node& root, const std::string& path, const PresetHook& on_preset);
 
+// A config is a few KiB: a file over kMaxConfigBytes is refused before it is parsed (a 50 MB list
+// would take seconds and gigabytes to be found wrong).
+inline constexpr std::uintmax_t kMaxConfigBytes = 1 << 20;
+void CheckConfigFileSize(const std::string& path);
+
 // Loads `options` from the YAML file at `path` (a map whose keys are the struct's fields).
 template <typename Options>
 void LoadOptionsFile(const std::string& path, Options& options, const PresetHook& on_preset = {}) {
   YAML::Node root;
   if (std::filesystem::is_directory(path)) Fail("{}: cannot open the config file (it is a folder)", path);
+  CheckConfigFileSize(path);
   try {
     root = YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {
     Fail("{}: cannot open the config file", path);
+  } catch (const YAML::DeepRecursion& e) {  // yaml-cpp words it "bad file"
+    Fail("{}: nested too deep ({} levels); a config is a map of options a few levels deep", path, e.depth());
   } catch (const YAML::Exception& e) {
     Fail("{}: line {}: {}", path, e.mark.line + 1, e.msg);
   }

@@ -138,7 +138,13 @@ MeshAccuracy EvaluateMesh(const Mesh& mesh, const Mesh& truth, double tolerance,
   out.tolerance = tolerance;
   out.vertices = mesh.vertices.size();
   if (mesh.vertices.empty() || truth.triangles.empty()) return out;
-  const MeshDistance to_truth(truth, kMaxEvaluationDistance, 0.1);
+  Mesh moved;  // the truth in the mesh's frame, where their origins differ
+  if (truth.origin != mesh.origin) {
+    moved = truth;
+    MoveOrigin(moved, mesh.origin);
+  }
+  const Mesh& t = truth.origin != mesh.origin ? moved : truth;
+  const MeshDistance to_truth(t, kMaxEvaluationDistance, 0.1);
   std::vector<double> d;
   d.reserve(mesh.vertices.size());
   for (const auto& v : mesh.vertices) d.push_back(to_truth.Distance(v));
@@ -150,7 +156,7 @@ MeshAccuracy EvaluateMesh(const Mesh& mesh, const Mesh& truth, double tolerance,
   out.p90 = d[d.size() * 9 / 10];
   if (!mesh.triangles.empty()) {
     const MeshDistance to_mesh(mesh, tolerance, std::max(0.05, tolerance));
-    const auto samples = SampleSurface(truth, spacing);
+    const auto samples = SampleSurface(t, spacing);
     std::size_t near = 0;
     for (const auto& s : samples) near += to_mesh.Distance(s) < tolerance;
     out.truth_samples = samples.size();

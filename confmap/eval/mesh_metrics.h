@@ -47,6 +47,7 @@ struct MeshAccuracy {
 inline constexpr double kMaxEvaluationDistance = 1.0;  // metres
 
 // Accuracy of `mesh` against `truth`; completeness from truth samples every `spacing` metres.
+// Meshes with different origins (Mesh::origin) are compared in the same world frame.
 // Throws confmap::Error unless 0 < tolerance ≤ kMaxEvaluationDistance and spacing > 0.
 MeshAccuracy EvaluateMesh(const Mesh& mesh, const Mesh& truth, double tolerance, double spacing = 0.02);
 

@@ -141,10 +141,8 @@ void GetLayer(Reader& r, const std::string& path, Layer<VoxelT, SummaryT>& layer
     const char* voxels = r.Take(std::size_t{per_block} * bytes, what);
     const std::string where = fmt::format("{} block ({}, {}, {})", name, index.x, index.y, index.z);
     r.CheckCrc(start, where);
-    // Voxel indices must stay within ±2¹⁹ per axis, as the mesher's edge keys and the block sets assume.
-    const int64_t limit = (int64_t{1} << 19) / layer.geometry().voxels_per_side();
-    for (int32_t c : {index.x, index.y, index.z})
-      if (c >= limit || c < -limit) Fail("{}: {} lies outside the ±{} blocks a map can hold", path, where, limit);
+    if (!layer.geometry().InRange(index))
+      Fail("{}: {} lies outside the ±{} blocks a map can hold", path, where, layer.geometry().MaxBlockIndex());
     if (layer.Find(index)) Fail("{}: {} appears twice", path, where);
     auto& block = layer.Allocate(index);
     for (uint32_t i = 0; i < per_block; ++i) read_voxel(voxels + std::size_t{i} * bytes, block.voxel(i), where, i);
@@ -176,6 +174,12 @@ void SaveMap(const std::string& path, const TsdfLayer& tsdf, const EsdfLayer* es
   info.esdf.enabled = esdf != nullptr;
   info.tsdf.voxel_size = tsdf.geometry().voxel_size();
   info.tsdf.voxels_per_side = tsdf.geometry().voxels_per_side();
+  if (!info.origin.finite()) Fail("{}: the map origin ({}, {}, {}) is not finite", path, info.origin.x, info.origin.y, info.origin.z);
+  // A writer never writes what its reader refuses.
+  for (const BlockIndex& b : tsdf.SortedIndices())
+    if (!tsdf.geometry().InRange(b))
+      Fail("{}: TSDF block ({}, {}, {}) lies beyond the {:.0f} m from the map origin that a map can hold; move the "
+           "origin (mapper.origin)", path, b.x, b.y, b.z, tsdf.geometry().Reach());
   const std::string meta = OptionsToYaml(info);
   Writer w;
   w.PutBytes(kMagic, sizeof(kMagic));
@@ -219,6 +223,8 @@ MapFileInfo ReadHeader(Reader& r, const std::string& path, uint32_t& version_out
   info.tsdf.Validate(path + ": header tsdf");
   if (info.frames < 0) Fail("{}: header frames: expected 0 or more, got {}", path, info.frames);
   if (!std::isfinite(info.last_time)) Fail("{}: header last_time: expected a finite stamp, got {}", path, info.last_time);
+  if (!info.origin.finite())
+    Fail("{}: header origin: expected finite coordinates, got ({}, {}, {})", path, info.origin.x, info.origin.y, info.origin.z);
   return info;
 }
 

@@ -10,11 +10,13 @@
 #include <string>
 
 #include "confmap/esdf/esdf_integrator.h"
+#include "confmap/map/origin.h"
 #include "confmap/tsdf/tsdf_integrator.h"
 
 namespace confmap {
 
-// 2 added each voxel's distance variance and observation count; files of format 1 still load.
+// 2 added each voxel's distance variance and observation count, and the map origin; files of
+// format 1 still load (at origin zero).
 inline constexpr uint32_t kMapFormatVersion = 2;
 
 // What a map file says about its map besides the voxels.
@@ -23,6 +25,7 @@ struct MapFileInfo {
   EsdfOptions esdf;     // esdf.enabled: the file holds an ESDF layer built with these options
   int64_t frames = 0;   // frames fused into the map
   double last_time = 0; // stamp of the last frame fused, seconds: a resumed run continues after it
+  MapOrigin origin;     // world position of the map's (0, 0, 0); absent (zero) in files before it
 };
 
 template <class V>
@@ -31,6 +34,7 @@ void VisitFields(V& v, MapFileInfo& o) {
   v("esdf", o.esdf);
   v("frames", o.frames);
   v("last_time", o.last_time);
+  v("origin", o.origin);
 }
 
 struct LoadedMap {

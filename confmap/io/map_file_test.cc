@@ -72,6 +72,7 @@ TEST(MapFile, RoundTripKeepsEveryVoxelTheEsdfAndTheOptions) {
   info.esdf = eo;
   info.frames = 14;
   info.last_time = 1403715273.262143;
+  info.origin = {512345.6, 5123456.7, -12.5};  // UTM-like, kept to the bit
   SaveMap(dir + "/a.cmap", tsdf, &esdf, info);
   SaveMap(dir + "/b.cmap", tsdf, &esdf, info);
   EXPECT_EQ(ReadBytes(dir + "/a.cmap"), ReadBytes(dir + "/b.cmap")) << "the same map writes the same bytes";
@@ -90,6 +91,7 @@ TEST(MapFile, RoundTripKeepsEveryVoxelTheEsdfAndTheOptions) {
   EXPECT_FLOAT_EQ(map.info.tsdf.truncation, o.truncation);
   EXPECT_EQ(map.info.frames, 14);
   EXPECT_DOUBLE_EQ(map.info.last_time, 1403715273.262143);
+  EXPECT_EQ(map.info.origin, info.origin);
   ASSERT_TRUE(map.esdf.has_value());
   ASSERT_EQ(map.esdf->SortedIndices(), esdf.SortedIndices());
   for (const BlockIndex& index : esdf.SortedIndices())
@@ -199,6 +201,27 @@ TEST(MapFile, AFormatOneFileLoadsWithItsDistanceStatisticsUnknown) {
   const LoadedMap again = LoadMap(dir + "/v2.cmap");
   EXPECT_EQ(again.format_version, kMapFormatVersion);
   EXPECT_TRUE(SameTsdf(again.tsdf, old.tsdf));
+}
+
+TEST(MapFile, AWriterNeverWritesABlockItsReaderRefuses) {
+  // A block beyond ±2¹⁹ voxels of the origin would save and then never load again.
+  const GridGeometry g(0.05f, 16);
+  TsdfLayer tsdf(g);
+  tsdf.Allocate({static_cast<int>(g.MaxBlockIndex()) - 1, 0, 0}).voxel(0).weight = 1;
+  const std::string dir = testing::FreshTempDir("map_file_range");
+  MapFileInfo info;
+  info.tsdf.voxel_size = 0.05f;
+  SaveMap(dir + "/edge.cmap", tsdf, nullptr, info);
+  EXPECT_EQ(LoadMap(dir + "/edge.cmap").tsdf.size(), 1u);
+  tsdf.Allocate({static_cast<int>(g.MaxBlockIndex()), 0, 0}).voxel(0).weight = 1;
+  try {
+    SaveMap(dir + "/beyond.cmap", tsdf, nullptr, info);
+    ADD_FAILURE() << "wrote a block its reader refuses";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("beyond.cmap: TSDF block (32768, 0, 0) lies beyond the 26214 m"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir + "/beyond.cmap"));
 }
 
 TEST(MapFile, Crc32IsTheStandardOne) {

@@ -22,6 +22,14 @@ void CheckSize(const std::string& path, const char* what, std::size_t size, std:
   if (size != 0 && size != expected) Fail("{}: {} has {} entries for {} vertices", path, what, size, expected);
 }
 
+// The magic, the format and, for coordinates relative to a far origin, the origin as a comment
+// that ReadPlyMesh reads back (no PLY property exists for a global shift; CloudCompare and PDAL
+// users add the stated shift themselves).
+void WriteHeaderStart(std::ostream& out, const Eigen::Vector3d& origin) {
+  out << "ply\nformat binary_little_endian 1.0\ncomment written by confmap\n";
+  if (origin != Eigen::Vector3d::Zero()) out << fmt::format("comment origin {} {} {}\n", origin.x(), origin.y(), origin.z());
+}
+
 }  // namespace
 
 void WritePly(const std::string& path, const Mesh& mesh) {
@@ -30,7 +38,7 @@ void WritePly(const std::string& path, const Mesh& mesh) {
   CheckSize(path, "colors", mesh.colors.size(), n);
   CheckSize(path, "confidence", mesh.confidence.size(), n);
   WriteFileAtomically(path, [&](std::ostream& out) {
-    out << "ply\nformat binary_little_endian 1.0\ncomment written by confmap\n";
+    WriteHeaderStart(out, mesh.origin);
     out << "element vertex " << n << "\nproperty float x\nproperty float y\nproperty float z\n";
     if (!mesh.normals.empty()) out << "property float nx\nproperty float ny\nproperty float nz\n";
     if (!mesh.colors.empty()) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
@@ -56,7 +64,7 @@ void WritePly(const std::string& path, const PointCloud& cloud) {
   CheckSize(path, "colors", cloud.colors.size(), n);
   for (const auto& p : cloud.properties) CheckSize(path, p.name.c_str(), p.values.size(), n);
   WriteFileAtomically(path, [&](std::ostream& out) {
-    out << "ply\nformat binary_little_endian 1.0\ncomment written by confmap\n";
+    WriteHeaderStart(out, cloud.origin);
     out << "element vertex " << n << "\nproperty float x\nproperty float y\nproperty float z\n";
     if (!cloud.colors.empty()) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
     for (const auto& p : cloud.properties) out << "property float " << p.name << "\n";
@@ -108,6 +116,7 @@ double ReadBinary(std::istream& in, const std::string& type) {
 struct PlyHeader {
   std::vector<PlyElement> elements;
   bool ascii = false;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // from a `comment origin x y z` line
 };
 
 // The header after the 'ply' line, up to end_header; refuses unknown types, counts that are not
@@ -149,6 +158,10 @@ PlyHeader ReadPlyHeader(std::istream& in, const std::string& path) {
       elements.back().properties.push_back(p);
     } else if (word == "end_header") {
       header_ended = true;
+    } else if (word == "comment" && (words >> word) && word == "origin") {
+      Eigen::Vector3d& o = header.origin;
+      if (!(words >> o.x() >> o.y() >> o.z()) || !o.allFinite())
+        Fail("{}: line {}: 'comment origin' needs three finite coordinates in metres", path, number);
     }
   }
   if (!header_ended) Fail("{}: the header has no end_header line", path);
@@ -255,6 +268,7 @@ Mesh ReadPlyMesh(const std::string& path) {
   const PlyHeader header = ReadPlyHeader(in, path);
   CheckElementsFit(header, file_size - static_cast<std::size_t>(in.tellg()), file_size, path);
   Mesh mesh;
+  mesh.origin = header.origin;
   PlyBodyReader body(in, header, file_size, path);
   for (const auto& element : header.elements) body.ReadElement(element, mesh);
   for (const auto& t : mesh.triangles)

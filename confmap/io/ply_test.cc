@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include <unistd.h>
 
@@ -30,6 +31,41 @@ TEST(Ply, MeshRoundTripsThroughBinaryFile) {
   ASSERT_EQ(back.triangles.size(), 1u);
   EXPECT_EQ(back.triangles[0], Eigen::Vector3i(0, 1, 2));
   EXPECT_FALSE(std::filesystem::exists(path + ".tmp-" + std::to_string(::getpid())));
+}
+
+TEST(Ply, AFarOriginIsStatedInTheHeaderAndReadBack) {
+  // UTM coordinates: float vertices near a stated origin, which comes back to the bit; the file
+  // of a mesh at origin zero states none (MeshLab and CloudCompare see plain world coordinates).
+  Mesh mesh;
+  mesh.origin = {512345.125, 5123456.0625, -37.5};
+  mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  mesh.triangles = {{0, 1, 2}};
+  const std::string path = TempPath("far.ply");
+  WritePly(path, mesh);
+  EXPECT_EQ(ReadPlyMesh(path).origin, mesh.origin);
+  std::ifstream in(path, std::ios::binary);
+  std::string header((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(header.find("comment origin 512345.125 5123456.0625 -37.5\n"), std::string::npos);
+  PointCloud cloud;
+  cloud.origin = mesh.origin;
+  cloud.points = mesh.vertices;
+  WritePly(path, cloud);
+  EXPECT_EQ(ReadPlyMesh(path).origin, mesh.origin);
+  mesh.origin.setZero();
+  WritePly(path, mesh);
+  in = std::ifstream(path, std::ios::binary);
+  header.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(header.find("comment origin"), std::string::npos);
+  // A stated origin that is not three finite numbers is refused by line.
+  std::ofstream(path) << "ply\nformat ascii 1.0\ncomment origin 1 nan 2\nelement vertex 0\nproperty float x\n"
+                         "property float y\nproperty float z\nend_header\n";
+  try {
+    ReadPlyMesh(path);
+    ADD_FAILURE() << "read a NaN origin";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("line 3: 'comment origin' needs three finite coordinates"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Ply, ReadsAsciiQuadsAsTwoTriangles) {

@@ -228,20 +228,21 @@ MapOutputs ExtractOutputs(Mapper& mapper, const MeshOptions& mesh_options) {
   out.mesh_ms = 1e3 * mesh_timer.Seconds();
   MeshOptions coloured = mesh_options;
   coloured.color = MeshColor::kConfidence;
-  out.voxels = ExtractSurfaceVoxels(mapper.tsdf(), coloured);
+  out.voxels = mapper.SurfaceVoxels(coloured);
   // The mesh thresholds trade completeness for accuracy and keep only voxels the confidence already
   // trusts, so the map is also scored without them.
   out.all = grey;
   out.all.min_weight = MeshOptions().min_weight;
   out.all.min_confidence = 0.0f;
-  out.all_voxels = ExtractSurfaceVoxels(mapper.tsdf(), out.all);
+  out.all_voxels = mapper.SurfaceVoxels(out.all);
   return out;
 }
 
 // Accuracy, completeness and confidence quality against the data set's ground-truth mesh.
 void ScoreAgainstTruth(Mapper& mapper, const MapOutputs& map, const std::string& truth_path,
                        const EvaluationOptions& evaluation, nlohmann::json& metrics) {
-  const Mesh truth = ReadPlyMesh(truth_path);
+  Mesh truth = ReadPlyMesh(truth_path);
+  MoveOrigin(truth, mapper.origin().vector());  // the map's frame, where the voxels below are
   const MeshAccuracy acc = EvaluateMesh(map.mesh, truth, evaluation.tolerance, evaluation.sample_spacing);
   metrics["ground_truth_mesh"] = truth_path;
   metrics["accuracy_mean_m"] = acc.mean;
@@ -321,6 +322,7 @@ void AddLoopMetrics(const Mapper& mapper, const MapOutputs& map, const LoopTotal
                {"mesh_triangles", map.mesh.triangles.size()}, {"surface_voxels", map.voxels.points.size()},
                {"surface_voxels_all", map.all_voxels.points.size()}}},
       {"peak_rss_mb", PeakRssMb()},
+      {"map_origin", {mapper.origin().x, mapper.origin().y, mapper.origin().z}},
       {"bytes_per_voxel", TsdfLayer::BytesPerVoxel()},
       {"memory",
        {{"max_memory_mb", options.mapper.max_memory_mb}, {"eviction", evict},
@@ -343,7 +345,8 @@ void WriteOutputs(const Mapper& mapper, const MapOutputs& map, const RunOptions&
   WritePng(out_dir + "/top.png", RenderMapView(map.mesh, map.voxels, MapView::kTop, render));
   WritePng(out_dir + "/side.png", RenderMapView(map.mesh, map.voxels, MapView::kSide, render));
   if (options.mapper.esdf.enabled) {
-    const PointCloud esdf_cloud = ExtractEsdfCloud(mapper.esdf());
+    PointCloud esdf_cloud = ExtractEsdfCloud(mapper.esdf());
+    esdf_cloud.origin = mapper.origin().vector();
     metrics["esdf_s"] = 1e-3 * esdf_ms;
     metrics["esdf_voxels"] = esdf_cloud.points.size();
     WritePly(out_dir + "/esdf.ply", esdf_cloud);
@@ -417,7 +420,11 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
   const bool evict = CheckMemory(mapper, sequence, options, metrics);
   const OutputFolder folder(out_dir);  // before the first frame, not after the last
   if (evict) mapper.EnableEviction(out_dir + "/map.spill.tmp-" + std::to_string(::getpid()));
-  if (!options.save_map.empty()) CheckWritable(options.save_map);
+  std::optional<MapFileLock> map_lock;  // two runs given one --save-map would overwrite each other's checkpoints
+  if (!options.save_map.empty()) {
+    map_lock.emplace(options.save_map);
+    CheckWritable(options.save_map);
+  }
   const ResumePoint resume = Resume(mapper, sequence, options, metrics);
   const std::size_t first = resume.first;
   auto frames_fused = [&](std::size_t end) { return resume.frames_before + static_cast<int64_t>(end - first); };

@@ -112,7 +112,8 @@ void WriteOutputs(Mapper& mapper, const DepthFusionOptions& options, const std::
   report.surface_voxels = voxels.points.size();
   // An offline job needs the field once, for the final map: one batch update beats one per frame.
   if (options.esdf.enabled) report.esdf_s = 1e-3 * mapper.RebuildEsdf();
-  const PointCloud esdf_cloud = options.esdf.enabled ? ExtractEsdfCloud(mapper.esdf()) : PointCloud{};
+  PointCloud esdf_cloud = options.esdf.enabled ? ExtractEsdfCloud(mapper.esdf()) : PointCloud{};
+  esdf_cloud.origin = mapper.origin().vector();
   report.esdf_voxels = esdf_cloud.points.size();
   report.peak_rss_mb = PeakRssMb();
 
@@ -148,6 +149,7 @@ DepthFusionReport RunDepthFusion(const DepthFusionOptions& options, const std::s
   mapper_options.mesh = options.mesh;
   mapper_options.esdf = options.esdf;
   mapper_options.max_memory_mb = options.max_memory_mb;
+  mapper_options.origin = options.origin;
   Mapper mapper(mapper_options, camera);
   if (evict) mapper.EnableEviction(out_dir + "/map.spill.tmp-" + std::to_string(::getpid()));
   DepthFusionReport report;

@@ -12,6 +12,7 @@
 #include "confmap/core/camera.h"
 #include "confmap/esdf/esdf_integrator.h"
 #include "confmap/mesh/marching_cubes.h"
+#include "confmap/pipeline/mapper.h"
 #include "confmap/tsdf/tsdf_integrator.h"
 
 namespace confmap {
@@ -36,6 +37,7 @@ struct DepthFusionOptions {
   MeshOptions mesh;
   EsdfOptions esdf;  // enabled: free space is allocated and the ESDF of the final map written out
   double max_memory_mb = 0;  // MiB the map may take (estimated before the first frame); 0 = the memory available
+  MapOriginOptions origin;   // as mapper.origin of a run
 
   void Validate() const;
 };
@@ -52,6 +54,7 @@ void VisitFields(V& v, DepthFusionOptions& o) {
   v("tsdf", o.tsdf);
   v("mesh", o.mesh);
   v("esdf", o.esdf);
+  v("origin", o.origin);
   v("max_memory_mb", o.max_memory_mb);
 }
 

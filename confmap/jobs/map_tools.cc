@@ -40,11 +40,12 @@ nlohmann::json MeshMap(const MeshMapOptions& options, const std::string& out_dir
   Timer timer;
   MeshOptions grey = options.mesh;
   grey.color = MeshColor::kGrey;
-  const Mesh mesh = ExtractMesh(map.tsdf, grey);
+  Mesh mesh = ExtractMesh(map.tsdf, grey);
   const double mesh_ms = 1e3 * timer.Seconds();
   MeshOptions coloured = options.mesh;
   coloured.color = MeshColor::kConfidence;
-  const PointCloud voxels = ExtractSurfaceVoxels(map.tsdf, coloured);
+  PointCloud voxels = ExtractSurfaceVoxels(map.tsdf, coloured);
+  mesh.origin = voxels.origin = map.info.origin.vector();
   const OutputFolder folder(out_dir);
   WritePly(out_dir + "/mesh.ply", mesh);
   WritePly(out_dir + "/surface_voxels.ply", voxels);
@@ -108,6 +109,7 @@ nlohmann::json MapInfo(const std::string& path) {
           {"voxels_per_side", g.voxels_per_side()},
           {"tsdf_blocks", map.tsdf.size()},
           {"esdf_blocks", map.esdf ? map.esdf->size() : 0},
+          {"origin", {info.origin.x, info.origin.y, info.origin.z}},
           {"extent_m", extent},
           {"memory_mb", {{"tsdf", tsdf_mb}, {"esdf", esdf_mb}}},
           {"observed_voxels", observed},
@@ -126,6 +128,19 @@ namespace {
 bool SameFile(const std::string& a, const std::string& b) {
   std::error_code ec;
   return std::filesystem::equivalent(a, b, ec) && !ec;
+}
+
+// The whole blocks by which B's grid sits from A's: their origins must differ by whole blocks
+// (automatic origins are rounded to them), or B's voxels would fall between A's.
+BlockIndex OriginShift(const LoadedMap& a, const std::string& a_path, const LoadedMap& b, const std::string& b_path) {
+  const Eigen::Vector3d blocks = (b.info.origin.vector() - a.info.origin.vector()) / a.tsdf.geometry().block_size();
+  const Eigen::Vector3d whole = blocks.array().round();
+  if ((blocks - whole).cwiseAbs().maxCoeff() > 1e-3 || whole.cwiseAbs().maxCoeff() > a.tsdf.geometry().MaxBlockIndex())
+    Fail("{}: its origin ({}, {}, {}) lies {} m from {}'s ({}, {}, {}), not a whole number of {} m blocks; maps merge "
+         "only on one grid", b_path, b.info.origin.x, b.info.origin.y, b.info.origin.z,
+         (b.info.origin.vector() - a.info.origin.vector()).norm(), a_path, a.info.origin.x, a.info.origin.y,
+         a.info.origin.z, a.tsdf.geometry().block_size());
+  return {static_cast<int>(whole.x()), static_cast<int>(whole.y()), static_cast<int>(whole.z())};
 }
 
 }  // namespace
@@ -148,12 +163,17 @@ nlohmann::json MergeMaps(const std::string& a_path, const std::string& b_path, c
   if (b.info.tsdf.weight_update != o.weight_update)
     Fail("{}: weight update '{}' differs from {}'s '{}'; merged voxels would follow neither", b_path,
          EnumToString(b.info.tsdf.weight_update), a_path, EnumToString(o.weight_update));
+  const BlockIndex shift = OriginShift(a, a_path, b, b_path);
   std::size_t shared = 0, added = 0;
-  for (const BlockIndex& index : b.tsdf.SortedIndices()) {
+  for (const BlockIndex& b_index : b.tsdf.SortedIndices()) {
+    const BlockIndex index{b_index.x + shift.x, b_index.y + shift.y, b_index.z + shift.z};
+    if (!ga.InRange(index))
+      Fail("{}: block ({}, {}, {}) lies beyond the {:.0f} m from {}'s origin that a map can hold", b_path, b_index.x,
+           b_index.y, b_index.z, ga.Reach(), a_path);
     const bool existed = a.tsdf.Find(index) != nullptr;
     TsdfBlock& into = a.tsdf.Allocate(index);
     added += !existed;
-    const TsdfBlock& from = *b.tsdf.Find(index);
+    const TsdfBlock& from = *b.tsdf.Find(b_index);
     for (int i = 0; i < ga.voxels_per_block(); ++i) {
       const TsdfVoxel& v = from.voxel(i);
       TsdfVoxel& w = into.voxel(i);

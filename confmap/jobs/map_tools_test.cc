@@ -5,12 +5,17 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
+#include <filesystem>
 
 #include "confmap/core/error.h"
+#include "confmap/eval/mesh_metrics.h"
 #include "confmap/io/map_file.h"
+#include "confmap/io/ply.h"
 #include "confmap/jobs/dataset_run.h"
 #include "confmap/sim/simulator.h"
+#include "confmap/sim/worlds.h"
 #include "tests/support/cli.h"
 #include "tests/support/scenes.h"
 
@@ -189,6 +194,68 @@ TEST(MapTools, FramesInFlightMapExactlyLikeOneFrameAtATime) {
   EXPECT_FALSE(BitIdentical(x.tsdf, checkpoint.tsdf));
 }
 
+TEST(MapTools, ASurveyThirtyKilometresOutMapsSavesAndReMeshesAsAtTheWorldOrigin) {
+  // UTM-like navigation: the same lap with every pose (and the truth) moved 30 km out, by whole
+  // voxels but no whole number of blocks. The map takes an origin from the first camera, keeps its
+  // float voxels near it, and must score as the lap at the world origin does (the same voxels).
+  const sim::Simulation sim = QuarterSizeLap(6);
+  const std::string dir = testing::FreshTempDir("far_origin");
+  const Eigen::Vector3d far(30017.35, -20003.90, 41.25);
+  Mesh truth = sim::WorldMesh(sim.world);
+  WritePly(dir + "/truth.ply", truth);
+  truth.origin = far;  // the same vertices, stated 30 km out
+  WritePly(dir + "/truth_far.ply", truth);
+  StereoSequence near_lap = SimulatedSequence(sim), far_lap = SimulatedSequence(sim);
+  near_lap.ground_truth_mesh = dir + "/truth.ply";
+  far_lap.ground_truth_mesh = dir + "/truth_far.ply";
+  for (Transform& T : far_lap.T_world_cam0) T.translation() += far;
+
+  RunOptions o = SmallRun();
+  const nlohmann::json at_zero = MapSequence(near_lap, o, dir + "/near");
+  o.save_map = dir + "/far.cmap";
+  const nlohmann::json out_there = MapSequence(far_lap, o, dir + "/far");
+  const Eigen::Vector3d origin(out_there["map_origin"][0], out_there["map_origin"][1], out_there["map_origin"][2]);
+  EXPECT_LE((origin - far_lap.T_world_cam0[0].translation()).cwiseAbs().maxCoeff(), 0.4)
+      << "the first camera's position, to whole 0.8 m blocks";
+  EXPECT_EQ(at_zero["map_origin"], nlohmann::json({0.0, 0.0, 0.0}));
+  EXPECT_NEAR(out_there["accuracy_mean_m"].get<double>(), at_zero["accuracy_mean_m"].get<double>(), 2e-4);
+  EXPECT_NEAR(out_there["completeness"].get<double>(), at_zero["completeness"].get<double>(), 0.005);
+  EXPECT_LT(out_there["accuracy_mean_m"].get<double>(), 0.02);
+
+  // The file loads, describes and re-meshes itself; its mesh states the origin, and scored
+  // against the far truth it is the run's mesh.
+  const LoadedMap map = LoadMap(dir + "/far.cmap");
+  EXPECT_EQ(map.info.origin.vector(), origin);
+  EXPECT_EQ(MapInfo(dir + "/far.cmap")["origin"][0].get<double>(), origin.x());
+  MeshMapOptions mesh_options;
+  mesh_options.map = dir + "/far.cmap";
+  mesh_options.mesh = SmallRun().mapper.mesh;
+  MeshMap(mesh_options, dir + "/remeshed");
+  const Mesh remeshed = ReadPlyMesh(dir + "/remeshed/mesh.ply");
+  EXPECT_EQ(remeshed.origin, origin);
+  const MeshAccuracy acc = EvaluateMesh(remeshed, ReadPlyMesh(dir + "/truth_far.ply"), 0.05);
+  EXPECT_NEAR(acc.mean, out_there["accuracy_mean_m"].get<double>(), 1e-4);
+  // A resume with nothing left keeps the map and its origin.
+  RunOptions resumed = SmallRun();
+  resumed.resume = resumed.save_map = dir + "/far.cmap";
+  MapSequence(far_lap, resumed, dir + "/resumed");
+  EXPECT_EQ(LoadMap(dir + "/far.cmap").info.origin.vector(), origin);
+  EXPECT_EQ(LoadMap(dir + "/far.cmap").info.frames, 6);
+
+  // Control: pinned at the world origin, the far lap lies beyond what a map holds, and is refused
+  // before anything is written.
+  RunOptions pinned = SmallRun();
+  pinned.mapper.origin = {false, 0, 0, 0};
+  pinned.save_map = dir + "/pinned.cmap";
+  try {
+    MapSequence(far_lap, pinned, dir + "/pinned");
+    ADD_FAILURE() << "mapped 30 km from a pinned origin";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("mapper.origin (0, 0, 0): a camera lies farther from it"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir + "/pinned.cmap"));
+}
+
 TEST(MapTools, TwoHalvesMergedGiveTheMapOfAllFrames) {
   // Accumulated weights are a weighted mean, so the order of fusion does not matter: the two
   // halves' maps merged must equal one map of every frame (up to float rounding). Carving and the
@@ -234,6 +301,30 @@ TEST(MapTools, TwoHalvesMergedGiveTheMapOfAllFrames) {
   // Control: either half alone is far from it.
   const LoadedMap half = LoadMap(dir + "/a.cmap");
   EXPECT_LT(half.tsdf.size(), all.size());
+
+  // Origins a whole number of blocks apart (as automatic origins are): B's blocks shift onto A's
+  // grid and the merge is the same map. Half a block apart, the grids differ and it is refused.
+  MapFileInfo moved = info;
+  const float block = o.voxel_size * o.voxels_per_side;
+  moved.origin = {3 * block, -2 * block, 0};
+  TsdfLayer second_moved(all.geometry());
+  const TsdfLayer second_map = FuseSphere(second, o);
+  for (const BlockIndex& index : second_map.SortedIndices()) {
+    TsdfBlock& to = second_moved.Allocate({index.x - 3, index.y + 2, index.z});
+    std::copy(second_map.Find(index)->begin(), second_map.Find(index)->end(), to.begin());
+    to.summary = second_map.Find(index)->summary;
+  }
+  SaveMap(dir + "/b_moved.cmap", second_moved, nullptr, moved);
+  MergeMaps(dir + "/a.cmap", dir + "/b_moved.cmap", dir + "/ab_moved.cmap");
+  EXPECT_TRUE(BitIdentical(LoadMap(dir + "/ab_moved.cmap").tsdf, merged.tsdf));
+  moved.origin.x += 0.5 * block;
+  SaveMap(dir + "/b_half.cmap", second_moved, nullptr, moved);
+  try {
+    MergeMaps(dir + "/a.cmap", dir + "/b_half.cmap", dir + "/bad.cmap");
+    ADD_FAILURE() << "merged grids half a block apart";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not a whole number of"), std::string::npos) << e.what();
+  }
 
   // Another grid, or another update rule, is refused by name.
   TsdfOptions coarse = o;

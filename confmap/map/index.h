@@ -54,6 +54,10 @@ inline int64_t FloorDiv(int64_t a, int64_t b) {
   return (a % b != 0 && ((a < 0) != (b < 0))) ? q - 1 : q;
 }
 
+// A map's voxel indices stay within ±2¹⁹ per axis (the mesher's edge keys and the block sets
+// assume it; the map file refuses blocks beyond): ±26 km of a map origin at 5 cm voxels.
+inline constexpr int64_t kMaxVoxelIndex = int64_t{1} << 19;
+
 class GridGeometry {
  public:
   GridGeometry(float voxel_size, int voxels_per_side)
@@ -66,6 +70,16 @@ class GridGeometry {
   int voxels_per_side() const { return voxels_per_side_; }
   float block_size() const { return block_size_; }
   int voxels_per_block() const { return voxels_per_side_ * voxels_per_side_ * voxels_per_side_; }
+  // Blocks b with |b| < MaxBlockIndex() on every axis (and b = −MaxBlockIndex()) are in range.
+  int64_t MaxBlockIndex() const { return kMaxVoxelIndex / voxels_per_side_; }
+  bool InRange(const BlockIndex& b) const {
+    const int64_t limit = MaxBlockIndex();
+    for (int64_t c : {b.x, b.y, b.z})
+      if (c >= limit || c < -limit) return false;
+    return true;
+  }
+  // How far from the map's (0, 0, 0) its blocks reach on each axis, metres.
+  double Reach() const { return double(MaxBlockIndex()) * block_size_; }
 
   // Voxel v covers [v·μ, (v+1)·μ) on each axis; its centre is (v + ½)·μ.
   GlobalVoxelIndex VoxelOf(const Eigen::Vector3f& p) const {

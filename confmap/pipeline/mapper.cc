@@ -15,6 +15,8 @@ namespace {
 // The effective options: one thread count for every stage, free space for the ESDF.
 MapperOptions Effective(MapperOptions o) {
   if (o.threads < 0) Fail("mapper.threads: expected 0 (all cores) or more, got {}", o.threads);
+  if (!(std::isfinite(o.origin.x) && std::isfinite(o.origin.y) && std::isfinite(o.origin.z)))
+    Fail("mapper.origin: expected finite world coordinates, got ({}, {}, {})", o.origin.x, o.origin.y, o.origin.z);
   if (o.threads != 0) o.stereo.threads = o.tsdf.threads = o.mesh.threads = o.esdf.threads = o.threads;
   if (o.esdf.enabled) o.tsdf.allocate_free_space = true;
   return o;
@@ -31,6 +33,10 @@ Mapper::Mapper(const MapperOptions& options, const PinholeCamera& camera)
       mesher_(options_.mesh) {
   if (options_.esdf.enabled) options_.esdf.Validate("mapper.esdf", options_.tsdf.voxel_size);
   camera_.Validate("camera");
+  if (!options_.origin.automatic) {
+    origin_ = {options_.origin.x, options_.origin.y, options_.origin.z};
+    origin_fixed_ = true;
+  }
 }
 
 Mapper::Mapper(const MapperOptions& options, const StereoRig& rig) : Mapper(options, rig.camera()) {
@@ -99,12 +105,31 @@ MapperFrameStats Mapper::Fuse(PreparedPair pair, const Transform& T_world_cam0) 
   return stats;
 }
 
+// The camera in the map's frame, the origin taken in double; the map's blocks must reach it and
+// everything it sees.
+Transform Mapper::InMapFrame(const Transform& T_world_cam) {
+  if (!origin_fixed_) {
+    origin_ = OriginForFirstCamera(T_world_cam.translation(), layer_.geometry().block_size());
+    origin_fixed_ = true;
+  }
+  Transform T_map_cam = T_world_cam;
+  T_map_cam.translation() -= origin_.vector();
+  const Eigen::Vector3d eye = T_map_cam.translation();
+  const double reach = layer_.geometry().Reach() - options_.tsdf.max_depth - options_.tsdf.TruncationDistance();
+  if (!(eye.cwiseAbs().maxCoeff() < reach))
+    Fail("mapper.origin ({}, {}, {}): a camera lies farther from it than a map of {} m voxels reaches ({:.0f} m "
+         "from its origin): the camera at ({:.1f}, {:.1f}, {:.1f}) m; set --map-origin near the survey, or leave the "
+         "origin automatic", origin_.x, origin_.y, origin_.z, layer_.geometry().voxel_size(), reach,
+         T_world_cam.translation().x(), T_world_cam.translation().y(), T_world_cam.translation().z());
+  return T_map_cam;
+}
+
 MapperFrameStats Mapper::IntegrateDepth(DepthFrame frame, const Transform& T_world_cam) {
   frame.camera = camera_;
-  frame.T_world_cam = T_world_cam;
+  frame.T_world_cam = InMapFrame(T_world_cam);  // the integrator's world is the map's frame
   MapperFrameStats stats;
   stats.pixels = frame.depth.total();
-  const Eigen::Vector3d eye = T_world_cam.translation();
+  const Eigen::Vector3d eye = frame.T_world_cam.translation();
   const double radius = spill_ ? EvictionRadius() : 0.0;
   const double block = layer_.geometry().block_size();
   auto distance = [&](const BlockIndex& b) {
@@ -176,6 +201,7 @@ void Mapper::SaveMap(const std::string& path, int64_t frames, double last_time) 
   info.esdf = options_.esdf;
   info.frames = frames;
   info.last_time = last_time;
+  info.origin = origin_;
   confmap::SaveMap(path, layer_, options_.esdf.enabled ? &esdf_ : nullptr, info);
 }
 
@@ -188,6 +214,11 @@ MapFileInfo Mapper::LoadMap(const std::string& path) {
     Fail("{}: voxel size {} m and {} voxels per block side differ from this run's {} m and {} "
          "(mapper.tsdf.voxel_size, voxels_per_side)",
          path, theirs.voxel_size(), theirs.voxels_per_side(), mine.voxel_size(), mine.voxels_per_side());
+  if (!options_.origin.automatic && map.info.origin != origin_)
+    Fail("{}: the map's origin ({}, {}, {}) differs from mapper.origin ({}, {}, {}); a map keeps its origin", path,
+         map.info.origin.x, map.info.origin.y, map.info.origin.z, origin_.x, origin_.y, origin_.z);
+  origin_ = map.info.origin;
+  origin_fixed_ = true;
   layer_ = std::move(map.tsdf);
   esdf_ = EsdfLayer(layer_.geometry());
   if (options_.esdf.enabled) {
@@ -199,14 +230,25 @@ MapFileInfo Mapper::LoadMap(const std::string& path) {
   return map.info;
 }
 
+Mesh Mapper::mesh() const {
+  Mesh mesh = mesher_.Assemble();
+  mesh.origin = origin_.vector();
+  return mesh;
+}
+
 Mesh Mapper::ExtractMesh() { return ExtractMesh(options_.mesh); }
 Mesh Mapper::ExtractMesh(const MeshOptions& options) {
   RestoreAll();
-  return confmap::ExtractMesh(layer_, options);
+  Mesh mesh = confmap::ExtractMesh(layer_, options);
+  mesh.origin = origin_.vector();
+  return mesh;
 }
-PointCloud Mapper::SurfaceVoxels() {
+PointCloud Mapper::SurfaceVoxels() { return SurfaceVoxels(options_.mesh); }
+PointCloud Mapper::SurfaceVoxels(const MeshOptions& options) {
   RestoreAll();
-  return ExtractSurfaceVoxels(layer_, options_.mesh);
+  PointCloud cloud = ExtractSurfaceVoxels(layer_, options);
+  cloud.origin = origin_.vector();
+  return cloud;
 }
 
 }  // namespace confmap

@@ -37,6 +37,22 @@ inline MeshOptions StereoMeshDefaults() {
   return o;
 }
 
+// Where the map's frame sits in the world (map/origin.h).
+struct MapOriginOptions {
+  // true: taken from the first camera (zero within 1 km of the world origin, else that camera's
+  // position rounded to whole blocks); false: x, y, z. A loaded map keeps its file's origin.
+  bool automatic = true;
+  double x = 0, y = 0, z = 0;  // world metres, when not automatic
+};
+
+template <class V>
+void VisitFields(V& v, MapOriginOptions& o) {
+  v("automatic", o.automatic);
+  v("x", o.x);
+  v("y", o.y);
+  v("z", o.z);
+}
+
 struct MapperOptions {
   RectifyOptions rectify;  // how a raw rig is rectified (StereoRig::From); unused for rectified rigs
   StereoOptions stereo;
@@ -48,6 +64,7 @@ struct MapperOptions {
   // estimate (map_memory.h) exceeds it stops before the first frame, unless eviction is on
   // (EnableEviction): then blocks far from the camera move to a spill file to stay under it.
   double max_memory_mb = 0;
+  MapOriginOptions origin;
 };
 
 template <class V>
@@ -59,6 +76,7 @@ void VisitFields(V& v, MapperOptions& o) {
   v("esdf", o.esdf);
   v("threads", o.threads);
   v("max_memory_mb", o.max_memory_mb);
+  v("origin", o.origin);
 }
 
 // What happened to one frame, for progress lines and metrics.
@@ -110,8 +128,13 @@ class Mapper {
 
   // Fuses depth from any source (a depth camera, another network) seen from T_world_cam; the
   // frame's depth, confidence and intensity must have the Mapper's camera size (its camera and
-  // pose fields are set here).
+  // pose fields are set here). The first frame fixes an automatic origin; a camera beyond the
+  // map's reach from it (GridGeometry::Reach) is refused.
   MapperFrameStats IntegrateDepth(DepthFrame frame, const Transform& T_world_cam);
+
+  // The world position of the map's (0, 0, 0): the layers, meshes and clouds are relative to it.
+  // Zero until the first frame where automatic.
+  const MapOrigin& origin() const { return origin_; }
 
   // Keeps the map's voxels under options.max_memory_mb (> 0): after a frame leaves them above it,
   // the blocks farther than EvictionRadius() from the camera move to a spill file at `spill_path`
@@ -142,12 +165,13 @@ class Mapper {
   // drops the parts of spilled blocks and re-meshes them when they return).
   double UpdateMesh();
   const IncrementalMesher& mesher() const { return mesher_; }
-  Mesh mesh() const { return mesher_.Assemble(); }
+  Mesh mesh() const;
 
   // The whole map meshed in one batch.
   Mesh ExtractMesh();
   Mesh ExtractMesh(const MeshOptions& options);
   PointCloud SurfaceVoxels();
+  PointCloud SurfaceVoxels(const MeshOptions& options);
 
   // Writes the map (TSDF, the ESDF when enabled, the options) as a map file; `frames` and
   // `last_time` say how far the sequence got, for a later resume.
@@ -173,8 +197,12 @@ class Mapper {
   EsdfLayer esdf_;
   IncrementalMesher mesher_;
   StereoFrame last_;
+  Transform InMapFrame(const Transform& T_world_cam);
+
   std::unique_ptr<BlockSpill<TsdfVoxel, TsdfBlockSummary>> spill_;  // null: eviction off
   double peak_resident_mb_ = 0;
+  MapOrigin origin_;
+  bool origin_fixed_ = false;  // given, taken from the first frame or from a loaded map
 };
 
 }  // namespace confmap

@@ -37,7 +37,10 @@ cv::Mat ImageView(const py::handle& object, const char* name, int cv_depth, bool
 Transform RigidPose(const py::handle& object, const char* name);
 
 // N×3 points (float32 or float64, any strides; copied).
-std::vector<Eigen::Vector3f> Points(const py::handle& object, const char* name);
+std::vector<Eigen::Vector3f> Points(const py::handle& object, const char* name,
+                                    const Eigen::Vector3d& origin = Eigen::Vector3d::Zero());
+// A dict's 'origin': (x, y, z) finite metres (Mesh::origin).
+Eigen::Vector3d OriginFrom(const py::handle& object, const std::string& name);
 
 // A 1-D float array (float32 or float64; copied).
 std::vector<float> Floats(const py::handle& object, const char* name);

@@ -127,6 +127,10 @@ PointCloud CloudFromDict(const py::dict& data) {
   for (const auto& [key, value] : data) {
     const std::string k = py::str(key).cast<std::string>();
     if (k == "points") continue;
+    if (k == "origin") {
+      cloud.origin = OriginFrom(value, "data['origin']");
+      continue;
+    }
     if (k == "colors") {
       if (n == 0) continue;
       const cv::Mat c = ImageView(value, "data['colors']", CV_8U, false, static_cast<int>(n), 3);

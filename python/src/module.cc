@@ -120,7 +120,8 @@ Transform RigidPose(const py::handle& object, const char* name) {
   return T;
 }
 
-std::vector<Eigen::Vector3f> Points(const py::handle& object, const char* name) {
+// World points as float, relative to `origin` (the shift taken in double).
+std::vector<Eigen::Vector3f> Points(const py::handle& object, const char* name, const Eigen::Vector3d& origin) {
   const py::array a = AsArray(object, name);
   if (!(DtypeIs(a, CV_32F) || DtypeIs(a, CV_64F)))
     ArgumentError(name, "expected float32 or float64 points, got " + Describe(a));
@@ -128,10 +129,12 @@ std::vector<Eigen::Vector3f> Points(const py::handle& object, const char* name) 
   std::vector<Eigen::Vector3f> out(a.shape(0));
   if (DtypeIs(a, CV_32F)) {
     const auto p = a.unchecked<float, 2>();
-    for (py::ssize_t i = 0; i < a.shape(0); ++i) out[i] = {p(i, 0), p(i, 1), p(i, 2)};
+    for (py::ssize_t i = 0; i < a.shape(0); ++i)
+      out[i] = (Eigen::Vector3d(p(i, 0), p(i, 1), p(i, 2)) - origin).cast<float>();
   } else {
     const auto p = a.unchecked<double, 2>();
-    for (py::ssize_t i = 0; i < a.shape(0); ++i) out[i] = Eigen::Vector3d(p(i, 0), p(i, 1), p(i, 2)).cast<float>();
+    for (py::ssize_t i = 0; i < a.shape(0); ++i)
+      out[i] = (Eigen::Vector3d(p(i, 0), p(i, 1), p(i, 2)) - origin).cast<float>();
   }
   return out;
 }
@@ -199,6 +202,18 @@ PinholeCamera CameraFrom(const py::handle& object, const char* name) {
   return camera;
 }
 
+Eigen::Vector3d OriginFrom(const py::handle& object, const std::string& name) {
+  Eigen::Vector3d o;
+  try {
+    const auto xyz = object.cast<std::tuple<double, double, double>>();
+    o = {std::get<0>(xyz), std::get<1>(xyz), std::get<2>(xyz)};
+  } catch (const py::cast_error&) {
+    ArgumentError(name, "expected (x, y, z) in metres, got " + Describe(object));
+  }
+  if (!o.allFinite()) ArgumentError(name, fmt::format("expected finite coordinates, got ({}, {}, {})", o.x(), o.y(), o.z()));
+  return o;
+}
+
 Mesh MeshFrom(const py::handle& object, const char* name) {
   if (py::isinstance<py::str>(object) || py::hasattr(object, "__fspath__")) {
     const std::string path = py::str(py::module_::import("os").attr("fspath")(object)).cast<std::string>();
@@ -211,6 +226,7 @@ Mesh MeshFrom(const py::handle& object, const char* name) {
   if (!d.contains("vertices")) ArgumentError(name, "the mesh dict has no 'vertices'");
   Mesh mesh;
   mesh.vertices = Points(d["vertices"], (std::string(name) + "['vertices']").c_str());
+  if (d.contains("origin")) mesh.origin = OriginFrom(d["origin"], std::string(name) + "['origin']");
   if (d.contains("triangles")) {
     const std::string where = std::string(name) + "['triangles']";
     const py::array t = AsArray(d["triangles"], where.c_str());
@@ -278,6 +294,7 @@ py::dict MeshDict(Mesh mesh) {
   py::capsule owner(held, [](void* p) { delete static_cast<Mesh*>(p); });
   const auto n = static_cast<py::ssize_t>(held->vertices.size());
   py::dict out;
+  out["origin"] = py::make_tuple(held->origin.x(), held->origin.y(), held->origin.z());
   out["vertices"] = VectorView(held->vertices, {n, 3}, owner);
   out["triangles"] = VectorView(held->triangles, {static_cast<py::ssize_t>(held->triangles.size()), 3}, owner);
   if (!held->normals.empty()) out["normals"] = VectorView(held->normals, {n, 3}, owner);
@@ -291,6 +308,7 @@ py::dict CloudDict(PointCloud cloud) {
   py::capsule owner(held, [](void* p) { delete static_cast<PointCloud*>(p); });
   const auto n = static_cast<py::ssize_t>(held->points.size());
   py::dict out;
+  out["origin"] = py::make_tuple(held->origin.x(), held->origin.y(), held->origin.z());
   out["points"] = VectorView(held->points, {n, 3}, owner);
   if (!held->colors.empty()) out["colors"] = VectorView(held->colors, {n, 3}, owner);
   for (auto& property : held->properties) out[property.name.c_str()] = FloatView(property.values, owner);
@@ -507,6 +525,7 @@ class PyMapper {
     }
     py::dict out;
     out["frames"] = info.frames;
+    out["origin"] = py::make_tuple(info.origin.x, info.origin.y, info.origin.z);
     out["blocks"] = mapper_->tsdf().size();
     return out;
   }
@@ -536,7 +555,7 @@ class PyMapper {
     {
       py::gil_scoped_release release;
       std::lock_guard<std::mutex> lock(mutex_);
-      cloud = ExtractSurfaceVoxels(mapper_->tsdf(), options);
+      cloud = mapper_->SurfaceVoxels(options);
     }
     return CloudDict(std::move(cloud));
   }
@@ -545,7 +564,7 @@ class PyMapper {
   std::vector<EsdfSample> Query(const py::object& points) {
     if (!mapper_->options().esdf.enabled)
       Fail("options.esdf.enabled: the ESDF is off; create the Mapper with {{'esdf': {{'enabled': True}}}}");
-    const std::vector<Eigen::Vector3f> p = Points(points, "points");
+    const std::vector<Eigen::Vector3f> p = Points(points, "points", mapper_->origin().vector());
     py::gil_scoped_release release;
     std::lock_guard<std::mutex> lock(mutex_);
     return QueryEsdf(mapper_->esdf(), &mapper_->tsdf(), p, mapper_->options().esdf.threads);
@@ -728,16 +747,16 @@ void BindMapperOutputs(py::class_<PyMapper>& mapper) {
   mapper
       .def("mesh", &PyMapper::ExtractMesh, py::arg("options") = py::none(), R"doc(
 The marching-cubes mesh of the map as a dict of numpy arrays: vertices N×3 float32 (metres,
-world), triangles M×3 int32, normals N×3 float32, colors N×3 uint8, confidence N float32.
+relative to origin, the (x, y, z) Mapper.origin also in the dict), triangles M×3 int32, normals N×3 float32, colors N×3 uint8, confidence N float32.
 The arrays view the extracted mesh (no copy after extraction).
 options: a dict overriding the Mapper's mesh options for this call (min_weight, min_confidence,
   color grey|intensity|confidence, confidence_min, confidence_max, threads).)doc")
       .def("surface_voxels", &PyMapper::SurfaceVoxels, py::arg("options") = py::none(), R"doc(
 Voxels on the surface (|distance| < half a voxel) that pass the mesh thresholds, as a dict of
-numpy arrays: points N×3 float32 (voxel centres), colors N×3 uint8 (VIBGYOR by confidence),
+numpy arrays: points N×3 float32 (voxel centres, relative to origin), colors N×3 uint8 (VIBGYOR by confidence),
 confidence (as mesh.voxel_confidence reports it), weight, distance, distance_std (the spread of
 the frames' signed distances, metres; NaN for voxels from a format-1 map file) and observations
-(frames fused) N float32. options: as for mesh().)doc")
+(frames fused) N float32, and origin (x, y, z) as Mapper.origin. options: as for mesh().)doc")
       .def("update_esdf", [](PyMapper& self) { return self.UpdateEsdf(false); }, R"doc(
 Brings the ESDF up to date with the TSDF blocks changed since the last call (incremental) and
 returns the milliseconds it took. Needs options {'esdf': {'enabled': True}}; queries see the ESDF
@@ -747,7 +766,7 @@ Writes the map (TSDF with confidence, the ESDF when enabled, the options) as a m
 docs/map_format.md): temporary name, fsync, rename. `confmap mesh`, `info`, `merge` and
 `run --resume` read it.)doc")
       .def("load", &PyMapper::Load, py::arg("path"), R"doc(
-Replaces this Mapper's map with the one in a map file and returns {'frames', 'blocks'}. The file's
+Replaces this Mapper's map with the one in a map file and returns {'frames', 'blocks', 'origin'}. The file's
 voxel size and block size must be this Mapper's; a corrupt or truncated file raises confmap.Error
 naming the file and block.)doc")
       .def("rebuild_esdf", [](PyMapper& self) { return self.UpdateEsdf(true); },
@@ -826,6 +845,15 @@ void BindMapperState(py::class_<PyMapper>& mapper) {
       .def_property_readonly("history", &PyMapper::History, "Every frame's stats, in order, as a list of dicts.")
       .def_property_readonly("frames", &PyMapper::Frames, "Frames fused so far.")
       .def_property_readonly("blocks", &PyMapper::Blocks, "Allocated TSDF blocks.")
+      .def_property_readonly(
+          "origin",
+          [](const PyMapper& self) {
+            const MapOrigin& o = self.mapper().origin();
+            return py::make_tuple(o.x, o.y, o.z);
+          },
+          "World position (x, y, z), metres, of the map's (0, 0, 0): mesh vertices and voxel points are "
+          "relative to it (zero unless the first camera lay over 1 km from the world origin, or options "
+          "origin set it); ESDF queries take world points.")
       .def_property_readonly("camera", [](const PyMapper& self) { return self.mapper().camera(); }, "The camera.")
       .def_property_readonly("baseline", &PyMapper::baseline, "Stereo baseline in metres; None for a depth mapper.")
       .def_property_readonly("options", [](const PyMapper& self) { return OptionsDict(self.mapper().options()); },

@@ -89,6 +89,29 @@ def test_sphere_mesh_from_analytic_depth_is_accurate_watertight_and_faces_outwar
     assert cosines.min() > 0 and cosines.mean() > 0.98
 
 
+def test_a_sphere_in_utm_coordinates_meshes_as_accurately_as_one_at_the_world_origin(tmp_path):
+    # Float voxels 5000 km out would round to 0.5 m; the map's origin keeps them near the sphere.
+    center, radius = np.array([512345.13, 5123456.93, -20.21]), 0.8
+    mapper = confmap.Mapper(ANALYTIC, CAMERA)
+    for T in sphere_poses(center):
+        mapper.integrate_depth(sphere_depth(T, center, radius), T)
+    origin = np.array(mapper.origin)
+    assert np.abs(origin - sphere_poses(center)[0][:3, 3]).max() <= 0.4  # the first camera, in whole blocks
+    mesh = mapper.mesh()
+    assert mesh["origin"] == mapper.origin
+    world = mesh["vertices"].astype(np.float64) + origin
+    errors = np.sort(np.abs(np.linalg.norm(world - center, axis=1) - radius) / VOXEL)
+    assert len(errors) > 1000 and errors.mean() < 0.1 and errors[len(errors) * 9 // 10] < 0.2
+    path = str(tmp_path / "utm.cmap")
+    mapper.save(path)
+    other = confmap.Mapper(ANALYTIC, CAMERA)
+    assert other.load(path)["origin"] == mapper.origin and other.origin == mapper.origin
+    # Control: pinned at the world origin the sphere is out of the map's reach, and refused.
+    pinned = confmap.Mapper({**ANALYTIC, "origin": {"automatic": False}}, CAMERA)
+    with pytest.raises(confmap.Error, match=r"mapper.origin \(0, 0, 0\): a camera lies farther"):
+        pinned.integrate_depth(sphere_depth(sphere_poses(center)[0], center, radius), sphere_poses(center)[0])
+
+
 def test_tilted_plane_mesh_vertices_within_a_fifth_of_a_voxel():
     point, normal = np.array([0, 0, 0.013]), np.array([0.2, -0.1, 1.0]) / np.linalg.norm([0.2, -0.1, 1.0])
     options = {**ANALYTIC, "tsdf": {**ANALYTIC["tsdf"], "voxels_per_side": 8}}
@@ -146,7 +169,7 @@ def test_a_saved_map_loads_back_into_the_same_mesh_and_a_corrupt_one_is_refused(
     path = str(tmp_path / "sphere.cmap")
     mapper.save(path)
     other = confmap.Mapper(ANALYTIC, CAMERA)
-    assert other.load(path) == {"frames": 8, "blocks": mapper.blocks}
+    assert other.load(path) == {"frames": 8, "blocks": mapper.blocks, "origin": (0.0, 0.0, 0.0)}
     a, b = mapper.mesh(), other.mesh()
     assert len(a["vertices"]) > 1000
     assert np.array_equal(a["vertices"], b["vertices"]) and np.array_equal(a["triangles"], b["triangles"])

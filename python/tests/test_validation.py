@@ -179,7 +179,8 @@ def test_numpy_scalars_and_bools_are_option_values():
 
 def test_the_effective_options_echo_every_key_of_the_defaults():
     defaults = confmap.default_options("mapper")
-    assert set(defaults) == {"preset", "rectify", "stereo", "tsdf", "mesh", "esdf", "threads", "max_memory_mb"}
+    assert set(defaults) == {"preset", "rectify", "stereo", "tsdf", "mesh", "esdf", "origin", "threads",
+                             "max_memory_mb"}
     mapper = confmap.Mapper(defaults, CAMERA, 0.1)
     assert mapper.options == {key: value for key, value in defaults.items() if key != "preset"}
 

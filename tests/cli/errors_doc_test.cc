@@ -380,6 +380,10 @@ const std::map<std::string, Case>& Cases() {
          return EvalMesh(d, Replace(kPlyHead, "element vertex 3", "element vertex -3") + kPlyBody);
        }},
       {"ply-face-index", [](const std::string& d) { return EvalMesh(d, kPlyHead + "0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"); }},
+      {"ply-origin",
+       [](const std::string& d) {
+         return EvalMesh(d, Replace(kPlyHead, "format ascii 1.0\n", "format ascii 1.0\ncomment origin 1 nan 2\n") + kPlyBody);
+       }},
       {"ply-gt-no-faces",
        [](const std::string& d) {
          Write(d + "/mesh.ply", kPlyHead + kPlyBody);
@@ -397,6 +401,8 @@ const std::map<std::string, Case>& Cases() {
       {"map-not-a-map", [](const std::string& d) { return Info(d, "ply\nformat ascii 1.0\n"); }},
       {"map-version", [](const std::string& d) { return Info(d, MapFile(kMapMeta, 3)); }},
       {"map-header-frames", [](const std::string& d) { return Info(d, MapFile(kMapMeta + "frames: -5\n")); }},
+      {"map-header-origin",
+       [](const std::string& d) { return Info(d, MapFile(kMapMeta + "origin: {x: .nan, y: 0, z: 0}\n")); }},
       {"map-voxel-confidence",
        [](const std::string& d) { return Info(d, testing::HandWrittenMapFile(kMapMeta, 1, 1e30f)); }},
       {"map-block-checksum",
@@ -422,6 +428,12 @@ const std::map<std::string, Case>& Cases() {
          Write(d + "/a.cmap", MapFile());
          Write(d + "/b.cmap", MapFile());
          return "merge " + d + "/a.cmap " + d + "/b.cmap --out " + d + "/a.cmap";
+       }},
+      {"map-merge-origin",
+       [](const std::string& d) {
+         Write(d + "/a.cmap", MapFile());
+         Write(d + "/b.cmap", MapFile(kMapMeta + "origin: {x: 0.05, y: 0, z: 0}\n"));
+         return "merge " + d + "/a.cmap " + d + "/b.cmap --out " + d + "/out.cmap";
        }},
       {"map-merge-grid",
        [](const std::string& d) {
@@ -453,11 +465,15 @@ const std::map<std::string, Case>& Cases() {
       // Options file
       {"config-no-file", [](const std::string& d) { WriteDataset(d); return Run(d, "--config " + d + "/none.yaml"); }},
       {"config-syntax", [](const std::string& d) { return Config(d, "mapper:\n  tsdf:\n    voxel_size: [0.1\n"); }},
+      {"config-nested", [](const std::string& d) { return Config(d, std::string(3000, '[') + std::string(3000, ']') + "\n"); }},
+      {"config-size",
+       [](const std::string& d) { return Config(d, "max_frames: [" + std::string((2 << 20) - 15, '0') + "]\n"); }},
       {"config-unknown-key", [](const std::string& d) { return Config(d, "mapper:\n  tsdf:\n    voxel_sise: 0.1\n"); }},
       {"config-not-an-integer", [](const std::string& d) { return Config(d, "max_frames: many\n"); }},
       {"config-duplicate-key", [](const std::string& d) { return Config(d, "max_frames: 2\nmax_frames: 3\n"); }},
 
       // Option ranges
+      {"range-map-origin", [](const std::string& d) { WriteDataset(d); return Run(d, "--map-origin 1e6,0,0"); }},
       {"range-voxel-size", [](const std::string& d) { WriteDataset(d); return Run(d, "--voxel-size 0"); }},
       {"range-truncation",
        [](const std::string& d) {
