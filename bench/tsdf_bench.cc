@@ -46,7 +46,7 @@ const Mesh& SeenTruth() {
   return seen;
 }
 
-enum Variant { kDefaults = 0, kInverseSquareAccumulate = 1 };
+enum Variant { kDefaults = 0, kInverseSquareAccumulate = 1, kNoSilhouetteGuard = 2 };
 
 // fuse-depth's TSDF defaults, with the integrator, distance model and thread count of the row.
 TsdfOptions BenchOptions(IntegratorKind kind, DistanceModel distance, int threads, Variant variant) {
@@ -61,6 +61,7 @@ TsdfOptions BenchOptions(IntegratorKind kind, DistanceModel distance, int thread
     o.weighting = Weighting::kInverseSquare;
     o.weight_update = WeightUpdate::kAccumulate;
   }
+  o.silhouette_guard = variant != kNoSilhouetteGuard;
   return o;
 }
 
@@ -101,7 +102,8 @@ void BM_Integrate(benchmark::State& state) {
   state.counters["peak_rss_mb"] = PeakRssMb();
   MeshErrorCounters(state, layer);
   state.SetLabel(std::string(noisy ? "noisy, " : "exact, ") + EnumToString(kind) + ", " + EnumToString(distance) +
-                 (variant == kInverseSquareAccumulate ? ", inverse_square + accumulate" : "") + ", " +
+                 (variant == kInverseSquareAccumulate ? ", inverse_square + accumulate" : "") +
+                 (variant == kNoSilhouetteGuard ? ", silhouette_guard off" : "") + ", " +
                  std::to_string(threads) + " thread(s)");
 }
 
@@ -123,6 +125,7 @@ BENCHMARK(BM_Integrate)
     ->Name("noisy")
     ->ArgsProduct({{kProjective, kRaycast}, {kRay, kPlane}, {1}, {1}, {kDefaults}})
     ->Args({kRaycast, kRay, 1, 1, kInverseSquareAccumulate})
+    ->Args({kProjective, kRay, 1, 1, kNoSilhouetteGuard})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
     ->UseRealTime();

@@ -61,6 +61,11 @@ struct TsdfOptions {
   // covers. The merged integrator's rays cross such voxels; without it the silhouettes of spheres,
   // pipes and box tops stay a voxel short of the surface.
   bool footprint_search = true;
+  // Projective only: a voxel more than a voxel behind the surface is not fused as inside when the
+  // pixels at its cube's outline see past that surface (2τ farther, or no return): it straddles a
+  // silhouette and may lie beside the object. Without it the space above a wall's top edge seen
+  // from below, and beside a pipe's limb, holds up to −τ, and the ESDF calls it an obstacle.
+  bool silhouette_guard = true;
   Weighting weighting = Weighting::kConfidence;
   WeightUpdate weight_update = WeightUpdate::kDecoupled;
   bool carving = true;           // voxels held as inside (Φ < 0) that the frame sees through become free
@@ -94,6 +99,7 @@ void VisitFields(V& v, TsdfOptions& o) {
   v("distance", o.distance);
   v("depth_window", o.depth_window);
   v("footprint_search", o.footprint_search);
+  v("silhouette_guard", o.silhouette_guard);
   v("weighting", o.weighting);
   v("weight_update", o.weight_update);
   v("carving", o.carving);

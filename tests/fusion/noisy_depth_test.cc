@@ -204,7 +204,7 @@ TEST(TsdfNoisyDepth, PlaneAndSphereUnderDepthNoiseStayNearTheTruthAndIntegrators
   const NoiseModel noise{Noise::kDepth, 0.005, 0};
   const std::vector<Case> cases = Cases();
   ExpectWithin(cases[0], noise, {0.0025, 0.002, 0.0035});  // measured 1.32, 0.93, 1.69
-  ExpectWithin(cases[1], noise, {0.008, 0.008, 0.016});    // measured 4.99, 6.07, 11.5
+  ExpectWithin(cases[1], noise, {0.008, 0.008, 0.016});    // measured 2.35, 6.07, 11.8
 }
 
 // σ_d = 0.3 px at f·B = 24 px·m: 59 mm mean raw error on the plane, 43 mm on the sphere, with the
@@ -213,8 +213,8 @@ TEST(TsdfNoisyDepth, PlaneAndSphereUnderDepthNoiseStayNearTheTruthAndIntegrators
 TEST(TsdfNoisyDepth, PlaneAndSphereUnderDisparityNoiseStayNearTheTruthAndIntegratorsAgree) {
   const NoiseModel noise{Noise::kDisparity, 0.3, kFocalBaseline};
   const std::vector<Case> cases = Cases();
-  ExpectWithin(cases[0], noise, {0.013, 0.004, 0.012});  // measured 8.34, 2.52, 8.28
-  ExpectWithin(cases[1], noise, {0.015, 0.008, 0.026});  // measured 9.75, 5.18, 18.7
+  ExpectWithin(cases[0], noise, {0.013, 0.004, 0.012});  // measured 8.31, 2.52, 8.25
+  ExpectWithin(cases[1], noise, {0.015, 0.008, 0.026});  // measured 8.59, 5.18, 19.1
 }
 
 // The projective integrator fuses the mean depth of the 3 × 3 pixels around a voxel's pixel (on
@@ -298,6 +298,47 @@ TEST(TsdfNoisyDepth, ProjectiveFootprintSearchMeshesAThinPipeUpToItsSilhouettes)
   std::cout << "pipe covered: projective " << with_search << " (search off " << without << "), merged " << merged << "\n";
   EXPECT_GE(with_search, merged - 0.04);        // measured 0.943 against 0.967
   EXPECT_LT(without, with_search - 0.07);       // measured 0.836
+}
+
+// A wall 40 cm thick with its top edge at z = 1 m, seen from below the edge with nothing behind
+// it, on exact and noisy depth (σ = 0.005·z², 1.3 to 2 cm at the wall).
+TEST(TsdfNoisyDepth, TheSpaceAboveAWallTopSeenFromBelowIsNotFusedAsInside) {
+  sim::Scene scene;
+  scene.Add(std::make_shared<sim::Box>(Eigen::Vector3d(0, -1.5, -0.5), Eigen::Vector3d(0.4, 1.5, 1.0)));
+  std::vector<Transform> poses;
+  for (double y : {-0.4, 0.0, 0.4}) poses.push_back(testing::LookAt({-1.6, y, 0.6}, {0, 0.5 * y, 0.75}));
+  struct Counts {
+    int above = 0;   // fused more than a voxel inside, but above the wall's top face
+    int inside = 0;  // fused more than a voxel inside, and inside the wall
+  };
+  auto count = [&](bool guard, const NoiseModel& noise) {
+    TsdfOptions o = Options(IntegratorKind::kProjective);
+    o.silhouette_guard = guard;
+    const TsdfLayer layer = Fuse(scene, poses, o, testing::SmallCamera(), noise);
+    const GridGeometry& g = layer.geometry();
+    Counts c;
+    for (const BlockIndex& b : layer.SortedIndices())
+      for (int i = 0; i < g.voxels_per_block(); ++i) {
+        const TsdfVoxel& v = layer.Find(b)->voxel(i);
+        if (!(v.weight > 0) || v.distance >= -kVoxel) continue;
+        const Eigen::Vector3d p = g.VoxelCenter(g.GlobalOf(b, g.FromLinear(i))).cast<double>();
+        const double truth = scene.SignedDistance(p);
+        c.above += truth > 0.0;
+        c.inside += truth < -0.5 * kVoxel && p.z() < 0.9;
+      }
+    return c;
+  };
+  for (const NoiseModel& noise : {NoiseModel{}, NoiseModel{Noise::kDepth, 0.005, 0}}) {
+    const Counts guarded = count(true, noise), unguarded = count(false, noise);
+    std::cout << "above the wall: " << guarded.above << " guarded, " << unguarded.above << " not; inside it: "
+              << guarded.inside << " and " << unguarded.inside << "\n";
+    ASSERT_TRUE(Options(IntegratorKind::kProjective).silhouette_guard);  // the default
+    EXPECT_GT(unguarded.above, 30);  // the control: without the guard the edge's shadow is an obstacle (95, 108)
+    EXPECT_LE(guarded.above, unguarded.above / 10);  // measured 0
+    // The wall itself keeps its inside band away from the edge.
+    EXPECT_GT(guarded.inside, 500);
+    EXPECT_GE(guarded.inside, 0.97 * unguarded.inside);
+  }
 }
 
 }  // namespace

@@ -54,15 +54,19 @@ class BoxInserter {
   Eigen::Vector3i last0_ = Eigen::Vector3i::Constant(1), last1_ = Eigen::Vector3i::Zero();  // an empty range
 };
 
-// Folds one depth row into the least and greatest valid depth of each column.
+// Folds one depth row into the least and greatest valid depth of each column, and the farthest
+// view (infinite where a pixel has no valid depth).
 CONFMAP_ROW_KERNEL void ReduceColumns(const float* __restrict row, int width, float min_depth, float max_depth,
-                                      float* __restrict column_lo, float* __restrict column_hi) {
+                                      float* __restrict column_lo, float* __restrict column_hi,
+                                      float* __restrict column_far) {
   for (int u = 0; u < width; ++u) {
     const float d = row[u];
     const bool valid = (d >= min_depth) & (d <= max_depth);  // false for NaN; no branch, for the vector lanes
-    const float lo = valid ? d : INFINITY, hi = valid ? d : -INFINITY, a = column_lo[u], b = column_hi[u];
+    const float lo = valid ? d : INFINITY, hi = valid ? d : -INFINITY, far = valid ? d : INFINITY;
+    const float a = column_lo[u], b = column_hi[u], c = column_far[u];
     column_lo[u] = lo < a ? lo : a;
     column_hi[u] = hi > b ? hi : b;
+    column_far[u] = far > c ? far : c;
   }
 }
 
@@ -136,31 +140,36 @@ DepthTiles::DepthTiles(const cv::Mat& depth, float min_depth, float max_depth)
   bounds_.resize(2 * static_cast<std::size_t>(tiles_x_) * tiles_y);
   // Each band of kTile rows is reduced down its columns first, on vector lanes, then along each
   // tile's kTile columns.
-  std::vector<float> column_lo(depth.cols), column_hi(depth.cols);
+  std::vector<float> column_lo(depth.cols), column_hi(depth.cols), column_far(depth.cols);
+  std::vector<float> far(bounds_.size() / 2);
   for (int ty = 0; ty < tiles_y; ++ty) {
     std::fill(column_lo.begin(), column_lo.end(), INFINITY);
     std::fill(column_hi.begin(), column_hi.end(), -INFINITY);
+    std::fill(column_far.begin(), column_far.end(), -INFINITY);
     for (int v = ty * kTile; v < std::min(depth.rows, (ty + 1) * kTile); ++v)
-      ReduceColumns(depth.ptr<float>(v), depth.cols, min_depth, max_depth, column_lo.data(), column_hi.data());
+      ReduceColumns(depth.ptr<float>(v), depth.cols, min_depth, max_depth, column_lo.data(), column_hi.data(),
+                    column_far.data());
     float* bounds = &bounds_[2 * static_cast<std::size_t>(ty) * tiles_x_];
     for (int tx = 0; tx < tiles_x_; ++tx) {
-      float a = INFINITY, b = -INFINITY;
+      float a = INFINITY, b = -INFINITY, c = -INFINITY;
       for (int u = tx * kTile; u < std::min(depth.cols, (tx + 1) * kTile); ++u)
-        a = std::min(a, column_lo[u]), b = std::max(b, column_hi[u]);
+        a = std::min(a, column_lo[u]), b = std::max(b, column_hi[u]), c = std::max(c, column_far[u]);
       bounds[2 * tx] = a, bounds[2 * tx + 1] = b;
+      far[static_cast<std::size_t>(ty) * tiles_x_ + tx] = c;
     }
   }
   near_.resize(bounds_.size());
+  near_far_.resize(far.size());
   for (int ty = 0; ty < tiles_y; ++ty)
     for (int tx = 0; tx < tiles_x_; ++tx) {
-      float a = INFINITY, b = -INFINITY;
+      float a = INFINITY, b = -INFINITY, c = -INFINITY;
       for (int y = std::max(0, ty - 1); y <= std::min(tiles_y - 1, ty + 1); ++y)
         for (int x = std::max(0, tx - 1); x <= std::min(tiles_x_ - 1, tx + 1); ++x) {
-          const std::size_t i = 2 * (static_cast<std::size_t>(y) * tiles_x_ + x);
-          a = std::min(a, bounds_[i]), b = std::max(b, bounds_[i + 1]);
+          const std::size_t k = static_cast<std::size_t>(y) * tiles_x_ + x;
+          a = std::min(a, bounds_[2 * k]), b = std::max(b, bounds_[2 * k + 1]), c = std::max(c, far[k]);
         }
-      const std::size_t i = 2 * (static_cast<std::size_t>(ty) * tiles_x_ + tx);
-      near_[i] = a, near_[i + 1] = b;
+      const std::size_t k = static_cast<std::size_t>(ty) * tiles_x_ + tx;
+      near_[2 * k] = a, near_[2 * k + 1] = b, near_far_[k] = c;
     }
 }
 

@@ -64,6 +64,8 @@ class DepthTiles {
   void Bounds(int tile, float& lo, float& hi) const { lo = bounds_[2 * tile], hi = bounds_[2 * tile + 1]; }
   // The same over the tile and its eight neighbours: every pixel within kTile of the tile's own.
   void NeighbourhoodBounds(int tile, float& lo, float& hi) const { lo = near_[2 * tile], hi = near_[2 * tile + 1]; }
+  // The farthest view over the same pixels: their greatest depth, infinite if one has no valid depth.
+  float NeighbourhoodFarthest(int tile) const { return near_far_[tile]; }
   int tiles_x() const { return tiles_x_; }
   const float* bounds() const { return bounds_.data(); }
 
@@ -71,6 +73,7 @@ class DepthTiles {
   int tiles_x_;
   std::vector<float> bounds_;  // lo, hi of each tile, side by side: one cache line per look-up
   std::vector<float> near_;    // the same over each tile's 3 × 3 neighbourhood
+  std::vector<float> near_far_;  // NeighbourhoodFarthest of each tile
 };
 
 // Projects the voxel centres of a block into the frame's depth image (nearest pixel).

@@ -115,6 +115,7 @@ class VoxelUpdater {
       depth = local_depth_.At(u, v, depth);
       along = (depth - p.z()) * ray_scale;
       if (along <= -tau || along > tau) return false;
+      if (along < -mu_ && SeesPastInFootprint(inv_z, u, v, depth)) return false;
       sdf = along;
       float normal[3];
       if (plane_model_ && normals_.At(u, v, normal)) {
@@ -176,6 +177,30 @@ class VoxelUpdater {
     if (!(std::abs(mean - p.z()) < mu_) || (o_.depth_window > 0 && pairs < 1)) return false;
     u = best_u, v = best_v, depth = best_z;
     return true;
+  }
+
+  // A voxel more than a voxel behind the surface (at `depth`) whose cube's outline also sees past
+  // it straddles a silhouette: it may lie beside the object, not in it (the space above a wall's
+  // top edge seen from below). Looks at the 8 pixels one half-width away for no return or a depth
+  // two bands beyond, a step that depth noise seldom makes: a guard that fired on noise would drop
+  // the negative tail of a voxel's observations and bias its mean outwards (one band did, by 5 mm
+  // on a plane under disparity noise).
+  bool SeesPastInFootprint(float inv_z, int u, int v, float depth) const {
+    if (!o_.silhouette_guard) return false;
+    const float limit = depth + 2.0f * tau_;
+    const int r = std::max(1, static_cast<int>(half_footprint_px_ * inv_z + 0.5f));
+    // Within a tile of the pixel the tiles' farthest view rules out most voxels at once.
+    if (r <= DepthTiles::kTile && projector_.tiles().NeighbourhoodFarthest(projector_.tiles().TileOf(u, v)) <= limit)
+      return false;
+    static constexpr int kDirections[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, -1}, {1, -1}, {-1, 1}};
+    const int w = frame_.depth.cols, h = frame_.depth.rows;
+    for (const auto& d : kDirections) {
+      const int x = u + d[0] * r, y = v + d[1] * r;
+      if (x < 0 || y < 0 || x >= w || y >= h) continue;
+      const float z = frame_.depth.ptr<float>(y)[x];
+      if (!(z >= o_.min_depth && z <= o_.max_depth) || z > limit) return true;
+    }
+    return false;
   }
 
   const DepthFrame& frame_;
