@@ -1,14 +1,19 @@
 // ESDF on the 720×540 tank sequence at 5 cm voxels, 2 m maximum distance: what free-space
 // allocation adds to TSDF integration per frame, the batch ESDF of the whole map and the incremental
 // update after every frame, for both variants on 1 and 2 threads. Wall and process CPU time. And
-// the ESDF's error against the scene's exact signed distance on noisy depth (σ = 0.005·z²), in
-// free space and inside obstacles.
+// the ESDF's error on noisy depth (σ = 0.005·z²), in free space and inside obstacles, against two
+// truths: the scene's exact signed distance, and the distance to the surfaces some frame saw (the
+// noiseless depth points), which no map can be asked to beat: the floor below the camera's track
+// and the walls' top faces are in the first, never in the second.
 //   build/bench/esdf_bench            (CONFMAP_BENCH_FRAMES=300 for the full sequence)
 //   CONFMAP_BENCH_FRAMES=300 build/bench/esdf_bench --benchmark_filter=Accuracy
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <ctime>
+#include <unordered_map>
+
+#include <opencv2/flann.hpp>
 
 #include "bench/tank_sequence.h"
 #include "confmap/core/timer.h"
@@ -172,11 +177,18 @@ BENCHMARK(BM_EsdfIncremental)
     ->Iterations(1)
     ->UseRealTime();
 
-// |ESDF − exact signed distance| (the truth clamped to ±max_distance) over the observed voxels.
+// |ESDF − truth| (the truth clamped to ±max_distance) over the observed voxels.
 struct ErrorQuantiles {
   std::vector<double> all, inside, outside;
   std::size_t inside_at_max = 0;  // inside voxels holding −max_distance where the truth is nearer
 
+  void Add(const EsdfVoxel& v, double truth, float max_distance) {
+    truth = std::clamp(truth, -double(max_distance), double(max_distance));
+    const double error = std::abs(v.distance - truth);
+    all.push_back(error);
+    (v.inside() ? inside : outside).push_back(error);
+    inside_at_max += v.inside() && v.distance <= -max_distance && truth > -0.5 * max_distance;
+  }
   static double Quantile(std::vector<double>& v, double q) {
     if (v.empty()) return 0;
     const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()));
@@ -185,21 +197,77 @@ struct ErrorQuantiles {
   }
 };
 
-ErrorQuantiles CompareWithScene(const EsdfLayer& esdf, const sim::Scene& scene, float max_distance) {
-  const GridGeometry& g = esdf.geometry();
-  ErrorQuantiles e;
-  for (const BlockIndex& b : esdf.SortedIndices())
-    for (int i = 0; i < g.voxels_per_block(); ++i) {
-      const EsdfVoxel& v = esdf.Find(b)->voxel(i);
-      if (!v.observed()) continue;
-      const Eigen::Vector3f c = g.VoxelCenter(g.GlobalOf(b, g.FromLinear(i)));
-      const double truth = std::clamp(scene.SignedDistance(c.cast<double>()), -double(max_distance), double(max_distance));
-      const double error = std::abs(v.distance - truth);
-      e.all.push_back(error);
-      (v.inside() ? e.inside : e.outside).push_back(error);
-      e.inside_at_max += v.inside() && v.distance <= -max_distance && truth > -0.5 * max_distance;
+// The surface points the frames saw, without noise, one per 1 cm cell, in an exact k-d tree.
+class SeenSurface {
+ public:
+  explicit SeenSurface(const TankSequence& seq) {
+    std::unordered_map<std::uint64_t, Eigen::Vector3f> cells;
+    for (const DepthFrame& f : seq.frames)
+      for (int v = 0; v < f.depth.rows; ++v)
+        for (int u = 0; u < f.depth.cols; ++u) {
+          const float z = f.depth.at<float>(v, u);
+          if (!(z > 0) || z > kMaxDepth) continue;
+          const Eigen::Vector3f p = (f.T_world_cam * f.camera.Backproject(u, v, z)).cast<float>();
+          const Eigen::Vector3i c = (p * 100.0f).array().floor().cast<int>();
+          const auto bits = [](int x) { return std::uint64_t(static_cast<std::uint32_t>(x) & 0x1fffffu); };
+          cells.emplace(bits(c.x()) << 42 | bits(c.y()) << 21 | bits(c.z()), p);
+        }
+    points_.create(static_cast<int>(cells.size()), 3, CV_32F);
+    int i = 0;
+    for (const auto& [key, p] : cells) {
+      for (int k = 0; k < 3; ++k) points_.at<float>(i, k) = p[k];
+      ++i;
     }
+    tree_ = std::make_unique<cv::flann::GenericIndex<cvflann::L2_Simple<float>>>(points_, cvflann::KDTreeSingleIndexParams());
+  }
+  // Metres from each query point to the nearest seen surface point.
+  std::vector<double> Distances(const std::vector<Eigen::Vector3f>& queries) const {
+    cv::Mat q(static_cast<int>(queries.size()), 3, CV_32F), index(q.rows, 1, CV_32S), d2(q.rows, 1, CV_32F);
+    for (int i = 0; i < q.rows; ++i)
+      for (int k = 0; k < 3; ++k) q.at<float>(i, k) = queries[i][k];
+    tree_->knnSearch(q, index, d2, 1, cvflann::SearchParams(-1));
+    std::vector<double> d(q.rows);
+    for (int i = 0; i < q.rows; ++i) d[i] = std::sqrt(d2.at<float>(i, 0));
+    return d;
+  }
+  std::size_t size() const { return points_.rows; }
+
+ private:
+  static constexpr float kMaxDepth = 6.0f;  // the map's max_depth: farther points are not fused
+  cv::Mat points_;
+  std::unique_ptr<cv::flann::GenericIndex<cvflann::L2_Simple<float>>> tree_;
+};
+
+struct EsdfErrors {
+  ErrorQuantiles scene, seen;
+};
+
+EsdfErrors CompareWithTruth(const EsdfLayer& esdf, const TankSequence& seq, float max_distance) {
+  const GridGeometry& g = esdf.geometry();
+  std::vector<const EsdfVoxel*> voxels;
+  std::vector<Eigen::Vector3f> centres;
+  for (const BlockIndex& b : esdf.SortedIndices())
+    for (int i = 0; i < g.voxels_per_block(); ++i)
+      if (esdf.Find(b)->voxel(i).observed()) {
+        voxels.push_back(&esdf.Find(b)->voxel(i));
+        centres.push_back(g.VoxelCenter(g.GlobalOf(b, g.FromLinear(i))));
+      }
+  static const SeenSurface seen(seq);
+  const std::vector<double> to_seen = seen.Distances(centres);
+  EsdfErrors e;
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    const double sdf = seq.scene.SignedDistance(centres[i].cast<double>());
+    e.scene.Add(*voxels[i], sdf, max_distance);
+    e.seen.Add(*voxels[i], sdf < 0 ? -to_seen[i] : to_seen[i], max_distance);
+  }
   return e;
+}
+
+void ReportErrors(benchmark::State& state, ErrorQuantiles& e, const std::string& truth) {
+  state.counters[truth + "_p50_mm"] = 1e3 * ErrorQuantiles::Quantile(e.all, 0.5);
+  state.counters[truth + "_p99_mm"] = 1e3 * ErrorQuantiles::Quantile(e.all, 0.99);
+  state.counters[truth + "_p99_inside_mm"] = 1e3 * ErrorQuantiles::Quantile(e.inside, 0.99);
+  state.counters[truth + "_p99_outside_mm"] = 1e3 * ErrorQuantiles::Quantile(e.outside, 0.99);
 }
 
 // fuse-depth's TSDF defaults with free space on noisy depth, then the batch ESDF.
@@ -219,14 +287,12 @@ void BM_EsdfAccuracy(benchmark::State& state) {
   }
   EsdfLayer esdf(tsdf.geometry());
   for (auto _ : state) EsdfIntegrator(Esdf(variant, 0)).UpdateAll(tsdf, esdf);
-  ErrorQuantiles e = CompareWithScene(esdf, Sequence().scene, 2.0f);
-  state.counters["observed_voxels"] = e.all.size();
-  state.counters["inside_voxels"] = e.inside.size();
-  state.counters["inside_at_max"] = e.inside_at_max;
-  state.counters["p50_mm"] = 1e3 * ErrorQuantiles::Quantile(e.all, 0.5);
-  state.counters["p99_mm"] = 1e3 * ErrorQuantiles::Quantile(e.all, 0.99);
-  state.counters["p99_inside_mm"] = 1e3 * ErrorQuantiles::Quantile(e.inside, 0.99);
-  state.counters["p99_outside_mm"] = 1e3 * ErrorQuantiles::Quantile(e.outside, 0.99);
+  EsdfErrors e = CompareWithTruth(esdf, Sequence(), 2.0f);
+  state.counters["observed_voxels"] = e.scene.all.size();
+  state.counters["inside_voxels"] = e.scene.inside.size();
+  state.counters["inside_at_max"] = e.scene.inside_at_max;
+  ReportErrors(state, e.scene, "scene");
+  ReportErrors(state, e.seen, "seen");
   state.SetLabel(EnumToString(variant) + ", noisy depth, " + std::to_string(Sequence().frames.size()) + " frames");
 }
 
