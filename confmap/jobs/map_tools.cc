@@ -145,6 +145,25 @@ BlockIndex OriginShift(const LoadedMap& a, const std::string& a_path, const Load
 
 }  // namespace
 
+// Fuses every observed voxel of `from` into `into`; returns how many both had observed.
+std::size_t MergeBlock(const TsdfBlock& from, TsdfBlock& into, const TsdfOptions& o) {
+  std::size_t shared = 0;
+  for (int i = 0; i < static_cast<int>(from.end() - from.begin()); ++i) {
+    const TsdfVoxel& v = from.voxel(i);
+    TsdfVoxel& w = into.voxel(i);
+    if (!(v.weight > 0)) continue;
+    if (v.free_space) {  // a mark only fills what a never saw
+      if (!(w.weight > 0)) w = v;
+      continue;
+    }
+    if (w.free_space) w = TsdfVoxel{};
+    shared += w.weight > 0;
+    FuseVoxel(w, o.weight_update, o.max_weight, v.distance, v.weight, v.confidence, v.intensity, v.distance_variance,
+              v.observations);
+  }
+  return shared;
+}
+
 nlohmann::json MergeMaps(const std::string& a_path, const std::string& b_path, const std::string& out) {
   if (out.empty()) Fail("--out: a map file to write is required");
   // One dive's map merged with itself would count every observation twice, and writing over an
@@ -173,20 +192,7 @@ nlohmann::json MergeMaps(const std::string& a_path, const std::string& b_path, c
     const bool existed = a.tsdf.Find(index) != nullptr;
     TsdfBlock& into = a.tsdf.Allocate(index);
     added += !existed;
-    const TsdfBlock& from = *b.tsdf.Find(b_index);
-    for (int i = 0; i < ga.voxels_per_block(); ++i) {
-      const TsdfVoxel& v = from.voxel(i);
-      TsdfVoxel& w = into.voxel(i);
-      if (!(v.weight > 0)) continue;
-      if (v.free_space) {  // a mark only fills what a never saw
-        if (!(w.weight > 0)) w = v;
-        continue;
-      }
-      if (w.free_space) w = TsdfVoxel{};
-      shared += w.weight > 0;
-      FuseVoxel(w, o.weight_update, o.max_weight, v.distance, v.weight, v.confidence, v.intensity, v.distance_variance,
-                v.observations);
-    }
+    shared += MergeBlock(*b.tsdf.Find(b_index), into, o);
     FinishBlockUpdate(into);
   }
   std::optional<EsdfLayer> esdf;

@@ -110,20 +110,7 @@ class VoxelUpdater {
         if (!(along <= tau)) return false;
       }
     }
-    if (!(along > tau)) {
-      // Inside the band the voxel fuses the mean depth of its pixel's surface patch.
-      depth = local_depth_.At(u, v, depth);
-      along = (depth - p.z()) * ray_scale;
-      if (along <= -tau || along > tau) return false;
-      if (along < -mu_ && SeesPastInFootprint(inv_z, u, v, depth)) return false;
-      sdf = along;
-      float normal[3];
-      if (plane_model_ && normals_.At(u, v, normal)) {
-        const float fx = projector_.fx(), fy = projector_.fy(), cx = projector_.cx(), cy = projector_.cy();
-        const Eigen::Vector3f q(depth * (u - cx) / fx, depth * (v - cy) / fy, depth);
-        sdf = StoredDistance(p, q, along, normal, tau);
-      }
-    }
+    if (!(along > tau) && !BandDistance(p, inv_z, u, v, ray_scale, depth, sdf)) return false;
     const float c = has_confidence_ ? frame_.confidence.ptr<float>(v)[u] : 1.0f;
     if (!(c >= 0.0f)) return false;  // NaN: the pixel has no confidence
     const WeightInputs in{sdf, tau, mu_, depth, c, c};
@@ -176,6 +163,24 @@ class VoxelUpdater {
     const float mean = local_depth_.At(best_u, best_v, best_z, &pairs);
     if (!(std::abs(mean - p.z()) < mu_) || (o_.depth_window > 0 && pairs < 1)) return false;
     u = best_u, v = best_v, depth = best_z;
+    return true;
+  }
+
+  // Inside the band the voxel fuses the mean depth of its pixel's surface patch (`depth` becomes
+  // it) at the stored distance `sdf`; false where that mean leaves the band, or the silhouette
+  // guard holds the voxel back.
+  bool BandDistance(const Eigen::Vector3f& p, float inv_z, int u, int v, float ray_scale, float& depth, float& sdf) const {
+    depth = local_depth_.At(u, v, depth);
+    const float along = (depth - p.z()) * ray_scale;
+    if (along <= -tau_ || along > tau_) return false;
+    if (along < -mu_ && SeesPastInFootprint(inv_z, u, v, depth)) return false;
+    sdf = along;
+    float normal[3];
+    if (plane_model_ && normals_.At(u, v, normal)) {
+      const float fx = projector_.fx(), fy = projector_.fy(), cx = projector_.cx(), cy = projector_.cy();
+      const Eigen::Vector3f q(depth * (u - cx) / fx, depth * (v - cy) / fy, depth);
+      sdf = StoredDistance(p, q, along, normal, tau_);
+    }
     return true;
   }
 
