@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "apps/command.h"
+#include "confmap/viz/viewer_script.h"
 #include "confmap/jobs/demo.h"
 
 namespace confmap::cli {
@@ -41,8 +42,9 @@ std::function<void()> SetupDemo(CLI::App& app) {
     std::printf("  mean surface-voxel confidence by region:\n");
     for (const auto& [region, mean] : s.confidence)
       std::printf("    %-14s %.3f  (%zu voxels)\n", region.c_str(), mean, s.voxels.at(region));
-    std::printf("  pictures:     %s/top.png %s/side.png\n  map:          %s/mesh.ply %s/surface_voxels.ply\n",
-                out->c_str(), out->c_str(), out->c_str(), out->c_str());
+    if (ViewerAvailable()) std::printf("  open in a browser: %s/view.html\n", out->c_str());
+    std::printf("  pictures:     %s/top.png %s/side.png\n  map:          %s/mesh.ply %s/mesh.glb %s/surface_voxels.ply\n",
+                out->c_str(), out->c_str(), out->c_str(), out->c_str(), out->c_str());
     std::printf("  metrics:      %s/metrics.json (config: %s/config.yaml)\n", out->c_str(), out->c_str());
   };
 }

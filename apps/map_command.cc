@@ -26,7 +26,7 @@ std::function<void()> SetupMesh(CLI::App& app) {
   return [o, out] {
     const nlohmann::json m = MeshMap(*o, *out);
     spdlog::info("{} blocks: {} triangles, {} surface voxels; wrote {}/mesh.ply, surface_voxels.ply, top.png, side.png, "
-                 "config.yaml, metrics.json",
+                 "view.html, config.yaml, metrics.json",
                  m["blocks"].get<std::size_t>(), m["mesh_triangles"].get<std::size_t>(), m["surface_voxels"].get<std::size_t>(),
                  *out);
   };

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "apps/command.h"
+#include "confmap/viz/viewer_script.h"
 #include "confmap/jobs/dataset_run.h"
 #ifdef CONFMAP_WITH_ROS
 #include "ros/bag_run.h"
@@ -90,7 +91,9 @@ void LogSummary(const nlohmann::json& m, const std::string& out) {
                  1e3 * m["accuracy_mean_m_unthresholded"].get<double>(), m["completeness_unthresholded"].get<double>(),
                  m["map_confidence_auc_all"].get<double>(), m["map_confidence_auc_all_optimal"].get<double>(),
                  m["map_confidence_auc_all_random"].get<double>());
-  spdlog::info("wrote {0}/mesh.ply {0}/surface_voxels.ply {0}/top.png {0}/side.png {0}/config.yaml {0}/metrics.json", out);
+  spdlog::info("wrote {0}/mesh.ply {0}/mesh.glb {0}/surface_voxels.ply {0}/top.png {0}/side.png {1}{0}/trajectory.txt "
+               "{0}/config.yaml {0}/metrics.json",
+               out, ViewerAvailable() ? out + "/view.html " : "");
 }
 
 std::function<void()> SetupRun(CLI::App& app) {

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Installs every Debian package confmap's build, tests and benchmarks need.
+# Installs every Debian package confmap's build, tests and benchmarks need, and the browser
+# viewer's npm packages (confmap/viz/web, pinned by its package-lock.json).
 # Idempotent: packages already present are left as they are.
 set -euo pipefail
+cd "$(dirname "$0")/.."
 
 packages=(
   build-essential cmake pkg-config git
@@ -27,7 +29,13 @@ packages=(
   # and `pip install .` from the source tree
   python3-dev pybind11-dev python3-numpy python3-pytest python3-pil python3-matplotlib
   python3-pip python3-setuptools python3-wheel
+  # The browser viewer's tests: headless Chromium (WebGL through SwiftShader)
+  chromium
 )
+# Node.js bundles the viewer (three.js) at build time; a machine with its own Node.js and npm
+# (NodeSource's nodejs package carries npm) keeps them, otherwise Debian's are installed.
+command -v node >/dev/null 2>&1 || packages+=(nodejs)
+command -v npm >/dev/null 2>&1 || packages+=(npm)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -36,11 +44,20 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
+else
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  echo "install-deps: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-echo "install-deps: installing ${missing[*]}"
-$SUDO apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# The viewer's npm packages, exactly as the lock file pins them; again only when the lock changed.
+web=confmap/viz/web
+if ! cmp -s "$web/package-lock.json" "$web/node_modules/.package-lock.json.installed" 2>/dev/null; then
+  echo "install-deps: npm ci in $web"
+  (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+  cp "$web/package-lock.json" "$web/node_modules/.package-lock.json.installed"
+else
+  echo "install-deps: npm packages in $web present"
+fi

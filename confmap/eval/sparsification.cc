@@ -49,8 +49,8 @@ Sparsification ComputeSparsification(const std::vector<float>& error, const std:
   out.auc = std::accumulate(out.curve.begin(), out.curve.end(), 0.0) / steps;
   std::vector<float> oracle(error.size());
   for (std::size_t i = 0; i < error.size(); ++i) oracle[i] = -error[i];
-  const std::vector<double> optimal = SparsificationCurve(error, oracle, steps);
-  out.auc_optimal = std::accumulate(optimal.begin(), optimal.end(), 0.0) / steps;
+  out.curve_optimal = SparsificationCurve(error, oracle, steps);
+  out.auc_optimal = std::accumulate(out.curve_optimal.begin(), out.curve_optimal.end(), 0.0) / steps;
   out.auc_random = std::accumulate(error.begin(), error.end(), 0.0) / static_cast<double>(error.size());
   return out;
 }

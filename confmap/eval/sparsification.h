@@ -9,7 +9,8 @@
 namespace confmap {
 
 struct Sparsification {
-  std::vector<double> curve;  // mean kept error at fractions 1/steps, 2/steps, … 1
+  std::vector<double> curve;          // mean kept error at fractions 1/steps, 2/steps, … 1
+  std::vector<double> curve_optimal;  // the same, samples ranked by their true error (lowest first)
   double auc = 0;             // mean of `curve`
   double auc_optimal = 0;     // the same, samples ranked by their true error (lowest first)
   double auc_random = 0;      // mean error of all samples (a random ranking's expected curve is flat)

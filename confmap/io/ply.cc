@@ -188,31 +188,46 @@ void CheckElementsFit(const PlyHeader& header, std::size_t body_bytes, std::size
     Fail("{}: the elements need at least {} bytes after the header, the file has {}", path, needed, body_bytes);
 }
 
-// The rows after the header: vertices' x, y, z and faces' index lists (fanned into triangles);
-// every other property is read and dropped.
+// The rows after the header: vertices' x, y, z, their other scalar properties, and faces' index
+// lists (fanned into triangles); every other property is read and dropped.
 class PlyBodyReader {
  public:
   PlyBodyReader(std::istream& in, const PlyHeader& header, std::size_t file_size, const std::string& path)
       : in_(in), ascii_(header.ascii), file_size_(file_size), path_(path) {}
 
-  void ReadElement(const PlyElement& element, Mesh& mesh) {
+  // `vertex_properties` (if given) receives every scalar vertex property but x, y, z, in header order.
+  void ReadElement(const PlyElement& element, Mesh& mesh, std::vector<PointCloud::Property>* vertex_properties = nullptr) {
     if (element.properties.empty()) return;  // rows of nothing: nothing to read
+    const bool vertex = element.name == "vertex";
+    std::vector<PointCloud::Property*> slots(element.properties.size(), nullptr);
+    const std::size_t first = vertex_properties ? vertex_properties->size() : 0;
+    for (std::size_t k = 0; vertex && vertex_properties && k < element.properties.size(); ++k) {
+      const PlyProperty& p = element.properties[k];
+      if (p.is_list || p.name == "x" || p.name == "y" || p.name == "z") continue;
+      vertex_properties->push_back({p.name, {}});
+    }
+    for (std::size_t k = 0, next = first; vertex && vertex_properties && k < element.properties.size(); ++k) {
+      const PlyProperty& p = element.properties[k];
+      if (!(p.is_list || p.name == "x" || p.name == "y" || p.name == "z")) slots[k] = &(*vertex_properties)[next++];
+    }
     for (std::size_t i = 0; i < element.count; ++i) {
       Eigen::Vector3f v = Eigen::Vector3f::Zero();
-      for (const auto& p : element.properties) {
+      for (std::size_t k = 0; k < element.properties.size(); ++k) {
+        const PlyProperty& p = element.properties[k];
         if (p.is_list) {
           ReadList(p, element, i, mesh);
           continue;
         }
         const double value = ReadValue(p.type);
-        if (element.name == "vertex") {
+        if (vertex) {
           if (p.name == "x") v.x() = static_cast<float>(value);
           if (p.name == "y") v.y() = static_cast<float>(value);
           if (p.name == "z") v.z() = static_cast<float>(value);
+          if (slots[k]) slots[k]->values.push_back(static_cast<float>(value));
         }
       }
       if (!in_) Fail("{}: file ends inside element '{}' ({} of {})", path_, element.name, i, element.count);
-      if (element.name == "vertex") {
+      if (vertex) {
         if (!v.allFinite()) Fail("{}: vertex {} is not finite ({}, {}, {})", path_, i, v.x(), v.y(), v.z());
         mesh.vertices.push_back(v);
       }
@@ -258,7 +273,10 @@ class PlyBodyReader {
 
 }  // namespace
 
-Mesh ReadPlyMesh(const std::string& path) {
+namespace {
+
+// Vertices, faces and the vertices' other scalar properties of a PLY file.
+Mesh ReadPly(const std::string& path, std::vector<PointCloud::Property>& vertex_properties) {
   std::ifstream in(path, std::ios::binary);
   if (!in || std::filesystem::is_directory(path)) Fail("{}: cannot open PLY file", path);
   const auto file_size = static_cast<std::size_t>(std::filesystem::file_size(path));
@@ -270,11 +288,47 @@ Mesh ReadPlyMesh(const std::string& path) {
   Mesh mesh;
   mesh.origin = header.origin;
   PlyBodyReader body(in, header, file_size, path);
-  for (const auto& element : header.elements) body.ReadElement(element, mesh);
+  for (const auto& element : header.elements) body.ReadElement(element, mesh, &vertex_properties);
   for (const auto& t : mesh.triangles)
     for (int k = 0; k < 3; ++k)
       if (t[k] < 0 || t[k] >= static_cast<int>(mesh.vertices.size())) Fail("{}: face index {} out of range", path, t[k]);
   return mesh;
+}
+
+// The property `name` taken out of `properties`, or empty.
+std::vector<float> TakeProperty(std::vector<PointCloud::Property>& properties, const std::string& name) {
+  for (auto it = properties.begin(); it != properties.end(); ++it)
+    if (it->name == name) {
+      std::vector<float> values = std::move(it->values);
+      properties.erase(it);
+      return values;
+    }
+  return {};
+}
+
+}  // namespace
+
+Mesh ReadPlyMesh(const std::string& path) {
+  std::vector<PointCloud::Property> properties;
+  Mesh mesh = ReadPly(path, properties);
+  mesh.confidence = TakeProperty(properties, "confidence");
+  return mesh;
+}
+
+PointCloud ReadPlyCloud(const std::string& path) {
+  std::vector<PointCloud::Property> properties;
+  Mesh mesh = ReadPly(path, properties);
+  PointCloud cloud;
+  cloud.origin = mesh.origin;
+  cloud.points = std::move(mesh.vertices);
+  const std::vector<float> r = TakeProperty(properties, "red"), g = TakeProperty(properties, "green"),
+                           b = TakeProperty(properties, "blue");
+  if (!r.empty() && !g.empty() && !b.empty())
+    for (std::size_t i = 0; i < cloud.points.size(); ++i)
+      cloud.colors.push_back({static_cast<uint8_t>(r[i]), static_cast<uint8_t>(g[i]), static_cast<uint8_t>(b[i])});
+  for (const char* normal : {"nx", "ny", "nz"}) TakeProperty(properties, normal);
+  cloud.properties = std::move(properties);
+  return cloud;
 }
 
 }  // namespace confmap

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -31,6 +32,29 @@ TEST(Ply, MeshRoundTripsThroughBinaryFile) {
   ASSERT_EQ(back.triangles.size(), 1u);
   EXPECT_EQ(back.triangles[0], Eigen::Vector3i(0, 1, 2));
   EXPECT_FALSE(std::filesystem::exists(path + ".tmp-" + std::to_string(::getpid())));
+}
+
+TEST(Ply, ACloudRoundTripsWithItsColoursPropertiesAndOrigin) {
+  PointCloud cloud;
+  cloud.origin = Eigen::Vector3d(350000.5, 5800000.25, -20.0);
+  cloud.points = {{0.05f, 0.15f, 0.25f}, {1.0f, 2.0f, 3.0f}};
+  cloud.colors = {Rgb{10, 20, 30}, Rgb{200, 100, 0}};
+  cloud.properties = {{"confidence", {0.25f, 0.75f}}, {"distance_std", {NAN, 0.004f}}, {"observations", {3, 12}}};
+  const std::string path = TempPath("cloud.ply");
+  WritePly(path, cloud);
+  const PointCloud back = ReadPlyCloud(path);
+  EXPECT_EQ(back.origin, cloud.origin);
+  ASSERT_EQ(back.points.size(), 2u);
+  EXPECT_EQ(back.points[1], cloud.points[1]);
+  EXPECT_EQ(back.colors, cloud.colors);
+  ASSERT_EQ(back.properties.size(), 3u);  // red, green and blue became colours
+  EXPECT_EQ(back.properties[0].name, "confidence");
+  EXPECT_EQ(back.properties[0].values, cloud.properties[0].values);
+  EXPECT_TRUE(std::isnan(back.properties[1].values[0]));
+  EXPECT_EQ(back.properties[2].values[1], 12.0f);
+  // The same file read as a mesh: its confidence, no colours asked for.
+  EXPECT_EQ(ReadPlyMesh(path).confidence, cloud.properties[0].values);
+  std::filesystem::remove(path);
 }
 
 TEST(Ply, AFarOriginIsStatedInTheHeaderAndReadBack) {

@@ -28,6 +28,8 @@
 #include "confmap/core/atomic_file.h"
 #include "confmap/io/euroc.h"
 #include "confmap/io/ply.h"
+#include "confmap/io/tum.h"
+#include "confmap/jobs/view_outputs.h"
 #include "confmap/stereo/calibration.h"
 #include "confmap/viz/esdf_slice.h"
 #include "confmap/viz/map_render.h"
@@ -262,6 +264,11 @@ void ScoreAgainstTruth(Mapper& mapper, const MapOutputs& map, const std::string&
     metrics["map_confidence_auc" + suffix] = s.auc;
     metrics["map_confidence_auc" + suffix + "_optimal"] = s.auc_optimal;
     metrics["map_confidence_auc" + suffix + "_random"] = s.auc_random;
+    if (suffix.empty()) {
+      std::vector<double> fractions;
+      for (std::size_t i = 1; i <= s.curve.size(); ++i) fractions.push_back(double(i) / s.curve.size());
+      metrics["map_confidence_sparsification"] = {{"fractions", fractions}, {"curve", s.curve}, {"optimal", s.curve_optimal}};
+    }
     return true;
   };
   if (!confidence_quality(map.voxels, ""))
@@ -333,17 +340,45 @@ void AddLoopMetrics(const Mapper& mapper, const MapOutputs& map, const LoopTotal
   metrics["mean_voxel_confidence"] = map.voxels.points.empty() ? 0.0 : mean_confidence / map.voxels.points.size();
 }
 
+// The page a run writes: its map, camera path, ESDF slice and figures.
+ViewData RunView(Mapper& mapper, const MapOutputs& map, const StereoSequence& sequence, const RunOptions& options,
+                 const std::string& out_dir, const nlohmann::json& metrics) {
+  ViewData view;
+  view.title = std::filesystem::path(out_dir).lexically_normal().filename().string();
+  // Every observed surface, not only what the mesh thresholds keep: the page's slider thresholds.
+  view.mesh = mapper.ExtractMesh(map.all);
+  view.voxels = map.all_voxels;
+  for (const Transform& T_world_cam0 : sequence.T_world_cam0)
+    view.trajectory.push_back((T_world_cam0.translation() - mapper.origin().vector()).cast<float>());
+  if (options.mapper.esdf.enabled) {
+    view.esdf_slice = SampleEsdfSlice(mapper.esdf(), options.mapper.esdf.slice_height);
+    view.esdf_max_distance = options.mapper.esdf.max_distance;
+  }
+  view.voxel_size = options.mapper.tsdf.voxel_size;
+  view.confidence_min = options.mapper.mesh.confidence_min;
+  view.confidence_max = options.mapper.mesh.confidence_max;
+  view.metrics = metrics;
+  view.sparsification = SparsificationFromMetrics(metrics);
+  return view;
+}
+
+// The camera path as a TUM trajectory (cam0 in the world), for evo and `confmap view`.
+void WriteTrajectory(const std::string& path, const StereoSequence& sequence) {
+  std::vector<StampedPose> poses;
+  for (std::size_t i = 0; i < sequence.T_world_cam0.size(); ++i) poses.push_back({sequence.times[i], sequence.T_world_cam0[i]});
+  WriteTumTrajectory(path, poses);
+}
+
 // The run's files; config.yaml and then metrics.json last, so a folder with metrics.json is complete.
-void WriteOutputs(const Mapper& mapper, const MapOutputs& map, const RunOptions& options, const std::string& out_dir,
-                  double esdf_ms, nlohmann::json& metrics) {
+void WriteOutputs(Mapper& mapper, const MapOutputs& map, const StereoSequence& sequence, const RunOptions& options,
+                  const std::string& out_dir, double esdf_ms, nlohmann::json& metrics) {
   EnsureDirectory(out_dir);
   WritePly(out_dir + "/mesh.ply", map.mesh);
+  WriteConfidenceGlb(out_dir + "/mesh.glb", map.mesh, options.mapper.mesh.confidence_min, options.mapper.mesh.confidence_max);
   WritePly(out_dir + "/surface_voxels.ply", map.voxels);
-  MapRenderOptions render;
-  render.width = options.render_width;
-  render.voxel_size = options.mapper.tsdf.voxel_size;
-  WritePng(out_dir + "/top.png", RenderMapView(map.mesh, map.voxels, MapView::kTop, render));
-  WritePng(out_dir + "/side.png", RenderMapView(map.mesh, map.voxels, MapView::kSide, render));
+  const MeshOptions& scale = options.mapper.mesh;
+  WritePictures(out_dir, map.mesh, map.voxels, SparsificationFromMetrics(metrics),
+                {options.render_width, scale.confidence_min, scale.confidence_max});
   if (options.mapper.esdf.enabled) {
     PointCloud esdf_cloud = ExtractEsdfCloud(mapper.esdf());
     esdf_cloud.origin = mapper.origin().vector();
@@ -355,6 +390,8 @@ void WriteOutputs(const Mapper& mapper, const MapOutputs& map, const RunOptions&
   } else {
     RemoveStaleOutputs(out_dir, {"esdf.ply", "esdf_slice.png"});
   }
+  WriteTrajectory(out_dir + "/trajectory.txt", sequence);
+  if (!WriteView(out_dir, RunView(mapper, map, sequence, options, out_dir, metrics))) RemoveStaleOutputs(out_dir, {"view.html"});
   RunOptions effective = options;
   effective.mapper.tsdf.allocate_free_space = mapper.options().tsdf.allocate_free_space;
   WriteTextFileAtomically(out_dir + "/config.yaml", PresetYamlLine(options.preset) + OptionsToYaml(effective));
@@ -443,7 +480,7 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
   AddLoopMetrics(mapper, map, totals, sequence.times.size() - first, esdf_ms, options, evict, metrics);
   if (!sequence.ground_truth_mesh.empty())
     ScoreAgainstTruth(mapper, map, sequence.ground_truth_mesh, options.evaluation, metrics);
-  WriteOutputs(mapper, map, options, out_dir, esdf_ms, metrics);
+  WriteOutputs(mapper, map, sequence, options, out_dir, esdf_ms, metrics);
   if (surface_voxels) *surface_voxels = map.voxels;
   return metrics;
 }

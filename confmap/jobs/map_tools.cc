@@ -9,6 +9,7 @@
 #include "confmap/core/timer.h"
 #include "confmap/io/map_file.h"
 #include "confmap/io/ply.h"
+#include "confmap/jobs/view_outputs.h"
 #include "confmap/tsdf/weighting.h"
 #include "confmap/viz/map_render.h"
 
@@ -48,12 +49,12 @@ nlohmann::json MeshMap(const MeshMapOptions& options, const std::string& out_dir
   mesh.origin = voxels.origin = map.info.origin.vector();
   const OutputFolder folder(out_dir);
   WritePly(out_dir + "/mesh.ply", mesh);
+  WriteConfidenceGlb(out_dir + "/mesh.glb", mesh, options.mesh.confidence_min, options.mesh.confidence_max);
   WritePly(out_dir + "/surface_voxels.ply", voxels);
-  MapRenderOptions render;
-  render.width = options.render_width;
-  render.voxel_size = map.tsdf.geometry().voxel_size();
-  WritePng(out_dir + "/top.png", RenderMapView(mesh, voxels, MapView::kTop, render));
-  WritePng(out_dir + "/side.png", RenderMapView(mesh, voxels, MapView::kSide, render));
+  WritePictures(out_dir, mesh, voxels, std::nullopt,
+                {options.render_width, options.mesh.confidence_min, options.mesh.confidence_max});
+  ViewData view = ViewOfMap(map, std::filesystem::path(options.map).filename().string(), mesh, voxels, options.mesh);
+  if (!WriteView(out_dir, view)) RemoveStaleOutputs(out_dir, {"view.html"});
   MeshMapOptions echoed = options;
   WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(echoed));
   const nlohmann::json metrics = {{"map", options.map},

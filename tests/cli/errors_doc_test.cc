@@ -252,6 +252,9 @@ const std::map<std::string, Case>& Cases() {
        }},
 
       {"cli-paper-no-weights", [](const std::string& d) { WriteDataset(d); return Run(d, "--preset paper"); }},
+      {"view-folder-and-map", [](const std::string& d) { return "view " + d + "/run --map " + d + "/m.cmap"; }},
+      {"view-map-no-out", [](const std::string& d) { return "view --map " + d + "/m.cmap"; }},
+      {"view-not-a-run", [](const std::string& d) { return "view " + d; }},
       {"config-preset-name",
        [](const std::string& d) {
          WriteDataset(d);
