@@ -28,6 +28,7 @@ packages=(
   # The Python module (optional for the build: -DCONFMAP_WITH_PYTHON=OFF), its tests and examples,
   # and `pip install .` from the source tree
   python3-dev pybind11-dev python3-numpy python3-pytest python3-pil python3-matplotlib
+  python3-distributed python3-yaml  # confmap.batch: dives on a Dask cluster
   python3-pip python3-setuptools python3-wheel
   # The browser viewer's tests: headless Chromium (WebGL through SwiftShader)
   chromium

@@ -4,7 +4,8 @@ A thin shell over the C++ library: ``Mapper`` fuses rectified stereo pairs (or y
 confidence) into a TSDF map and hands back meshes, confidence-coloured surface voxels and ESDF
 queries; ``stereo`` runs the stereo stage on one pair; ``simulate`` renders the built-in
 underwater simulator's frames with ground truth; ``confmap.eval`` scores stereo, meshes and
-confidence as the command-line tool does.
+confidence as the command-line tool does; ``run`` and ``merge_maps`` are ``confmap run`` and
+``confmap merge``, and ``confmap.batch`` maps many dives on a Dask cluster with them.
 
 Options are dicts with the keys of the YAML files the command line reads and echoes
 (``default_options()`` lists them) or paths of such files; unknown keys raise ``confmap.Error``
@@ -24,7 +25,9 @@ from ._confmap import (
     PinholeCamera,
     Simulation,
     default_options,
+    merge_maps,
     read_ply,
+    run,
     stereo,
     write_ply,
 )
@@ -37,7 +40,9 @@ __all__ = [
     "Simulation",
     "default_options",
     "eval",
+    "merge_maps",
     "read_ply",
+    "run",
     "simulate",
     "stereo",
     "write_ply",

@@ -893,4 +893,5 @@ PYBIND11_MODULE(_confmap, m) {
   BindMapperState(mapper);
   BindStereoAndOptions(m);
   BindEvalAndSimulation(m);
+  BindJobs(m);
 }
