@@ -225,7 +225,8 @@ async function checkThreshold(page, url, before, log) {
 // In the page: up to `max` client pixels, nearest the canvas's centre first and `apart` pixels
 // from each other, where the canvas is the top element (not under the panel) and the pixel and its
 // neighbours 6 px away are all drawn (or all background), so a click there surely hits (or
-// misses) the map.
+// misses) the map. Its first lines repeat canvasStatsInPage's: page.evaluate sends each function
+// alone into the page, where the other is not defined.
 function findPixelsInPage(bg, wantDrawn, max, apart) {
   const gl = document.querySelector("canvas");
   const c = document.createElement("canvas");
