@@ -8,7 +8,7 @@ target_include_directories(confmap_external SYSTEM INTERFACE ${OpenCV_INCLUDE_DI
 target_link_libraries(confmap_external INTERFACE Eigen3::Eigen ${OpenCV_LIBS} yaml-cpp spdlog::spdlog
                       nlohmann_json::nlohmann_json Threads::Threads)
 
-set(CONFMAP_STAGE_ORDER core map tsdf mesh esdf stereo io eval viz sim pipeline jobs)
+set(CONFMAP_STAGE_ORDER core map tsdf mesh esdf plan stereo io eval viz sim pipeline jobs)
 
 # confmap_add_stage(NAME SOURCES a.cc … DEPENDS lower stages…): the library confmap_NAME.
 function(confmap_add_stage name)

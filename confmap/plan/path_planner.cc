@@ -1,0 +1,161 @@
+#include "confmap/plan/path_planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <unordered_map>
+
+#include "confmap/core/error.h"
+
+namespace confmap {
+namespace {
+
+constexpr float kInfinity = std::numeric_limits<float>::infinity();
+
+struct Node {
+  float cost = kInfinity;  // metres from the start along the lattice
+  GlobalVoxelIndex parent;
+  bool has_parent = false, closed = false;
+};
+
+struct Open {
+  float priority;
+  GlobalVoxelIndex voxel;
+  bool operator>(const Open& o) const { return priority > o.priority; }
+};
+
+float PathLength(const std::vector<Eigen::Vector3f>& points) {
+  float length = 0;
+  for (std::size_t i = 1; i < points.size(); ++i) length += (points[i] - points[i - 1]).norm();
+  return length;
+}
+
+}  // namespace
+
+void PathPlannerOptions::Validate(const std::string& context) const {
+  if (!(robot_radius >= 0 && std::isfinite(robot_radius)))
+    Fail("{}.robot_radius: must be a finite distance of at least 0 m, got {}", context, robot_radius);
+  if (!(check_step >= 0 && std::isfinite(check_step)))
+    Fail("{}.check_step: must be 0 (a quarter voxel) or positive metres, got {}", context, check_step);
+  if (max_expansions < 1) Fail("{}.max_expansions: must be at least 1, got {}", context, max_expansions);
+}
+
+PathPlanner::PathPlanner(const EsdfLayer& esdf, const PathPlannerOptions& options)
+    : esdf_(esdf), options_(options) {
+  options_.Validate("planner.path");
+  const float voxel = esdf_.geometry().voxel_size();
+  check_step_ = options_.check_step > 0 ? std::min(options_.check_step, voxel) : 0.25f * voxel;
+}
+
+float PathPlanner::Clearance(const Eigen::Vector3f& p) const {
+  const GridGeometry& g = esdf_.geometry();
+  const GlobalVoxelIndex v = g.VoxelOf(p);
+  const EsdfVoxel* voxel = esdf_.FindVoxel(v);
+  if (!voxel || !voxel->observed()) return options_.unknown_is_free ? kInfinity : -kInfinity;
+  // The field changes by at most the distance moved: from the voxel centre to p.
+  return voxel->distance - (p - g.VoxelCenter(v)).norm();
+}
+
+bool PathPlanner::SegmentFree(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float* min_clearance) const {
+  const float length = (b - a).norm();
+  const int steps = std::max(1, static_cast<int>(std::ceil(length / check_step_)));
+  float least = kInfinity;
+  for (int i = 0; i <= steps; ++i) {
+    const float c = Clearance(a + (b - a) * (static_cast<float>(i) / steps));
+    least = std::min(least, c);
+    if (c < options_.robot_radius) {
+      if (min_clearance) *min_clearance = least;
+      return false;
+    }
+  }
+  if (min_clearance) *min_clearance = least;
+  return true;
+}
+
+PlannedPath PathPlanner::Plan(const Eigen::Vector3f& start, const Eigen::Vector3f& goal) const {
+  PlannedPath out;
+  if (Clearance(start) < options_.robot_radius || Clearance(goal) < options_.robot_radius) return out;
+  const GridGeometry& g = esdf_.geometry();
+  const GlobalVoxelIndex first = g.VoxelOf(start), last = g.VoxelOf(goal);
+  std::unordered_map<GlobalVoxelIndex, Node, GlobalVoxelIndexHash> nodes;
+  std::priority_queue<Open, std::vector<Open>, std::greater<Open>> open;
+  auto heuristic = [&](const GlobalVoxelIndex& v) { return (g.VoxelCenter(v) - goal).norm(); };
+  // The start connects to its own voxel's centre only if that short segment is free.
+  if (!SegmentFree(start, g.VoxelCenter(first))) return out;
+  nodes[first].cost = (g.VoxelCenter(first) - start).norm();
+  open.push({nodes[first].cost + heuristic(first), first});
+  bool reached = false;
+  while (!open.empty() && out.expansions < options_.max_expansions) {
+    const GlobalVoxelIndex v = open.top().voxel;
+    open.pop();
+    Node& node = nodes[v];
+    if (node.closed) continue;
+    node.closed = true;
+    ++out.expansions;
+    if (v == last && SegmentFree(g.VoxelCenter(v), goal)) {
+      reached = true;
+      break;
+    }
+    const Eigen::Vector3f here = g.VoxelCenter(v);
+    const float here_clearance = Clearance(here);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (!dx && !dy && !dz) continue;
+          const GlobalVoxelIndex n{v.x + dx, v.y + dy, v.z + dz};
+          const Eigen::Vector3f there = g.VoxelCenter(n);
+          const float step = (there - here).norm();
+          Node& next = nodes[n];
+          const float cost = nodes[v].cost + step;
+          if (next.closed || cost >= next.cost || !LatticeEdgeFree(here, here_clearance, there, step)) continue;
+          next.cost = cost;
+          next.parent = v;
+          next.has_parent = true;
+          open.push({cost + heuristic(n), n});
+        }
+  }
+  if (!reached) return out;
+  std::vector<Eigen::Vector3f> lattice = {goal};
+  for (GlobalVoxelIndex v = last;; v = nodes[v].parent) {
+    lattice.push_back(g.VoxelCenter(v));
+    if (!nodes[v].has_parent) break;
+  }
+  lattice.push_back(start);
+  std::reverse(lattice.begin(), lattice.end());
+  out.points = Shortcut(lattice);
+  out.found = true;
+  out.length = PathLength(out.points);
+  out.min_clearance = kInfinity;
+  for (std::size_t i = 1; i < out.points.size(); ++i) {
+    float least = kInfinity;
+    SegmentFree(out.points[i - 1], out.points[i], &least);
+    out.min_clearance = std::min(out.min_clearance, least);
+  }
+  return out;
+}
+
+bool PathPlanner::LatticeEdgeFree(const Eigen::Vector3f& a, float a_clearance, const Eigen::Vector3f& b,
+                                  float length) const {
+  const float b_clearance = Clearance(b);
+  if (std::min(a_clearance, b_clearance) < options_.robot_radius) return false;
+  // No point of the edge is farther than half its length from an end: ends with that much to
+  // spare clear the whole edge without stepping along it.
+  if (std::min(a_clearance, b_clearance) - 0.5f * length >= options_.robot_radius) return true;
+  return SegmentFree(a, b);
+}
+
+std::vector<Eigen::Vector3f> PathPlanner::Shortcut(const std::vector<Eigen::Vector3f>& points) const {
+  // From each kept point, the farthest later point that a free straight segment reaches.
+  std::vector<Eigen::Vector3f> out = {points.front()};
+  std::size_t i = 0;
+  while (i + 1 < points.size()) {
+    std::size_t j = points.size() - 1;
+    while (j > i + 1 && !SegmentFree(points[i], points[j])) --j;
+    out.push_back(points[j]);
+    i = j;
+  }
+  return out;
+}
+
+}  // namespace confmap

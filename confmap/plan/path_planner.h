@@ -1,0 +1,72 @@
+// Paths through free space on an ESDF, for a robot that must keep a clearance from every surface.
+// Owns: the clearance test (conservative: the nearest voxel centre's distance less how far the
+// point lies from that centre, as a distance field changes by at most the distance moved),
+// segment checks at sub-voxel steps, A* over the voxel lattice (26 neighbours) and shortcut
+// smoothing. Does not own: the field (esdf/) or where to go (view_planner.h).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "confmap/core/options.h"
+#include "confmap/esdf/esdf_layer.h"
+
+namespace confmap {
+
+struct PathPlannerOptions {
+  float robot_radius = 0.3f;       // metres: every point of a path keeps at least this from surfaces
+  float check_step = 0.0f;         // metres between clearance checks along a segment; 0 = a quarter voxel
+  bool unknown_is_free = false;    // unobserved space is an obstacle unless true
+  int64_t max_expansions = 2000000;  // A* gives up (no path) after this many lattice nodes
+
+  // Throws confmap::Error naming `context`.field when a value is out of range.
+  void Validate(const std::string& context) const;
+};
+
+template <class V>
+void VisitFields(V& v, PathPlannerOptions& o) {
+  v("robot_radius", o.robot_radius);
+  v("check_step", o.check_step);
+  v("unknown_is_free", o.unknown_is_free);
+  v("max_expansions", o.max_expansions);
+}
+
+struct PlannedPath {
+  bool found = false;
+  std::vector<Eigen::Vector3f> points;  // start … goal, each segment checked free
+  float length = 0;                     // metres
+  float min_clearance = 0;              // metres: the least clearance met along the path
+  int64_t expansions = 0;               // lattice nodes A* expanded
+};
+
+class PathPlanner {
+ public:
+  // Keeps a reference to `esdf`: it must outlive the planner and not change while it plans.
+  PathPlanner(const EsdfLayer& esdf, const PathPlannerOptions& options);
+
+  // A lower bound on the distance from `p` to the nearest surface the ESDF knows, metres; −∞ in
+  // unobserved space (+∞ where unknown_is_free) and inside obstacles the (negative) distance.
+  float Clearance(const Eigen::Vector3f& p) const;
+
+  // True when every point of the segment a–b keeps robot_radius (checked every check_step, and at b).
+  bool SegmentFree(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float* min_clearance = nullptr) const;
+
+  // The shortest lattice path from start to goal, then shortcut; not found when either end lacks
+  // the clearance, no path exists within the observed free space, or max_expansions runs out.
+  PlannedPath Plan(const Eigen::Vector3f& start, const Eigen::Vector3f& goal) const;
+
+  const PathPlannerOptions& options() const { return options_; }
+
+ private:
+  std::vector<Eigen::Vector3f> Shortcut(const std::vector<Eigen::Vector3f>& points) const;
+  bool LatticeEdgeFree(const Eigen::Vector3f& a, float a_clearance, const Eigen::Vector3f& b, float length) const;
+
+  const EsdfLayer& esdf_;
+  PathPlannerOptions options_;
+  float check_step_;
+};
+
+}  // namespace confmap
