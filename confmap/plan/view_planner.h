@@ -1,0 +1,111 @@
+// Where to look next. Candidate camera poses in free space around the robot, each scored by what a
+// view from there would add to the map: rays that reach unobserved space (frontiers), and surface
+// seen with a low confidence that this view would see with a higher one (closer, more head-on),
+// less the way there. The best reachable candidate is the next view, with its path.
+// Owns: sampling candidates, the ray casting that scores them and the stereo confidence model.
+// Does not own: paths (path_planner.h), the map (tsdf/, esdf/), flying or rendering.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "confmap/core/camera.h"
+#include "confmap/esdf/esdf_layer.h"
+#include "confmap/plan/path_planner.h"
+#include "confmap/tsdf/tsdf_layer.h"
+
+namespace confmap {
+
+// What pixel confidence a stereo view gives a surface at a range and incidence: `best` up to
+// near_range, falling linearly to 0 at far_range (turbid water and texture fade with distance),
+// times the cosine of the angle between the ray and the surface normal (a slanted surface
+// stretches the matching window across depths). FitBest sets `best` from the map itself: the
+// 90th percentile of its surface voxels' fused confidence, what this water and these surfaces allow.
+struct StereoConfidenceModel {
+  float best = 0.9f;
+  float near_range = 1.0f;  // metres
+  float far_range = 6.0f;   // metres
+
+  float Predict(float range, float cos_incidence) const;
+  void FitBest(const TsdfLayer& tsdf, float min_weight);
+};
+
+struct ViewPlannerOptions {
+  int candidates = 64;             // poses sampled per decision
+  float sample_radius = 2.5f;      // metres around the robot
+  float max_height_change = 0.5f;  // metres up or down from the robot's depth
+  float pitch_deg = -15.0f;        // the camera looks this far below the horizon
+  float max_range = 5.0f;          // metres: a ray that meets nothing by then adds nothing
+  int rays_x = 16, rays_y = 12;    // the frustum's ray grid
+  float frontier_weight = 1.0f;    // utility of the share of rays that reach unobserved space
+  float confidence_weight = 4.0f;  // … of the mean confidence gain over the rays; 0: the frontier planner
+  float path_weight = 0.1f;        // cost per metre of the way there
+  float min_weight = 1e-4f;        // TSDF voxels below this weight are unobserved
+  uint64_t seed = 1;
+  PathPlannerOptions path;
+
+  void Validate(const std::string& context) const;
+};
+
+template <class V>
+void VisitFields(V& v, ViewPlannerOptions& o) {
+  v("candidates", o.candidates);
+  v("sample_radius", o.sample_radius);
+  v("max_height_change", o.max_height_change);
+  v("pitch_deg", o.pitch_deg);
+  v("max_range", o.max_range);
+  v("rays_x", o.rays_x);
+  v("rays_y", o.rays_y);
+  v("frontier_weight", o.frontier_weight);
+  v("confidence_weight", o.confidence_weight);
+  v("path_weight", o.path_weight);
+  v("min_weight", o.min_weight);
+  v("seed", o.seed);
+  v("path", o.path);
+}
+
+struct ViewScore {
+  Transform T_world_cam = Transform::Identity();
+  float frontier = 0;         // share of the rays that reach unobserved space
+  float confidence_gain = 0;  // mean over the rays of max(0, predicted − present confidence) where they meet surface
+  float path_cost = 0;        // metres (straight-line while scoring; the planned path's once chosen)
+  float utility = 0;
+};
+
+struct ViewDecision {
+  ViewScore chosen;
+  PlannedPath path;
+  std::vector<ViewScore> candidates;  // every candidate scored, best first
+};
+
+class ViewPlanner {
+ public:
+  // Keeps references to the layers: they must outlive the planner and not change while it plans.
+  ViewPlanner(const TsdfLayer& tsdf, const EsdfLayer& esdf, const PinholeCamera& camera,
+              const ViewPlannerOptions& options, const StereoConfidenceModel& model = {});
+
+  // The camera pose at `position` looking along `yaw` (radians from world x, about world z) and
+  // the options' pitch; image "down" towards world −z.
+  Transform CameraPose(const Eigen::Vector3f& position, float yaw) const;
+
+  // What a view from T_world_cam adds, reached from `from`.
+  ViewScore Score(const Transform& T_world_cam, const Eigen::Vector3f& from) const;
+
+  // Samples candidates around `from` (reproducibly: the options' seed and `decision_index`),
+  // scores them and returns the best that a path from `from` reaches, with every candidate's
+  // score; nullopt when none of the best eight is reachable.
+  std::optional<ViewDecision> Next(const Eigen::Vector3f& from, int decision_index = 0) const;
+
+ private:
+  float RayGain(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, bool& frontier) const;
+
+  const TsdfLayer& tsdf_;
+  const EsdfLayer& esdf_;
+  PinholeCamera camera_;
+  ViewPlannerOptions options_;
+  StereoConfidenceModel model_;
+  PathPlanner paths_;
+};
+
+}  // namespace confmap
