@@ -57,12 +57,19 @@ float PathPlanner::Clearance(const Eigen::Vector3f& p) const {
   return voxel->distance - (p - g.VoxelCenter(v)).norm();
 }
 
-bool PathPlanner::SegmentFree(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float* min_clearance) const {
+float PathPlanner::ClearanceNear(const Eigen::Vector3f& p, const Eigen::Vector3f* here) const {
+  const float c = Clearance(p);
+  if (here && c == -kInfinity && (p - *here).norm() <= 2.0f * options_.robot_radius) return options_.robot_radius;
+  return c;
+}
+
+bool PathPlanner::SegmentFree(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float* min_clearance,
+                              const Eigen::Vector3f* here) const {
   const float length = (b - a).norm();
   const int steps = std::max(1, static_cast<int>(std::ceil(length / check_step_)));
   float least = kInfinity;
   for (int i = 0; i <= steps; ++i) {
-    const float c = Clearance(a + (b - a) * (static_cast<float>(i) / steps));
+    const float c = ClearanceNear(a + (b - a) * (static_cast<float>(i) / steps), here);
     least = std::min(least, c);
     if (c < options_.robot_radius) {
       if (min_clearance) *min_clearance = least;
@@ -75,14 +82,14 @@ bool PathPlanner::SegmentFree(const Eigen::Vector3f& a, const Eigen::Vector3f& b
 
 PlannedPath PathPlanner::Plan(const Eigen::Vector3f& start, const Eigen::Vector3f& goal) const {
   PlannedPath out;
-  if (Clearance(start) < options_.robot_radius || Clearance(goal) < options_.robot_radius) return out;
+  if (ClearanceNear(start, &start) < options_.robot_radius || Clearance(goal) < options_.robot_radius) return out;
   const GridGeometry& g = esdf_.geometry();
   const GlobalVoxelIndex first = g.VoxelOf(start), last = g.VoxelOf(goal);
   std::unordered_map<GlobalVoxelIndex, Node, GlobalVoxelIndexHash> nodes;
   std::priority_queue<Open, std::vector<Open>, std::greater<Open>> open;
   auto heuristic = [&](const GlobalVoxelIndex& v) { return (g.VoxelCenter(v) - goal).norm(); };
   // The start connects to its own voxel's centre only if that short segment is free.
-  if (!SegmentFree(start, g.VoxelCenter(first))) return out;
+  if (!SegmentFree(start, g.VoxelCenter(first), nullptr, &start)) return out;
   nodes[first].cost = (g.VoxelCenter(first) - start).norm();
   open.push({nodes[first].cost + heuristic(first), first});
   bool reached = false;
@@ -93,12 +100,12 @@ PlannedPath PathPlanner::Plan(const Eigen::Vector3f& start, const Eigen::Vector3
     if (node.closed) continue;
     node.closed = true;
     ++out.expansions;
-    if (v == last && SegmentFree(g.VoxelCenter(v), goal)) {
+    if (v == last && SegmentFree(g.VoxelCenter(v), goal, nullptr, &start)) {
       reached = true;
       break;
     }
     const Eigen::Vector3f here = g.VoxelCenter(v);
-    const float here_clearance = Clearance(here);
+    const float here_clearance = ClearanceNear(here, &start);
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
@@ -108,7 +115,7 @@ PlannedPath PathPlanner::Plan(const Eigen::Vector3f& start, const Eigen::Vector3
           const float step = (there - here).norm();
           Node& next = nodes[n];
           const float cost = nodes[v].cost + step;
-          if (next.closed || cost >= next.cost || !LatticeEdgeFree(here, here_clearance, there, step)) continue;
+          if (next.closed || cost >= next.cost || !LatticeEdgeFree(here, here_clearance, there, step, start)) continue;
           next.cost = cost;
           next.parent = v;
           next.has_parent = true;
@@ -123,35 +130,36 @@ PlannedPath PathPlanner::Plan(const Eigen::Vector3f& start, const Eigen::Vector3
   }
   lattice.push_back(start);
   std::reverse(lattice.begin(), lattice.end());
-  out.points = Shortcut(lattice);
+  out.points = Shortcut(lattice, start);
   out.found = true;
   out.length = PathLength(out.points);
   out.min_clearance = kInfinity;
   for (std::size_t i = 1; i < out.points.size(); ++i) {
     float least = kInfinity;
-    SegmentFree(out.points[i - 1], out.points[i], &least);
+    SegmentFree(out.points[i - 1], out.points[i], &least, &start);
     out.min_clearance = std::min(out.min_clearance, least);
   }
   return out;
 }
 
 bool PathPlanner::LatticeEdgeFree(const Eigen::Vector3f& a, float a_clearance, const Eigen::Vector3f& b,
-                                  float length) const {
-  const float b_clearance = Clearance(b);
+                                  float length, const Eigen::Vector3f& here) const {
+  const float b_clearance = ClearanceNear(b, &here);
   if (std::min(a_clearance, b_clearance) < options_.robot_radius) return false;
   // No point of the edge is farther than half its length from an end: ends with that much to
   // spare clear the whole edge without stepping along it.
   if (std::min(a_clearance, b_clearance) - 0.5f * length >= options_.robot_radius) return true;
-  return SegmentFree(a, b);
+  return SegmentFree(a, b, nullptr, &here);
 }
 
-std::vector<Eigen::Vector3f> PathPlanner::Shortcut(const std::vector<Eigen::Vector3f>& points) const {
+std::vector<Eigen::Vector3f> PathPlanner::Shortcut(const std::vector<Eigen::Vector3f>& points,
+                                                   const Eigen::Vector3f& here) const {
   // From each kept point, the farthest later point that a free straight segment reaches.
   std::vector<Eigen::Vector3f> out = {points.front()};
   std::size_t i = 0;
   while (i + 1 < points.size()) {
     std::size_t j = points.size() - 1;
-    while (j > i + 1 && !SegmentFree(points[i], points[j])) --j;
+    while (j > i + 1 && !SegmentFree(points[i], points[j], nullptr, &here)) --j;
     out.push_back(points[j]);
     i = j;
   }

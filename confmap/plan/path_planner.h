@@ -52,17 +52,24 @@ class PathPlanner {
   float Clearance(const Eigen::Vector3f& p) const;
 
   // True when every point of the segment a–b keeps robot_radius (checked every check_step, and at b).
-  bool SegmentFree(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float* min_clearance = nullptr) const;
+  // `here` (if given) is where the robot is: see Plan.
+  bool SegmentFree(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float* min_clearance = nullptr,
+                   const Eigen::Vector3f* here = nullptr) const;
 
   // The shortest lattice path from start to goal, then shortcut; not found when either end lacks
   // the clearance, no path exists within the observed free space, or max_expansions runs out.
+  // The robot is at `start`, so unobserved space within twice robot_radius of it counts as just
+  // clear enough (a stereo camera sees nothing nearer than its minimum range): it can leave the
+  // blind spot it sits in, but not plan through unknown space beyond it.
   PlannedPath Plan(const Eigen::Vector3f& start, const Eigen::Vector3f& goal) const;
 
   const PathPlannerOptions& options() const { return options_; }
 
  private:
-  std::vector<Eigen::Vector3f> Shortcut(const std::vector<Eigen::Vector3f>& points) const;
-  bool LatticeEdgeFree(const Eigen::Vector3f& a, float a_clearance, const Eigen::Vector3f& b, float length) const;
+  std::vector<Eigen::Vector3f> Shortcut(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3f& here) const;
+  bool LatticeEdgeFree(const Eigen::Vector3f& a, float a_clearance, const Eigen::Vector3f& b, float length,
+                       const Eigen::Vector3f& here) const;
+  float ClearanceNear(const Eigen::Vector3f& p, const Eigen::Vector3f* here) const;
 
   const EsdfLayer& esdf_;
   PathPlannerOptions options_;

@@ -124,6 +124,26 @@ TEST(PathPlanner, UnknownSpaceIsAnObstacleUnlessToldOtherwise) {
   EXPECT_TRUE(left_the_map);
 }
 
+TEST(PathPlanner, TheRobotLeavesTheBlindSpotItSitsInButNoGoalLiesInOne) {
+  EsdfLayer esdf = AnalyticEsdf(SlotWorld(1.0f), kLo, kHi);
+  // Unobserved within 0.25 m of the start and of a second point: what a camera does not see.
+  const Eigen::Vector3f blind(0.0f, -0.6f, 0.0f);
+  const GridGeometry& g = esdf.geometry();
+  for (const Eigen::Vector3f& centre : {kStart, blind})
+    for (float dz = -0.3f; dz <= 0.3f; dz += kVoxel)
+      for (float dy = -0.3f; dy <= 0.3f; dy += kVoxel)
+        for (float dx = -0.3f; dx <= 0.3f; dx += kVoxel) {
+          const Eigen::Vector3f p = centre + Eigen::Vector3f(dx, dy, dz);
+          if ((p - centre).norm() < 0.25f) esdf.FindVoxel(g.VoxelOf(p))->flags = 0;
+        }
+  PathPlannerOptions options;
+  options.robot_radius = 0.3f;
+  const PathPlanner planner(esdf, options);
+  EXPECT_EQ(planner.Clearance(kStart), -std::numeric_limits<float>::infinity());
+  EXPECT_TRUE(planner.Plan(kStart, kGoal).found);
+  EXPECT_FALSE(planner.Plan(kGoal, blind).found) << "an unobserved goal is not a place to go";
+}
+
 TEST(PathPlanner, EndsWithoutClearanceAndBadOptionsAreRefused) {
   const EsdfLayer esdf = AnalyticEsdf(SlotWorld(1.0f), kLo, kHi);
   PathPlannerOptions options;

@@ -1,0 +1,291 @@
+#include "confmap/jobs/explore.h"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+#include <spdlog/spdlog.h>
+
+#include "confmap/core/atomic_file.h"
+#include "confmap/core/error.h"
+#include "confmap/core/options.h"
+#include "confmap/core/timer.h"
+#include "confmap/eval/mesh_metrics.h"
+#include "confmap/io/ply.h"
+#include "confmap/pipeline/mapper.h"
+#include "confmap/stereo/stereo_rig.h"
+
+namespace confmap {
+
+const std::vector<std::pair<ExplorePlanner, std::string>>& EnumNames<ExplorePlanner>::Get() {
+  static const std::vector<std::pair<ExplorePlanner, std::string>> names = {
+      {ExplorePlanner::kConfidence, "confidence"}, {ExplorePlanner::kFrontier, "frontier"}, {ExplorePlanner::kLap, "lap"}};
+  return names;
+}
+
+void ExploreOptions::Validate() const {
+  if (!(budget_m > 0)) Fail("budget_m: must be positive metres, got {}", budget_m);
+  if (!(frame_spacing_m > 0.01)) Fail("frame_spacing_m: must be more than 0.01 m, got {}", frame_spacing_m);
+  if (!(max_turn_deg > 0 && max_turn_deg <= 180)) Fail("max_turn_deg: must be in (0, 180], got {}", max_turn_deg);
+  if (warmup_frames < 0) Fail("warmup_frames: must be at least 0, got {}", warmup_frames);
+  if (max_failed_decisions < 1) Fail("max_failed_decisions: must be at least 1, got {}", max_failed_decisions);
+  planner.Validate("planner");
+  sim::Validate(simulator);
+}
+
+namespace {
+
+constexpr double kFrameSeconds = 0.1;  // the simulator's frame rate: 10 frames a second
+
+float WrapAngle(float a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+StereoCalibration RectifiedCalibration(const sim::CameraRig& rig) {
+  StereoCalibration c;
+  const PinholeCamera& k = rig.camera;
+  c.cam0.K = cv::Matx33d(k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+  c.cam0.distortion = {0, 0, 0, 0};
+  c.cam0.size = cv::Size(k.width, k.height);
+  c.cam1 = c.cam0;
+  c.T = cv::Vec3d(-rig.baseline, 0, 0);
+  c.source = "the simulator's rig";
+  return c;
+}
+
+MapperOptions ExploreMapperOptions(const ExploreOptions& o) {
+  MapperOptions m = o.run.mapper;
+  m.esdf.enabled = true;  // the planner's collision checks
+  return m;
+}
+
+// The dive in progress: the world, the map, and the poses flown so far.
+class Dive {
+ public:
+  Dive(const ExploreOptions& o, const sim::SimulatorOptions& simulator)
+      : options_(o),
+        sim_(sim::MakeSimulation(simulator)),
+        lap_(sim_.poses),
+        mapper_(ExploreMapperOptions(o), StereoRig::Rectified(sim_.rig.camera, sim_.rig.baseline)) {
+    sim_.poses.clear();
+    const Transform& start = lap_.front().T_world_cam;
+    position_ = start.translation().cast<float>();
+    const Eigen::Vector3d forward = start.linear().col(2);
+    yaw_ = static_cast<float>(std::atan2(forward.y(), forward.x()));
+  }
+
+  // Renders and maps the view from T_world_cam; `moved` metres since the last frame.
+  void Fly(const Transform& T_world_cam, double moved) {
+    const int64_t stamp = options_.simulator.trajectory.start_ns + std::llround(sim_.poses.size() * kFrameSeconds * 1e9);
+    sim_.poses.push_back({stamp, T_world_cam});
+    const sim::StereoFrame frame = sim_.Render(sim_.poses.size() - 1);
+    mapper_.Integrate(frame.left, frame.right, T_world_cam);
+    position_ = T_world_cam.translation().cast<float>();
+    length_ += moved;
+  }
+
+  // Turns on the spot, at most max_turn_deg a frame, until facing `yaw`.
+  void TurnTo(const ViewPlanner& views, float yaw) {
+    const float step = static_cast<float>(options_.max_turn_deg * M_PI / 180.0);
+    while (std::abs(WrapAngle(yaw - yaw_)) > 1e-3f) {
+      yaw_ = WrapAngle(yaw_ + std::clamp(WrapAngle(yaw - yaw_), -step, step));
+      Fly(views.CameraPose(position_, yaw_), 0.0);
+    }
+  }
+
+  // Flies the path a frame every frame_spacing_m, turning towards `yaw` on the way, until its end
+  // or the budget; then turns to `yaw`.
+  void FlyPath(const ViewPlanner& views, const std::vector<Eigen::Vector3f>& path, float yaw) {
+    const float spacing = static_cast<float>(options_.frame_spacing_m);
+    const float step = static_cast<float>(options_.max_turn_deg * M_PI / 180.0);
+    float carried = 0;  // metres into the current segment at which the next frame falls
+    for (std::size_t i = 1; i < path.size() && !Spent(); ++i) {
+      const Eigen::Vector3f a = path[i - 1], b = path[i];
+      const float length = (b - a).norm();
+      for (float t = spacing - carried; t <= length && !Spent(); t += spacing) {
+        yaw_ = WrapAngle(yaw_ + std::clamp(WrapAngle(yaw - yaw_), -step, step));
+        Fly(views.CameraPose(a + (b - a) * (t / length), yaw_), spacing);
+        carried = length - t;
+      }
+      if (length < spacing - carried) carried += length;
+    }
+    if (!Spent()) TurnTo(views, yaw);
+  }
+
+  // The simulator's lap, cut where it reaches the budget.
+  void FlyLap() {
+    for (std::size_t i = 0; i < lap_.size() && !Spent(); ++i) {
+      const double moved = i ? (lap_[i].T_world_cam.translation() - lap_[i - 1].T_world_cam.translation()).norm() : 0.0;
+      Fly(lap_[i].T_world_cam, moved);
+    }
+  }
+
+  bool Spent() const { return length_ >= options_.budget_m; }
+
+  const ExploreOptions& options_;
+  sim::Simulation sim_;
+  std::vector<sim::TrajectoryPose> lap_;
+  Mapper mapper_;
+  Eigen::Vector3f position_;
+  float yaw_ = 0;
+  double length_ = 0;
+};
+
+nlohmann::json ScoreJson(const ViewScore& s) {
+  const Eigen::Vector3d p = s.T_world_cam.translation();
+  const Eigen::Vector3d f = s.T_world_cam.linear().col(2);
+  return {{"position", {p.x(), p.y(), p.z()}}, {"yaw_deg", std::atan2(f.y(), f.x()) * 180.0 / M_PI},
+          {"frontier", s.frontier}, {"confidence_gain", s.confidence_gain}, {"path_cost_m", s.path_cost},
+          {"utility", s.utility}};
+}
+
+// One decision of the planner and the flight it leads to; false when no view was reachable.
+bool Decide(Dive& dive, int index, nlohmann::json& decisions, double& planning_ms) {
+  dive.mapper_.UpdateEsdf();
+  ViewPlannerOptions options = dive.options_.planner;
+  if (dive.options_.planner_kind == ExplorePlanner::kFrontier) options.confidence_weight = 0.0f;
+  StereoConfidenceModel model;
+  model.FitBest(dive.mapper_.tsdf(), options.min_weight);
+  const ViewPlanner views(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), options, model);
+  Timer timer;
+  const std::optional<ViewDecision> decision = views.Next(dive.position_, index);
+  const double ms = 1e3 * timer.Seconds();
+  planning_ms += ms;
+  nlohmann::json record = {{"index", index}, {"planning_ms", ms}, {"path_length_m", dive.length_},
+                           {"model_best", model.best}, {"candidates", nlohmann::json::array()}};
+  if (decision) {
+    for (std::size_t k = 0; k < std::min<std::size_t>(10, decision->candidates.size()); ++k)
+      record["candidates"].push_back(ScoreJson(decision->candidates[k]));
+    record["candidates_scored"] = decision->candidates.size();
+    record["chosen"] = ScoreJson(decision->chosen);
+    record["path_points"] = decision->path.points.size();
+  }
+  decisions.push_back(record);
+  if (!decision) {
+    dive.TurnTo(views, WrapAngle(dive.yaw_ + static_cast<float>(M_PI / 3)));  // look elsewhere, then try again
+    return false;
+  }
+  const Eigen::Vector3d f = decision->chosen.T_world_cam.linear().col(2);
+  dive.FlyPath(views, decision->path.points, static_cast<float>(std::atan2(f.y(), f.x())));
+  return true;
+}
+
+// The share of the truth's vertices that have an observed surface voxel within `tolerance`, and
+// of those, the share whose nearest such voxel's fused confidence is below 0.5, and their mean.
+struct Coverage {
+  double observed_share = 0, low_confidence_share = 0, mean_confidence = 0;
+};
+
+Coverage SurfaceCoverage(const TsdfLayer& tsdf, const Mesh& truth, float tolerance, float min_weight) {
+  const GridGeometry& g = tsdf.geometry();
+  const int reach = static_cast<int>(std::ceil(tolerance / g.voxel_size()));
+  std::size_t observed = 0, low = 0;
+  double sum = 0;
+  for (const Eigen::Vector3f& p : truth.vertices) {
+    const GlobalVoxelIndex c = g.VoxelOf(p);
+    float best = tolerance * tolerance, confidence = NAN;
+    for (int dz = -reach; dz <= reach; ++dz)
+      for (int dy = -reach; dy <= reach; ++dy)
+        for (int dx = -reach; dx <= reach; ++dx) {
+          const GlobalVoxelIndex v{c.x + dx, c.y + dy, c.z + dz};
+          const TsdfVoxel* voxel = tsdf.FindVoxel(v);
+          if (!voxel || voxel->weight < min_weight || voxel->free_space || std::abs(voxel->distance) > g.voxel_size()) continue;
+          const float d = (g.VoxelCenter(v) - p).squaredNorm();
+          if (d <= best) best = d, confidence = voxel->confidence;
+        }
+    if (std::isnan(confidence)) continue;
+    ++observed;
+    low += confidence < 0.5f;
+    sum += confidence;
+  }
+  Coverage out;
+  if (truth.vertices.empty() || !observed) return out;
+  out.observed_share = double(observed) / truth.vertices.size();
+  out.low_confidence_share = double(low) / observed;
+  out.mean_confidence = sum / observed;
+  return out;
+}
+
+// The simulator's options with the lap sampled every frame_spacing_m (unless frames are given), so
+// the lap control flies at the planners' frame spacing.
+sim::SimulatorOptions LapAtFrameSpacing(const ExploreOptions& o) {
+  sim::SimulatorOptions s = o.simulator;
+  if (s.trajectory.frames != 0) return s;
+  const std::vector<sim::TrajectoryPose> poses = sim::MakeSimulation(s).poses;
+  double length = 0;
+  for (std::size_t i = 1; i < poses.size(); ++i)
+    length += (poses[i].T_world_cam.translation() - poses[i - 1].T_world_cam.translation()).norm();
+  s.trajectory.frames = std::max(2, static_cast<int>(std::ceil(length / o.frame_spacing_m)));
+  return s;
+}
+
+}  // namespace
+
+nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir) {
+  options.Validate();
+  options.run.Validate();
+  EnsureDirectory(out_dir);
+  Dive dive(options, LapAtFrameSpacing(options));
+  const Mesh truth = sim::WorldMesh(dive.sim_.world, options.simulator.mesh_resolution);
+  WritePly(out_dir + "/ground_truth_mesh.ply", truth);
+  nlohmann::json decisions = nlohmann::json::array();
+  double planning_ms = 0;
+  int decided = 0, failed_in_a_row = 0;
+  Timer timer;
+  if (options.planner_kind == ExplorePlanner::kLap) {
+    dive.FlyLap();
+  } else {
+    ViewPlannerOptions warm = options.planner;
+    const ViewPlanner turn(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), warm);
+    for (int i = 0; i < options.warmup_frames; ++i)
+      dive.Fly(turn.CameraPose(dive.position_, dive.yaw_ = WrapAngle(dive.yaw_ + 2.0f * static_cast<float>(M_PI) /
+                                                                                  options.warmup_frames)),
+               0.0);
+    while (!dive.Spent() && failed_in_a_row < options.max_failed_decisions) {
+      const bool ok = Decide(dive, decided++, decisions, planning_ms);
+      failed_in_a_row = ok ? 0 : failed_in_a_row + 1;
+      spdlog::info("explore: decision {}: {:.1f} of {:.0f} m flown, {} frames", decided, dive.length_, options.budget_m,
+                   dive.sim_.poses.size());
+    }
+  }
+  const double loop_s = timer.Seconds();
+  const Coverage coverage = SurfaceCoverage(dive.mapper_.tsdf(), truth, options.run.evaluation.tolerance,
+                                            ExploreMapperOptions(options).mesh.min_weight);
+  // The run's folder from the frames flown, as `confmap run` writes it.
+  StereoSequence sequence;
+  sequence.calibration = RectifiedCalibration(dive.sim_.rig);
+  sequence.size = cv::Size(dive.sim_.rig.camera.width, dive.sim_.rig.camera.height);
+  for (const sim::TrajectoryPose& p : dive.sim_.poses) {
+    sequence.T_world_cam0.push_back(p.T_world_cam);
+    sequence.times.push_back(p.stamp_ns * 1e-9);
+  }
+  const sim::Simulation& sim = dive.sim_;
+  sequence.read = [&sim](std::size_t i, cv::Mat& left, cv::Mat& right) {
+    sim::StereoFrame f = sim.Render(i);
+    left = f.left;
+    right = f.right;
+  };
+  sequence.ground_truth_mesh = out_dir + "/ground_truth_mesh.ply";
+  RunOptions run = options.run;
+  run.mapper = ExploreMapperOptions(options);
+  nlohmann::json metrics = MapSequence(sequence, run, out_dir);
+  const MeshDistance to_truth(truth, 1.0, 0.1);
+  double min_clearance = 1.0;
+  for (const Transform& T : sequence.T_world_cam0)
+    min_clearance = std::min(min_clearance, to_truth.Distance(T.translation().cast<float>()));
+  metrics["explore"] = {{"planner", EnumToString(options.planner_kind)}, {"seed", options.simulator.seed}};
+  metrics["path_length_m"] = dive.length_;
+  metrics["budget_m"] = options.budget_m;
+  metrics["decisions"] = decided;
+  metrics["planning_ms_per_view"] = decided ? planning_ms / decided : 0.0;
+  metrics["explore_loop_s"] = loop_s;
+  metrics["min_clearance_m"] = min_clearance;
+  metrics["observed_surface_share"] = coverage.observed_share;
+  metrics["low_confidence_share"] = coverage.low_confidence_share;
+  metrics["mean_surface_confidence"] = coverage.mean_confidence;
+  ExploreOptions echoed = options;  // the explore options, not only the run's that MapSequence echoed
+  WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(echoed));
+  WriteTextFileAtomically(out_dir + "/plan.json", nlohmann::json({{"decisions", decisions}}).dump(2) + "\n");
+  WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+  return metrics;
+}
+
+}  // namespace confmap
