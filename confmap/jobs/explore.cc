@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 #include <spdlog/spdlog.h>
 
@@ -146,25 +145,25 @@ bool Decide(Dive& dive, int index, nlohmann::json& decisions, double& planning_m
   model.FitBest(dive.mapper_.tsdf(), options.min_weight);
   const ViewPlanner views(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), options, model);
   Timer timer;
-  const std::optional<ViewDecision> decision = views.Next(dive.position_, index);
+  const ViewDecision decision = views.Next(dive.position_, index);
   const double ms = 1e3 * timer.Seconds();
   planning_ms += ms;
   nlohmann::json record = {{"index", index}, {"planning_ms", ms}, {"path_length_m", dive.length_},
                            {"model_best", model.best}, {"candidates", nlohmann::json::array()}};
-  if (decision) {
-    for (std::size_t k = 0; k < std::min<std::size_t>(10, decision->candidates.size()); ++k)
-      record["candidates"].push_back(ScoreJson(decision->candidates[k]));
-    record["candidates_scored"] = decision->candidates.size();
-    record["chosen"] = ScoreJson(decision->chosen);
-    record["path_points"] = decision->path.points.size();
+  for (std::size_t k = 0; k < std::min<std::size_t>(10, decision.candidates.size()); ++k)
+    record["candidates"].push_back(ScoreJson(decision.candidates[k]));
+  record["candidates_scored"] = decision.candidates.size();
+  if (decision.found) {
+    record["chosen"] = ScoreJson(decision.chosen);
+    record["path_points"] = decision.path.points.size();
   }
   decisions.push_back(record);
-  if (!decision) {
+  if (!decision.found) {
     dive.TurnTo(views, WrapAngle(dive.yaw_ + static_cast<float>(M_PI / 3)));  // look elsewhere, then try again
     return false;
   }
-  const Eigen::Vector3d f = decision->chosen.T_world_cam.linear().col(2);
-  dive.FlyPath(views, decision->path.points, static_cast<float>(std::atan2(f.y(), f.x())));
+  const Eigen::Vector3d f = decision.chosen.T_world_cam.linear().col(2);
+  dive.FlyPath(views, decision.path.points, static_cast<float>(std::atan2(f.y(), f.x())));
   return true;
 }
 

@@ -105,7 +105,7 @@ ViewScore ViewPlanner::Score(const Transform& T_world_cam, const Eigen::Vector3f
   return s;
 }
 
-std::optional<ViewDecision> ViewPlanner::Next(const Eigen::Vector3f& from, int decision_index) const {
+ViewDecision ViewPlanner::Next(const Eigen::Vector3f& from, int decision_index) const {
   std::mt19937_64 rng(options_.seed * 1000003ULL + static_cast<uint64_t>(decision_index));
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
   ViewDecision decision;
@@ -128,9 +128,10 @@ std::optional<ViewDecision> ViewPlanner::Next(const Eigen::Vector3f& from, int d
     decision.chosen.utility += options_.path_weight * (decision.chosen.path_cost - path.length);
     decision.chosen.path_cost = path.length;
     decision.path = std::move(path);
+    decision.found = true;
     return decision;
   }
-  return std::nullopt;
+  return decision;
 }
 
 }  // namespace confmap

@@ -6,7 +6,6 @@
 // Does not own: paths (path_planner.h), the map (tsdf/, esdf/), flying or rendering.
 #pragma once
 
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -74,6 +73,7 @@ struct ViewScore {
 };
 
 struct ViewDecision {
+  bool found = false;  // a candidate was reachable: chosen and path are set
   ViewScore chosen;
   PlannedPath path;
   std::vector<ViewScore> candidates;  // every candidate scored, best first
@@ -94,8 +94,8 @@ class ViewPlanner {
 
   // Samples candidates around `from` (reproducibly: the options' seed and `decision_index`),
   // scores them and returns the best that a path from `from` reaches, with every candidate's
-  // score; nullopt when none of the best eight is reachable.
-  std::optional<ViewDecision> Next(const Eigen::Vector3f& from, int decision_index = 0) const;
+  // score; not found when none of the best eight is reachable.
+  ViewDecision Next(const Eigen::Vector3f& from, int decision_index = 0) const;
 
  private:
   float RayGain(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, bool& frontier) const;

@@ -70,8 +70,9 @@ TEST(ViewPlanner, PrefersTheUnseenEndOfTheRoomOverTheSeenOne) {
   EXPECT_GT(to_unseen.frontier, 0.6f);  // the rest meet the seen floor first
   EXPECT_GT(to_unseen.utility, to_seen.utility + 0.5f);
   // Asked for the next view, it picks one looking into the unseen end, reachable with clearance.
-  const std::optional<ViewDecision> next = planner.Next(here);
-  ASSERT_TRUE(next.has_value());
+  const ViewDecision found = planner.Next(here);
+  ASSERT_TRUE(found.found);
+  const ViewDecision* next = &found;
   EXPECT_GT(next->chosen.frontier, 0.5f);
   EXPECT_LT(next->chosen.T_world_cam.linear().col(2).x(), 0.0);  // looking towards −x
   EXPECT_TRUE(next->path.found);
@@ -114,10 +115,10 @@ TEST(ViewPlanner, TheSameSeedGivesTheSameDecision) {
   const RoomMap map([](const Eigen::Vector3f& p) { return p.x() > -1.5f; }, Everywhere);
   const ViewPlanner planner(map.tsdf, map.esdf, Camera(), Options());
   const auto a = planner.Next({0, 0, 0}, 3), b = planner.Next({0, 0, 0}, 3), c = planner.Next({0, 0, 0}, 4);
-  ASSERT_TRUE(a && b && c);
-  EXPECT_TRUE(a->chosen.T_world_cam.isApprox(b->chosen.T_world_cam));
-  EXPECT_EQ(a->candidates.size(), b->candidates.size());
-  EXPECT_FALSE(a->chosen.T_world_cam.isApprox(c->chosen.T_world_cam)) << "another decision samples anew";
+  ASSERT_TRUE(a.found && b.found && c.found);
+  EXPECT_TRUE(a.chosen.T_world_cam.isApprox(b.chosen.T_world_cam));
+  EXPECT_EQ(a.candidates.size(), b.candidates.size());
+  EXPECT_FALSE(a.chosen.T_world_cam.isApprox(c.chosen.T_world_cam)) << "another decision samples anew";
 }
 
 }  // namespace
