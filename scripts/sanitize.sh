@@ -14,7 +14,7 @@ jobs=$(nproc)
 # Left to the Release run: the command-line suites and those that map whole simulated or real
 # sequences, a minute or more each under ASan (their readers and stages are covered here by unit
 # tests, replays and fuzzing).
-slow='^((RunCli|FuseDepthCli|SimulateCli|EvalStereoSuiteCli|ErrorsDoc|PaperFindings|MapperAccuracy|EurocRealData|RealStereoSuite|AloePair|TsdfNoisyDepth|RaftStereo|Explore)\.|MapTools\.ARunResumed|Mapper\.RawRig|Trajectory\.EveryFjord)'
+slow='^((RunCli|FuseDepthCli|SimulateCli|EvalStereoSuiteCli|ErrorsDoc|PaperFindings|MapperAccuracy|EurocRealData|RealStereoSuite|AloePair|TsdfNoisyDepth|RaftStereo|Explore|Viewer)\.|MapTools\.ARunResumed|Mapper\.RawRig|Trajectory\.EveryFjord)'
 
 cmake --preset debug-asan -DCONFMAP_FUZZ_SECONDS="${CONFMAP_FUZZ_SECONDS:-8}"
 cmake --build --preset debug-asan -j"$jobs"

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include <spdlog/spdlog.h>
 
@@ -13,6 +14,8 @@
 #include "confmap/io/ply.h"
 #include "confmap/pipeline/mapper.h"
 #include "confmap/stereo/stereo_rig.h"
+#include "confmap/viz/map_render.h"
+#include "confmap/viz/plots.h"
 
 namespace confmap {
 
@@ -109,11 +112,12 @@ class Dive {
     if (!Spent()) TurnTo(views, yaw);
   }
 
-  // The simulator's lap, cut where it reaches the budget.
-  void FlyLap() {
+  // The simulator's lap, cut where it reaches the budget; `every` is called each 25 frames.
+  void FlyLap(const std::function<void()>& every) {
     for (std::size_t i = 0; i < lap_.size() && !Spent(); ++i) {
       const double moved = i ? (lap_[i].T_world_cam.translation() - lap_[i - 1].T_world_cam.translation()).norm() : 0.0;
       Fly(lap_[i].T_world_cam, moved);
+      if (i % 25 == 0) every();
     }
   }
 
@@ -127,45 +131,6 @@ class Dive {
   float yaw_ = 0;
   double length_ = 0;
 };
-
-nlohmann::json ScoreJson(const ViewScore& s) {
-  const Eigen::Vector3d p = s.T_world_cam.translation();
-  const Eigen::Vector3d f = s.T_world_cam.linear().col(2);
-  return {{"position", {p.x(), p.y(), p.z()}}, {"yaw_deg", std::atan2(f.y(), f.x()) * 180.0 / M_PI},
-          {"frontier", s.frontier}, {"confidence_gain", s.confidence_gain}, {"path_cost_m", s.path_cost},
-          {"utility", s.utility}};
-}
-
-// One decision of the planner and the flight it leads to; false when no view was reachable.
-bool Decide(Dive& dive, int index, nlohmann::json& decisions, double& planning_ms) {
-  dive.mapper_.UpdateEsdf();
-  ViewPlannerOptions options = dive.options_.planner;
-  if (dive.options_.planner_kind == ExplorePlanner::kFrontier) options.confidence_weight = 0.0f;
-  StereoConfidenceModel model;
-  model.FitBest(dive.mapper_.tsdf(), options.min_weight);
-  const ViewPlanner views(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), options, model);
-  Timer timer;
-  const ViewDecision decision = views.Next(dive.position_, index);
-  const double ms = 1e3 * timer.Seconds();
-  planning_ms += ms;
-  nlohmann::json record = {{"index", index}, {"planning_ms", ms}, {"path_length_m", dive.length_},
-                           {"model_best", model.best}, {"candidates", nlohmann::json::array()}};
-  for (std::size_t k = 0; k < std::min<std::size_t>(10, decision.candidates.size()); ++k)
-    record["candidates"].push_back(ScoreJson(decision.candidates[k]));
-  record["candidates_scored"] = decision.candidates.size();
-  if (decision.found) {
-    record["chosen"] = ScoreJson(decision.chosen);
-    record["path_points"] = decision.path.points.size();
-  }
-  decisions.push_back(record);
-  if (!decision.found) {
-    dive.TurnTo(views, WrapAngle(dive.yaw_ + static_cast<float>(M_PI / 3)));  // look elsewhere, then try again
-    return false;
-  }
-  const Eigen::Vector3d f = decision.chosen.T_world_cam.linear().col(2);
-  dive.FlyPath(views, decision.path.points, static_cast<float>(std::atan2(f.y(), f.x())));
-  return true;
-}
 
 // The share of the truth's vertices that have an observed surface voxel within `tolerance`, and
 // of those, the share whose nearest such voxel's fused confidence is below 0.5, and their mean.
@@ -203,6 +168,71 @@ Coverage SurfaceCoverage(const TsdfLayer& tsdf, const Mesh& truth, float toleran
   return out;
 }
 
+nlohmann::json ScoreJson(const ViewScore& s) {
+  const Eigen::Vector3d p = s.T_world_cam.translation();
+  const Eigen::Vector3d f = s.T_world_cam.linear().col(2);
+  return {{"position", {p.x(), p.y(), p.z()}}, {"yaw_deg", std::atan2(f.y(), f.x()) * 180.0 / M_PI},
+          {"frontier", s.frontier}, {"confidence_gain", s.confidence_gain}, {"path_cost_m", s.path_cost},
+          {"utility", s.utility}};
+}
+
+// One decision of the planner and the flight it leads to; false when no view was reachable.
+bool Decide(Dive& dive, int index, const Mesh& truth, nlohmann::json& decisions, double& planning_ms) {
+  dive.mapper_.UpdateEsdf();
+  const Coverage so_far = SurfaceCoverage(dive.mapper_.tsdf(), truth, dive.options_.run.evaluation.tolerance,
+                                          dive.options_.planner.min_weight);
+  ViewPlannerOptions options = dive.options_.planner;
+  if (dive.options_.planner_kind == ExplorePlanner::kFrontier) options.confidence_weight = 0.0f;
+  // Stay in the water: below its surface by the robot's radius, within the water body's depth.
+  const Eigen::AlignedBox3d& water = dive.sim_.world.water;
+  options.path.max_z = std::min(options.path.max_z, static_cast<float>(water.max().z()) - options.path.robot_radius);
+  options.path.min_z = std::max(options.path.min_z, static_cast<float>(water.min().z()));
+  StereoConfidenceModel model;
+  model.FitBest(dive.mapper_.tsdf(), options.min_weight);
+  const ViewPlanner views(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), options, model);
+  Timer timer;
+  const ViewDecision decision = views.Next(dive.position_, index);
+  const double ms = 1e3 * timer.Seconds();
+  planning_ms += ms;
+  nlohmann::json record = {{"index", index}, {"planning_ms", ms}, {"path_length_m", dive.length_},
+                           {"model_best", model.best}, {"observed_surface_share", so_far.observed_share},
+                           {"mean_surface_confidence", so_far.mean_confidence},
+                           {"low_confidence_share", so_far.low_confidence_share},
+                           {"candidates", nlohmann::json::array()}};
+  for (std::size_t k = 0; k < std::min<std::size_t>(10, decision.candidates.size()); ++k)
+    record["candidates"].push_back(ScoreJson(decision.candidates[k]));
+  record["candidates_scored"] = decision.candidates.size();
+  if (decision.found) {
+    record["chosen"] = ScoreJson(decision.chosen);
+    record["path_points"] = decision.path.points.size();
+  }
+  decisions.push_back(record);
+  if (!decision.found) {
+    dive.TurnTo(views, WrapAngle(dive.yaw_ + static_cast<float>(M_PI / 3)));  // look elsewhere, then try again
+    return false;
+  }
+  const Eigen::Vector3d f = decision.chosen.T_world_cam.linear().col(2);
+  dive.FlyPath(views, decision.path.points, static_cast<float>(std::atan2(f.y(), f.x())));
+  return true;
+}
+
+// explore.png: the observed share of the truth's surface and its mean confidence against the
+// path flown, at each decision and at the end.
+void WriteProgressPlot(const std::string& path, const nlohmann::json& decisions, double length, const Coverage& end) {
+  std::vector<double> x;
+  PlotSeries observed{"observed share of the surface", {}, cv::Scalar(200, 80, 0)};
+  PlotSeries confidence{"mean confidence of the observed surface", {}, cv::Scalar(0, 120, 255)};
+  for (const nlohmann::json& d : decisions) {
+    x.push_back(d["path_length_m"].get<double>());
+    observed.y.push_back(d["observed_surface_share"].get<double>());
+    confidence.y.push_back(d["mean_surface_confidence"].get<double>());
+  }
+  x.push_back(length);
+  observed.y.push_back(end.observed_share);
+  confidence.y.push_back(end.mean_confidence);
+  WritePng(path, PlotLines(x, {observed, confidence}, "path flown (m)", "share, confidence", 1.0));
+}
+
 // The simulator's options with the lap sampled every frame_spacing_m (unless frames are given), so
 // the lap control flies at the planners' frame spacing.
 sim::SimulatorOptions LapAtFrameSpacing(const ExploreOptions& o) {
@@ -230,7 +260,12 @@ nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir
   int decided = 0, failed_in_a_row = 0;
   Timer timer;
   if (options.planner_kind == ExplorePlanner::kLap) {
-    dive.FlyLap();
+    dive.FlyLap([&] {
+      const Coverage c = SurfaceCoverage(dive.mapper_.tsdf(), truth, options.run.evaluation.tolerance,
+                                         options.planner.min_weight);
+      decisions.push_back({{"path_length_m", dive.length_}, {"observed_surface_share", c.observed_share},
+                           {"mean_surface_confidence", c.mean_confidence}});
+    });
   } else {
     ViewPlannerOptions warm = options.planner;
     const ViewPlanner turn(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), warm);
@@ -239,7 +274,7 @@ nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir
                                                                                   options.warmup_frames)),
                0.0);
     while (!dive.Spent() && failed_in_a_row < options.max_failed_decisions) {
-      const bool ok = Decide(dive, decided++, decisions, planning_ms);
+      const bool ok = Decide(dive, decided++, truth, decisions, planning_ms);
       failed_in_a_row = ok ? 0 : failed_in_a_row + 1;
       spdlog::info("explore: decision {}: {:.1f} of {:.0f} m flown, {} frames", decided, dive.length_, options.budget_m,
                    dive.sim_.poses.size());
@@ -282,7 +317,11 @@ nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir
   metrics["mean_surface_confidence"] = coverage.mean_confidence;
   ExploreOptions echoed = options;  // the explore options, not only the run's that MapSequence echoed
   WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(echoed));
-  WriteTextFileAtomically(out_dir + "/plan.json", nlohmann::json({{"decisions", decisions}}).dump(2) + "\n");
+  WriteProgressPlot(out_dir + "/explore.png", decisions, dive.length_, coverage);
+  // The lap's "decisions" are its progress every 25 frames: it decides nothing.
+  WriteTextFileAtomically(out_dir + "/plan.json",
+                          nlohmann::json({{options.planner_kind == ExplorePlanner::kLap ? "progress" : "decisions",
+                                           decisions}}).dump(2) + "\n");
   WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
   return metrics;
 }

@@ -39,6 +39,7 @@ void PathPlannerOptions::Validate(const std::string& context) const {
   if (!(check_step >= 0 && std::isfinite(check_step)))
     Fail("{}.check_step: must be 0 (a quarter voxel) or positive metres, got {}", context, check_step);
   if (max_expansions < 1) Fail("{}.max_expansions: must be at least 1, got {}", context, max_expansions);
+  if (!(min_z < max_z)) Fail("{}.min_z, max_z: must be an increasing range, got {} and {}", context, min_z, max_z);
 }
 
 PathPlanner::PathPlanner(const EsdfLayer& esdf, const PathPlannerOptions& options)
@@ -49,6 +50,7 @@ PathPlanner::PathPlanner(const EsdfLayer& esdf, const PathPlannerOptions& option
 }
 
 float PathPlanner::Clearance(const Eigen::Vector3f& p) const {
+  if (p.z() < options_.min_z || p.z() > options_.max_z) return -kInfinity;
   const GridGeometry& g = esdf_.geometry();
   const GlobalVoxelIndex v = g.VoxelOf(p);
   const EsdfVoxel* voxel = esdf_.FindVoxel(v);
@@ -80,29 +82,32 @@ bool PathPlanner::SegmentFree(const Eigen::Vector3f& a, const Eigen::Vector3f& b
   return true;
 }
 
-PlannedPath PathPlanner::Plan(const Eigen::Vector3f& start, const Eigen::Vector3f& goal) const {
-  PlannedPath out;
-  if (ClearanceNear(start, &start) < options_.robot_radius || Clearance(goal) < options_.robot_radius) return out;
-  const GridGeometry& g = esdf_.geometry();
-  const GlobalVoxelIndex first = g.VoxelOf(start), last = g.VoxelOf(goal);
+struct PathPlanner::Search {
   std::unordered_map<GlobalVoxelIndex, Node, GlobalVoxelIndexHash> nodes;
-  std::priority_queue<Open, std::vector<Open>, std::greater<Open>> open;
-  auto heuristic = [&](const GlobalVoxelIndex& v) { return (g.VoxelCenter(v) - goal).norm(); };
-  // The start connects to its own voxel's centre only if that short segment is free.
-  if (!SegmentFree(start, g.VoxelCenter(first), nullptr, &start)) return out;
-  nodes[first].cost = (g.VoxelCenter(first) - start).norm();
-  open.push({nodes[first].cost + heuristic(first), first});
+  int64_t expansions = 0;
   bool reached = false;
-  while (!open.empty() && out.expansions < options_.max_expansions) {
+};
+
+void PathPlanner::Explore(const Eigen::Vector3f& start, const Eigen::Vector3f* goal, float max_cost, Search& s) const {
+  const GridGeometry& g = esdf_.geometry();
+  const GlobalVoxelIndex first = g.VoxelOf(start);
+  const GlobalVoxelIndex last = goal ? g.VoxelOf(*goal) : first;
+  std::priority_queue<Open, std::vector<Open>, std::greater<Open>> open;
+  auto heuristic = [&](const GlobalVoxelIndex& v) { return goal ? (g.VoxelCenter(v) - *goal).norm() : 0.0f; };
+  // The start connects to its own voxel's centre only if that short segment is free.
+  if (!SegmentFree(start, g.VoxelCenter(first), nullptr, &start)) return;
+  s.nodes[first].cost = (g.VoxelCenter(first) - start).norm();
+  open.push({s.nodes[first].cost + heuristic(first), first});
+  while (!open.empty() && s.expansions < options_.max_expansions) {
     const GlobalVoxelIndex v = open.top().voxel;
     open.pop();
-    Node& node = nodes[v];
+    Node& node = s.nodes[v];
     if (node.closed) continue;
     node.closed = true;
-    ++out.expansions;
-    if (v == last && SegmentFree(g.VoxelCenter(v), goal, nullptr, &start)) {
-      reached = true;
-      break;
+    ++s.expansions;
+    if (goal && v == last && SegmentFree(g.VoxelCenter(v), *goal, nullptr, &start)) {
+      s.reached = true;
+      return;
     }
     const Eigen::Vector3f here = g.VoxelCenter(v);
     const float here_clearance = ClearanceNear(here, &start);
@@ -113,8 +118,9 @@ PlannedPath PathPlanner::Plan(const Eigen::Vector3f& start, const Eigen::Vector3
           const GlobalVoxelIndex n{v.x + dx, v.y + dy, v.z + dz};
           const Eigen::Vector3f there = g.VoxelCenter(n);
           const float step = (there - here).norm();
-          Node& next = nodes[n];
-          const float cost = nodes[v].cost + step;
+          const float cost = s.nodes[v].cost + step;
+          if (cost > max_cost) continue;
+          Node& next = s.nodes[n];
           if (next.closed || cost >= next.cost || !LatticeEdgeFree(here, here_clearance, there, step, start)) continue;
           next.cost = cost;
           next.parent = v;
@@ -122,6 +128,29 @@ PlannedPath PathPlanner::Plan(const Eigen::Vector3f& start, const Eigen::Vector3
           open.push({cost + heuristic(n), n});
         }
   }
+}
+
+std::unordered_map<GlobalVoxelIndex, float, GlobalVoxelIndexHash> PathPlanner::Distances(const Eigen::Vector3f& start,
+                                                                                      float max_cost) const {
+  std::unordered_map<GlobalVoxelIndex, float, GlobalVoxelIndexHash> out;
+  if (ClearanceNear(start, &start) < options_.robot_radius) return out;
+  Search s;
+  Explore(start, nullptr, max_cost, s);
+  for (const auto& [v, node] : s.nodes)
+    if (node.closed) out.emplace(v, node.cost);
+  return out;
+}
+
+PlannedPath PathPlanner::Plan(const Eigen::Vector3f& start, const Eigen::Vector3f& goal) const {
+  PlannedPath out;
+  if (ClearanceNear(start, &start) < options_.robot_radius || Clearance(goal) < options_.robot_radius) return out;
+  const GridGeometry& g = esdf_.geometry();
+  const GlobalVoxelIndex last = g.VoxelOf(goal);
+  Search search;
+  Explore(start, &goal, kInfinity, search);
+  out.expansions = search.expansions;
+  auto& nodes = search.nodes;
+  const bool reached = search.reached;
   if (!reached) return out;
   std::vector<Eigen::Vector3f> lattice = {goal};
   for (GlobalVoxelIndex v = last;; v = nodes[v].parent) {

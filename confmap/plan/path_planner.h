@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -21,6 +22,9 @@ struct PathPlannerOptions {
   float check_step = 0.0f;         // metres between clearance checks along a segment; 0 = a quarter voxel
   bool unknown_is_free = false;    // unobserved space is an obstacle unless true
   int64_t max_expansions = 2000000;  // A* gives up (no path) after this many lattice nodes
+  // The robot's allowed heights (world z, metres): an ROV stays below the water's surface, which
+  // no stereo camera sees as a surface. Outside them nothing is clear.
+  float min_z = -1e9f, max_z = 1e9f;
 
   // Throws confmap::Error naming `context`.field when a value is out of range.
   void Validate(const std::string& context) const;
@@ -32,6 +36,8 @@ void VisitFields(V& v, PathPlannerOptions& o) {
   v("check_step", o.check_step);
   v("unknown_is_free", o.unknown_is_free);
   v("max_expansions", o.max_expansions);
+  v("min_z", o.min_z);
+  v("max_z", o.max_z);
 }
 
 struct PlannedPath {
@@ -48,7 +54,8 @@ class PathPlanner {
   PathPlanner(const EsdfLayer& esdf, const PathPlannerOptions& options);
 
   // A lower bound on the distance from `p` to the nearest surface the ESDF knows, metres; −∞ in
-  // unobserved space (+∞ where unknown_is_free) and inside obstacles the (negative) distance.
+  // unobserved space (+∞ where unknown_is_free) and outside [min_z, max_z], and inside obstacles
+  // the (negative) distance.
   float Clearance(const Eigen::Vector3f& p) const;
 
   // True when every point of the segment a–b keeps robot_radius (checked every check_step, and at b).
@@ -63,9 +70,16 @@ class PathPlanner {
   // blind spot it sits in, but not plan through unknown space beyond it.
   PlannedPath Plan(const Eigen::Vector3f& start, const Eigen::Vector3f& goal) const;
 
+  // Path lengths (metres along the lattice) from `start` to every voxel reachable within
+  // max_cost, by the same search as Plan without a goal: which places a path reaches, and how far.
+  std::unordered_map<GlobalVoxelIndex, float, GlobalVoxelIndexHash> Distances(const Eigen::Vector3f& start,
+                                                                             float max_cost) const;
+
   const PathPlannerOptions& options() const { return options_; }
 
  private:
+  struct Search;
+  void Explore(const Eigen::Vector3f& start, const Eigen::Vector3f* goal, float max_cost, Search& search) const;
   std::vector<Eigen::Vector3f> Shortcut(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3f& here) const;
   bool LatticeEdgeFree(const Eigen::Vector3f& a, float a_clearance, const Eigen::Vector3f& b, float length,
                        const Eigen::Vector3f& here) const;

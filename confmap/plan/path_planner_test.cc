@@ -104,6 +104,22 @@ TEST(PathPlanner, RefusesASlotNarrowerThanTheRobotAndPassesItWhenTheRobotIsSmall
   EXPECT_GE(LeastTrueClearance(passed, world), 0.15f);
 }
 
+TEST(PathPlanner, DistancesReachWhatAPathReachesAtItsLength) {
+  const EsdfLayer esdf = AnalyticEsdf(SlotWorld(0.5f), kLo, kHi);
+  PathPlannerOptions options;
+  options.robot_radius = 0.3f;  // the slot is too narrow: the far side is out of reach
+  const auto reach = PathPlanner(esdf, options).Distances(kStart, 10.0f);
+  const GridGeometry& g = esdf.geometry();
+  const Eigen::Vector3f near(0.0f, -0.6f, 0.0f);
+  ASSERT_TRUE(reach.count(g.VoxelOf(near)));
+  const float straight = (g.VoxelCenter(g.VoxelOf(near)) - kStart).norm();
+  EXPECT_GE(reach.at(g.VoxelOf(near)), straight - 1e-4f);
+  EXPECT_LE(reach.at(g.VoxelOf(near)), 1.1f * straight + kVoxel);
+  EXPECT_FALSE(reach.count(g.VoxelOf(kGoal)));
+  // A shorter reach stops short of the near point: max_cost bounds the search.
+  EXPECT_FALSE(PathPlanner(esdf, options).Distances(kStart, 0.5f).count(g.VoxelOf(near)));
+}
+
 TEST(PathPlanner, UnknownSpaceIsAnObstacleUnlessToldOtherwise) {
   const Sdf world = SlotWorld(0.5f);
   const EsdfLayer esdf = AnalyticEsdf(world, kLo, kHi);

@@ -109,14 +109,21 @@ ViewDecision ViewPlanner::Next(const Eigen::Vector3f& from, int decision_index) 
   std::mt19937_64 rng(options_.seed * 1000003ULL + static_cast<uint64_t>(decision_index));
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
   ViewDecision decision;
+  // Where a path from here reaches, and how far along it: only those places are candidates.
+  const auto reach = paths_.Distances(from, 2.0f * options_.sample_radius);
+  const GridGeometry& g = esdf_.geometry();
   for (int tries = 0; tries < 20 * options_.candidates && static_cast<int>(decision.candidates.size()) < options_.candidates;
        ++tries) {
     const float r = options_.sample_radius * std::sqrt(unit(rng)), angle = 2.0f * static_cast<float>(M_PI) * unit(rng);
     const Eigen::Vector3f p = from + Eigen::Vector3f(r * std::cos(angle), r * std::sin(angle),
                                                      options_.max_height_change * (2.0f * unit(rng) - 1.0f));
     const float yaw = 2.0f * static_cast<float>(M_PI) * unit(rng);
-    if (paths_.Clearance(p) < options_.path.robot_radius) continue;
-    decision.candidates.push_back(Score(CameraPose(p, yaw), from));
+    const auto reached = reach.find(g.VoxelOf(p));
+    if (reached == reach.end() || paths_.Clearance(p) < options_.path.robot_radius) continue;
+    ViewScore score = Score(CameraPose(p, yaw), from);
+    score.utility -= options_.path_weight * (reached->second - score.path_cost);
+    score.path_cost = reached->second;  // the way there along the lattice, not the straight line
+    decision.candidates.push_back(score);
   }
   std::stable_sort(decision.candidates.begin(), decision.candidates.end(),
                    [](const ViewScore& a, const ViewScore& b) { return a.utility > b.utility; });

@@ -68,7 +68,7 @@ struct ViewScore {
   Transform T_world_cam = Transform::Identity();
   float frontier = 0;         // share of the rays that reach unobserved space
   float confidence_gain = 0;  // mean over the rays of max(0, predicted − present confidence) where they meet surface
-  float path_cost = 0;        // metres (straight-line while scoring; the planned path's once chosen)
+  float path_cost = 0;        // metres: along the lattice while scoring; the planned path's once chosen
   float utility = 0;
 };
 

@@ -68,6 +68,22 @@ cv::Mat PlotSparsification(const SparsificationPlot& plot, int width) {
   return axes.image;
 }
 
+cv::Mat PlotLines(const std::vector<double>& x, const std::vector<PlotSeries>& series, const std::string& x_label,
+                  const std::string& y_label, double y_max, int width) {
+  Axes axes(width);
+  const double x_max = x.empty() ? 1.0 : std::max(*std::max_element(x.begin(), x.end()), 1e-9);
+  std::vector<double> fraction(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) fraction[i] = x[i] / x_max;
+  const int dy = static_cast<int>(30 * axes.font + 8);
+  for (std::size_t k = 0; k < series.size(); ++k) {
+    Polyline(axes, fraction, series[k].y, y_max, series[k].colour);
+    axes.Text(series[k].label, {axes.area.x + 15, axes.area.y + 25 + static_cast<int>(k) * dy}, series[k].colour);
+  }
+  axes.Labels(x_label, y_label, y_max, "{:.2f}");
+  axes.Text(fmt::format("{:.0f}", x_max), {axes.area.x + axes.area.width - 15, axes.area.y + axes.area.height + 25});
+  return axes.image;
+}
+
 cv::Mat PlotConfidenceHistogram(const std::vector<float>& confidence, float lo, float hi, int bins, int width) {
   Axes axes(width);
   std::vector<std::size_t> count(std::max(bins, 1), 0);

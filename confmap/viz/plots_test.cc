@@ -43,5 +43,21 @@ TEST(Plots, TheSparsificationPlotDrawsAllThreeCurves) {
   EXPECT_GT(CountColour(image, {150, 150, 150}), 200);  // random
 }
 
+TEST(Plots, LinesAreDrawnInTheirColoursAndRiseAsTheirValues) {
+  const std::vector<double> x = {0, 10, 20, 30};
+  const cv::Mat image = PlotLines(x, {{"rising", {0.1, 0.4, 0.7, 0.9}, {200, 80, 0}}, {"flat", {0.5, 0.5, 0.5, 0.5}, {0, 120, 255}}},
+                                  "path flown (m)", "share", 1.0);
+  EXPECT_GT(CountColour(image, {200, 80, 0}), 200);
+  // The rising line's pixels: higher (smaller row) towards the right.
+  int left_row = -1, right_row = -1;
+  for (int y = 0; y < image.rows; ++y) {
+    if (image.at<cv::Vec3b>(y, image.cols / 8 + 5) == cv::Vec3b(200, 80, 0) && left_row < 0) left_row = y;
+    if (image.at<cv::Vec3b>(y, image.cols * 7 / 8 - 5) == cv::Vec3b(200, 80, 0) && right_row < 0) right_row = y;
+  }
+  ASSERT_GE(left_row, 0);
+  ASSERT_GE(right_row, 0);
+  EXPECT_LT(right_row, left_row);
+}
+
 }  // namespace
 }  // namespace confmap
