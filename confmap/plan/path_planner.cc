@@ -25,6 +25,19 @@ struct Open {
   bool operator>(const Open& o) const { return priority > o.priority; }
 };
 
+}  // namespace
+
+// The lattice node (every `stride` voxels from `anchor`) nearest voxel v.
+GlobalVoxelIndex Snap(const GlobalVoxelIndex& anchor, int stride, const GlobalVoxelIndex& v) {
+  auto snap = [&](int64_t a, int64_t x) {
+    const double steps = std::round(static_cast<double>(x - a) / stride);
+    return a + static_cast<int64_t>(steps) * stride;
+  };
+  return {snap(anchor.x, v.x), snap(anchor.y, v.y), snap(anchor.z, v.z)};
+}
+
+namespace {
+
 float PathLength(const std::vector<Eigen::Vector3f>& points) {
   float length = 0;
   for (std::size_t i = 1; i < points.size(); ++i) length += (points[i] - points[i - 1]).norm();
@@ -39,6 +52,8 @@ void PathPlannerOptions::Validate(const std::string& context) const {
   if (!(check_step >= 0 && std::isfinite(check_step)))
     Fail("{}.check_step: must be 0 (a quarter voxel) or positive metres, got {}", context, check_step);
   if (max_expansions < 1) Fail("{}.max_expansions: must be at least 1, got {}", context, max_expansions);
+  if (lattice_stride < 1 || lattice_stride > 8)
+    Fail("{}.lattice_stride: must be in [1, 8] voxels, got {}", context, lattice_stride);
   if (!(min_z < max_z)) Fail("{}.min_z, max_z: must be an increasing range, got {} and {}", context, min_z, max_z);
 }
 
@@ -90,8 +105,9 @@ struct PathPlanner::Search {
 
 void PathPlanner::Explore(const Eigen::Vector3f& start, const Eigen::Vector3f* goal, float max_cost, Search& s) const {
   const GridGeometry& g = esdf_.geometry();
+  const int k = options_.lattice_stride;
   const GlobalVoxelIndex first = g.VoxelOf(start);
-  const GlobalVoxelIndex last = goal ? g.VoxelOf(*goal) : first;
+  const GlobalVoxelIndex last = goal ? Snap(first, k, g.VoxelOf(*goal)) : first;
   std::priority_queue<Open, std::vector<Open>, std::greater<Open>> open;
   auto heuristic = [&](const GlobalVoxelIndex& v) { return goal ? (g.VoxelCenter(v) - *goal).norm() : 0.0f; };
   // The start connects to its own voxel's centre only if that short segment is free.
@@ -115,7 +131,7 @@ void PathPlanner::Explore(const Eigen::Vector3f& start, const Eigen::Vector3f* g
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           if (!dx && !dy && !dz) continue;
-          const GlobalVoxelIndex n{v.x + dx, v.y + dy, v.z + dz};
+          const GlobalVoxelIndex n{v.x + k * dx, v.y + k * dy, v.z + k * dz};
           const Eigen::Vector3f there = g.VoxelCenter(n);
           const float step = (there - here).norm();
           const float cost = s.nodes[v].cost + step;
@@ -130,14 +146,20 @@ void PathPlanner::Explore(const Eigen::Vector3f& start, const Eigen::Vector3f* g
   }
 }
 
-std::unordered_map<GlobalVoxelIndex, float, GlobalVoxelIndexHash> PathPlanner::Distances(const Eigen::Vector3f& start,
-                                                                                      float max_cost) const {
-  std::unordered_map<GlobalVoxelIndex, float, GlobalVoxelIndexHash> out;
+float PathPlanner::Reach::At(const GridGeometry& grid, const Eigen::Vector3f& p) const {
+  const auto it = cost.find(Snap(anchor, stride, grid.VoxelOf(p)));
+  return it == cost.end() ? std::numeric_limits<float>::quiet_NaN() : it->second;
+}
+
+PathPlanner::Reach PathPlanner::Distances(const Eigen::Vector3f& start, float max_cost) const {
+  Reach out;
+  out.anchor = esdf_.geometry().VoxelOf(start);
+  out.stride = options_.lattice_stride;
   if (ClearanceNear(start, &start) < options_.robot_radius) return out;
   Search s;
   Explore(start, nullptr, max_cost, s);
   for (const auto& [v, node] : s.nodes)
-    if (node.closed) out.emplace(v, node.cost);
+    if (node.closed) out.cost.emplace(v, node.cost);
   return out;
 }
 

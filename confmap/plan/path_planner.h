@@ -22,6 +22,7 @@ struct PathPlannerOptions {
   float check_step = 0.0f;         // metres between clearance checks along a segment; 0 = a quarter voxel
   bool unknown_is_free = false;    // unobserved space is an obstacle unless true
   int64_t max_expansions = 2000000;  // A* gives up (no path) after this many lattice nodes
+  int lattice_stride = 2;          // voxels between lattice nodes: 2 searches 8× fewer nodes than 1
   // The robot's allowed heights (world z, metres): an ROV stays below the water's surface, which
   // no stereo camera sees as a surface. Outside them nothing is clear.
   float min_z = -1e9f, max_z = 1e9f;
@@ -36,6 +37,7 @@ void VisitFields(V& v, PathPlannerOptions& o) {
   v("check_step", o.check_step);
   v("unknown_is_free", o.unknown_is_free);
   v("max_expansions", o.max_expansions);
+  v("lattice_stride", o.lattice_stride);
   v("min_z", o.min_z);
   v("max_z", o.max_z);
 }
@@ -47,6 +49,9 @@ struct PlannedPath {
   float min_clearance = 0;              // metres: the least clearance met along the path
   int64_t expansions = 0;               // lattice nodes A* expanded
 };
+
+// The lattice node (every `stride` voxels from `anchor`) nearest voxel v.
+GlobalVoxelIndex Snap(const GlobalVoxelIndex& anchor, int stride, const GlobalVoxelIndex& v);
 
 class PathPlanner {
  public:
@@ -70,10 +75,19 @@ class PathPlanner {
   // blind spot it sits in, but not plan through unknown space beyond it.
   PlannedPath Plan(const Eigen::Vector3f& start, const Eigen::Vector3f& goal) const;
 
-  // Path lengths (metres along the lattice) from `start` to every voxel reachable within
-  // max_cost, by the same search as Plan without a goal: which places a path reaches, and how far.
-  std::unordered_map<GlobalVoxelIndex, float, GlobalVoxelIndexHash> Distances(const Eigen::Vector3f& start,
-                                                                             float max_cost) const;
+  // Where paths from a start reach: the lattice nodes (every lattice_stride voxels from the
+  // start's voxel) and their path lengths, metres.
+  struct Reach {
+    GlobalVoxelIndex anchor;
+    int stride = 1;
+    std::unordered_map<GlobalVoxelIndex, float, GlobalVoxelIndexHash> cost;
+    // The path length to the lattice node nearest `p`; NaN when no path reaches it.
+    float At(const GridGeometry& grid, const Eigen::Vector3f& p) const;
+  };
+
+  // Every lattice node reachable from `start` within max_cost, by the same search as Plan without
+  // a goal: which places a path reaches, and how far.
+  Reach Distances(const Eigen::Vector3f& start, float max_cost) const;
 
   const PathPlannerOptions& options() const { return options_; }
 

@@ -108,16 +108,18 @@ TEST(PathPlanner, DistancesReachWhatAPathReachesAtItsLength) {
   const EsdfLayer esdf = AnalyticEsdf(SlotWorld(0.5f), kLo, kHi);
   PathPlannerOptions options;
   options.robot_radius = 0.3f;  // the slot is too narrow: the far side is out of reach
-  const auto reach = PathPlanner(esdf, options).Distances(kStart, 10.0f);
+  const PathPlanner planner(esdf, options);
+  const PathPlanner::Reach reach = planner.Distances(kStart, 10.0f);
   const GridGeometry& g = esdf.geometry();
   const Eigen::Vector3f near(0.0f, -0.6f, 0.0f);
-  ASSERT_TRUE(reach.count(g.VoxelOf(near)));
-  const float straight = (g.VoxelCenter(g.VoxelOf(near)) - kStart).norm();
-  EXPECT_GE(reach.at(g.VoxelOf(near)), straight - 1e-4f);
-  EXPECT_LE(reach.at(g.VoxelOf(near)), 1.1f * straight + kVoxel);
-  EXPECT_FALSE(reach.count(g.VoxelOf(kGoal)));
+  const float way = reach.At(g, near);
+  ASSERT_FALSE(std::isnan(way));
+  const float straight = (near - kStart).norm();
+  EXPECT_GE(way, straight - 2 * kVoxel);  // to the lattice node nearest `near`
+  EXPECT_LE(way, 1.1f * straight + 2 * kVoxel);
+  EXPECT_TRUE(std::isnan(reach.At(g, kGoal)));
   // A shorter reach stops short of the near point: max_cost bounds the search.
-  EXPECT_FALSE(PathPlanner(esdf, options).Distances(kStart, 0.5f).count(g.VoxelOf(near)));
+  EXPECT_TRUE(std::isnan(planner.Distances(kStart, 0.5f).At(g, near)));
 }
 
 TEST(PathPlanner, UnknownSpaceIsAnObstacleUnlessToldOtherwise) {

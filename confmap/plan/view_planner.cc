@@ -110,7 +110,7 @@ ViewDecision ViewPlanner::Next(const Eigen::Vector3f& from, int decision_index) 
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
   ViewDecision decision;
   // Where a path from here reaches, and how far along it: only those places are candidates.
-  const auto reach = paths_.Distances(from, 2.0f * options_.sample_radius);
+  const PathPlanner::Reach reach = paths_.Distances(from, 1.5f * options_.sample_radius);
   const GridGeometry& g = esdf_.geometry();
   for (int tries = 0; tries < 20 * options_.candidates && static_cast<int>(decision.candidates.size()) < options_.candidates;
        ++tries) {
@@ -118,11 +118,11 @@ ViewDecision ViewPlanner::Next(const Eigen::Vector3f& from, int decision_index) 
     const Eigen::Vector3f p = from + Eigen::Vector3f(r * std::cos(angle), r * std::sin(angle),
                                                      options_.max_height_change * (2.0f * unit(rng) - 1.0f));
     const float yaw = 2.0f * static_cast<float>(M_PI) * unit(rng);
-    const auto reached = reach.find(g.VoxelOf(p));
-    if (reached == reach.end() || paths_.Clearance(p) < options_.path.robot_radius) continue;
+    const float way = reach.At(g, p);
+    if (std::isnan(way) || paths_.Clearance(p) < options_.path.robot_radius) continue;
     ViewScore score = Score(CameraPose(p, yaw), from);
-    score.utility -= options_.path_weight * (reached->second - score.path_cost);
-    score.path_cost = reached->second;  // the way there along the lattice, not the straight line
+    score.utility -= options_.path_weight * (way - score.path_cost);
+    score.path_cost = way;  // the way there along the lattice, not the straight line
     decision.candidates.push_back(score);
   }
   std::stable_sort(decision.candidates.begin(), decision.candidates.end(),
