@@ -180,7 +180,7 @@ nlohmann::json ScoreJson(const ViewScore& s) {
 bool Decide(Dive& dive, int index, const Mesh& truth, nlohmann::json& decisions, double& planning_ms) {
   dive.mapper_.UpdateEsdf();
   const Coverage so_far = SurfaceCoverage(dive.mapper_.tsdf(), truth, dive.options_.run.evaluation.tolerance,
-                                          dive.options_.planner.min_weight);
+                                          ExploreMapperOptions(dive.options_).mesh.min_weight);
   ViewPlannerOptions options = dive.options_.planner;
   if (dive.options_.planner_kind == ExplorePlanner::kFrontier) options.confidence_weight = 0.0f;
   // Stay in the water: below its surface by the robot's radius, within the water body's depth.
@@ -262,7 +262,7 @@ nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir
   if (options.planner_kind == ExplorePlanner::kLap) {
     dive.FlyLap([&] {
       const Coverage c = SurfaceCoverage(dive.mapper_.tsdf(), truth, options.run.evaluation.tolerance,
-                                         options.planner.min_weight);
+                                         ExploreMapperOptions(options).mesh.min_weight);
       decisions.push_back({{"path_length_m", dive.length_}, {"observed_surface_share", c.observed_share},
                            {"mean_surface_confidence", c.mean_confidence}});
     });

@@ -109,7 +109,9 @@ TEST(ViewPage, ArraysAreSortedByConfidenceAndMatchTheMap) {
   const auto confidence = page.Array<float>("mesh_confidence");
   ASSERT_EQ(indices.size(), 3 * triangle_confidence.size());
   for (std::size_t t = 0; t < triangle_confidence.size(); ++t) {
-    if (t > 0) EXPECT_GE(triangle_confidence[t - 1], triangle_confidence[t]);
+    if (t > 0) {
+      EXPECT_GE(triangle_confidence[t - 1], triangle_confidence[t]);
+    }
     const float mean = (confidence[indices[3 * t]] + confidence[indices[3 * t + 1]] + confidence[indices[3 * t + 2]]) / 3;
     EXPECT_NEAR(triangle_confidence[t], mean, 1e-6f);
   }
@@ -120,7 +122,9 @@ TEST(ViewPage, ArraysAreSortedByConfidenceAndMatchTheMap) {
   const auto positions = page.Array<float>("voxel_positions");
   ASSERT_EQ(voxel_confidence.size(), view.voxels.points.size());
   for (std::size_t k = 0; k < voxel_confidence.size(); ++k) {
-    if (k > 0) EXPECT_GE(voxel_confidence[k - 1], voxel_confidence[k]);
+    if (k > 0) {
+      EXPECT_GE(voxel_confidence[k - 1], voxel_confidence[k]);
+    }
     const auto i = static_cast<std::size_t>(observations[k]);
     EXPECT_EQ(weight[k], 10.0f + i);
     EXPECT_EQ(positions[3 * k], view.voxels.points[i].x());
