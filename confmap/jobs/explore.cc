@@ -246,6 +246,39 @@ sim::SimulatorOptions LapAtFrameSpacing(const ExploreOptions& o) {
   return s;
 }
 
+// The frames flown as a sequence for MapSequence: the run's folder as `confmap run` writes it.
+StereoSequence FlownSequence(const sim::Simulation& sim, const std::string& truth_path) {
+  StereoSequence sequence;
+  sequence.calibration = RectifiedCalibration(sim.rig);
+  sequence.size = cv::Size(sim.rig.camera.width, sim.rig.camera.height);
+  for (const sim::TrajectoryPose& p : sim.poses) {
+    sequence.T_world_cam0.push_back(p.T_world_cam);
+    sequence.times.push_back(p.stamp_ns * 1e-9);
+  }
+  sequence.read = [&sim](std::size_t i, cv::Mat& left, cv::Mat& right) {
+    sim::StereoFrame f = sim.Render(i);
+    left = f.left;
+    right = f.right;
+  };
+  sequence.ground_truth_mesh = truth_path;
+  return sequence;
+}
+
+// The warm-up turn on the spot, then decisions until the budget is flown or none is reachable.
+void FlyPlanned(Dive& dive, const Mesh& truth, nlohmann::json& decisions, double& planning_ms, int& decided) {
+  const ExploreOptions& options = dive.options_;
+  const ViewPlanner turn(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), options.planner);
+  const float step = 2.0f * static_cast<float>(M_PI) / std::max(options.warmup_frames, 1);
+  for (int i = 0; i < options.warmup_frames; ++i) dive.Fly(turn.CameraPose(dive.position_, dive.yaw_ = WrapAngle(dive.yaw_ + step)), 0.0);
+  int failed_in_a_row = 0;
+  while (!dive.Spent() && failed_in_a_row < options.max_failed_decisions) {
+    const bool ok = Decide(dive, decided++, truth, decisions, planning_ms);
+    failed_in_a_row = ok ? 0 : failed_in_a_row + 1;
+    spdlog::info("explore: decision {}: {:.1f} of {:.0f} m flown, {} frames", decided, dive.length_, options.budget_m,
+                 dive.sim_.poses.size());
+  }
+}
+
 }  // namespace
 
 nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir) {
@@ -257,7 +290,7 @@ nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir
   WritePly(out_dir + "/ground_truth_mesh.ply", truth);
   nlohmann::json decisions = nlohmann::json::array();
   double planning_ms = 0;
-  int decided = 0, failed_in_a_row = 0;
+  int decided = 0;
   Timer timer;
   if (options.planner_kind == ExplorePlanner::kLap) {
     dive.FlyLap([&] {
@@ -267,37 +300,12 @@ nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir
                            {"mean_surface_confidence", c.mean_confidence}});
     });
   } else {
-    ViewPlannerOptions warm = options.planner;
-    const ViewPlanner turn(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), warm);
-    for (int i = 0; i < options.warmup_frames; ++i)
-      dive.Fly(turn.CameraPose(dive.position_, dive.yaw_ = WrapAngle(dive.yaw_ + 2.0f * static_cast<float>(M_PI) /
-                                                                                  options.warmup_frames)),
-               0.0);
-    while (!dive.Spent() && failed_in_a_row < options.max_failed_decisions) {
-      const bool ok = Decide(dive, decided++, truth, decisions, planning_ms);
-      failed_in_a_row = ok ? 0 : failed_in_a_row + 1;
-      spdlog::info("explore: decision {}: {:.1f} of {:.0f} m flown, {} frames", decided, dive.length_, options.budget_m,
-                   dive.sim_.poses.size());
-    }
+    FlyPlanned(dive, truth, decisions, planning_ms, decided);
   }
   const double loop_s = timer.Seconds();
   const Coverage coverage = SurfaceCoverage(dive.mapper_.tsdf(), truth, options.run.evaluation.tolerance,
                                             ExploreMapperOptions(options).mesh.min_weight);
-  // The run's folder from the frames flown, as `confmap run` writes it.
-  StereoSequence sequence;
-  sequence.calibration = RectifiedCalibration(dive.sim_.rig);
-  sequence.size = cv::Size(dive.sim_.rig.camera.width, dive.sim_.rig.camera.height);
-  for (const sim::TrajectoryPose& p : dive.sim_.poses) {
-    sequence.T_world_cam0.push_back(p.T_world_cam);
-    sequence.times.push_back(p.stamp_ns * 1e-9);
-  }
-  const sim::Simulation& sim = dive.sim_;
-  sequence.read = [&sim](std::size_t i, cv::Mat& left, cv::Mat& right) {
-    sim::StereoFrame f = sim.Render(i);
-    left = f.left;
-    right = f.right;
-  };
-  sequence.ground_truth_mesh = out_dir + "/ground_truth_mesh.ply";
+  const StereoSequence sequence = FlownSequence(dive.sim_, out_dir + "/ground_truth_mesh.ply");
   RunOptions run = options.run;
   run.mapper = ExploreMapperOptions(options);
   nlohmann::json metrics = MapSequence(sequence, run, out_dir);
