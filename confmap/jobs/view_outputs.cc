@@ -49,12 +49,13 @@ void ReadScales(const std::string& path, ViewData& view) {
     Fail("{}: not YAML: {}", path, e.what());
   }
   if (auto size = YamlAt<float>(config, {"mapper", "tsdf", "voxel_size"})) view.voxel_size = *size;
-  for (const char* parent : {"mapper", "none"}) {
-    const bool top = std::string(parent) == "none";
-    auto lo = top ? YamlAt<float>(config, {"mesh", "confidence_min"}) : YamlAt<float>(config, {parent, "mesh", "confidence_min"});
-    auto hi = top ? YamlAt<float>(config, {"mesh", "confidence_max"}) : YamlAt<float>(config, {parent, "mesh", "confidence_max"});
-    if (lo && hi) view.confidence_min = *lo, view.confidence_max = *hi;
+  auto lo = YamlAt<float>(config, {"mapper", "mesh", "confidence_min"});
+  auto hi = YamlAt<float>(config, {"mapper", "mesh", "confidence_max"});
+  if (!lo || !hi) {
+    lo = YamlAt<float>(config, {"mesh", "confidence_min"});
+    hi = YamlAt<float>(config, {"mesh", "confidence_max"});
   }
+  if (lo && hi) view.confidence_min = *lo, view.confidence_max = *hi;
 }
 
 }  // namespace
