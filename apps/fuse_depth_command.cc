@@ -5,6 +5,7 @@
 
 #include "apps/command.h"
 #include "confmap/jobs/depth_fusion.h"
+#include "confmap/viz/viewer_script.h"
 
 namespace confmap::cli {
 namespace {
@@ -55,7 +56,12 @@ std::function<void()> SetupFuseDepth(CLI::App& app) {
     if (o->esdf.enabled)
       spdlog::info("ESDF: {0} observed voxels in {1:.2f} s; wrote {2}/esdf.ply {2}/esdf_slice.png", r.esdf_voxels,
                    r.esdf_s, *out);
-    spdlog::info("wrote {0}/mesh.ply {0}/surface_voxels.ply {0}/config.yaml {0}/metrics.json", *out);
+    if (r.accuracy)
+      spdlog::info("accuracy {:.1f} mm mean, {:.1f} mm RMSE; completeness {:.3f} at {:.0f} mm", 1e3 * r.accuracy->mean,
+                   1e3 * r.accuracy->rmse, r.accuracy->completeness, 1e3 * r.accuracy->tolerance);
+    spdlog::info("wrote {0}/mesh.ply {0}/mesh.glb {0}/surface_voxels.ply {1}{0}/trajectory.txt {0}/config.yaml "
+                 "{0}/metrics.json",
+                 *out, ViewerAvailable() ? *out + "/view.html " : "");
   };
 }
 

@@ -70,6 +70,12 @@ void AddBagOptions(CLI::App& app, RunOptions& o) {
       ->expected(2);
   app.add_option("--max-pair-dt", o.bag.max_pair_dt, "Bag: pair left and right images this close, seconds")
       ->capture_default_str();
+  app.add_option("--depth-topic", o.bag.depth_topic,
+                 "Bag: map depth images (32FC1 metres or 16UC1 millimetres, camera_info beside them) instead of stereo");
+  app.add_option("--confidence-topic", o.bag.confidence_topic,
+                 "Bag: the depth's confidence (32FC1); without it, each pixel's agreement with its neighbours");
+  AddEnumOption(app, "--confidence-convention", o.bag.confidence_convention,
+                "Bag: unit [0, 1] or zed (0-100, lower = more confident)");
   app.add_option("--ground-truth", o.bag.ground_truth_mesh,
                  "Bag: ground-truth mesh (PLY) to score against; default ground_truth_mesh_visible.ply (or ground_truth_mesh.ply) beside the bag");
 }
@@ -93,6 +99,19 @@ void LogSummary(const nlohmann::json& m, const std::string& out) {
                  m["map_confidence_auc_all_random"].get<double>());
   spdlog::info("wrote {0}/mesh.ply {0}/mesh.glb {0}/surface_voxels.ply {0}/top.png {0}/side.png {1}{0}/trajectory.txt "
                "{0}/config.yaml {0}/metrics.json",
+               out, ViewerAvailable() ? out + "/view.html " : "");
+}
+
+// The same for a depth bag's run (fuse-depth's figures).
+void LogDepthSummary(const nlohmann::json& m, const std::string& out) {
+  spdlog::info("{} depth frames, {:.2f} ms/frame integration; {} surface voxels", m["frames"].get<int>(),
+               m["integration_ms_per_frame"].get<double>(), m["surface_voxels"].get<int>());
+  if (m.contains("accuracy_mean_m"))
+    spdlog::info("accuracy {:.1f} mm mean, {:.1f} mm RMSE; completeness {:.3f} at {:.0f} mm",
+                 1e3 * m["accuracy_mean_m"].get<double>(), 1e3 * m["accuracy_rmse_m"].get<double>(),
+                 m["completeness"].get<double>(), 1e3 * m["completeness_tolerance_m"].get<double>());
+  spdlog::info("wrote {0}/mesh.ply {0}/mesh.glb {0}/surface_voxels.ply {1}{0}/trajectory.txt {0}/config.yaml "
+               "{0}/metrics.json",
                out, ViewerAvailable() ? out + "/view.html " : "");
 }
 
@@ -128,7 +147,8 @@ std::function<void()> SetupRun(CLI::App& app) {
     if (!o->bag.path.empty()) Fail("--bag: this build has no ROS 1 support (build with -DCONFMAP_WITH_ROS=ON)");
     const auto m = RunDataset(*o, *out);
 #endif
-    LogSummary(m, *out);
+    if (!o->bag.depth_topic.empty()) LogDepthSummary(m, *out);
+    else LogSummary(m, *out);
   };
 }
 

@@ -28,6 +28,12 @@ std::function<void()> SetupSimulate(CLI::App& app) {
   app.add_option("--width", o->camera.width, "Image width, pixels")->capture_default_str();
   app.add_option("--height", o->camera.height, "Image height, pixels")->capture_default_str();
   AddEnumOption(app, "--format", o->format, "Output layout");
+  app.add_flag("--with-depth", o->depth_sensor.enabled,
+               "Also write a depth sensor's depth and confidence (rosbag: /depth/image, /depth/camera_info, "
+               "/confidence/image; tum: depth/ from the sensor, confidence/)");
+  AddEnumOption(app, "--depth-encoding", o->depth_sensor.encoding, "Bag depth: metres or millimetres");
+  AddEnumOption(app, "--confidence-convention", o->depth_sensor.confidence_convention,
+                "Bag confidence: unit [0, 1] or zed (0-100, lower = more confident)");
   app.add_option("--out", *out, "Output folder")->required();
   return [o, out] {
     try {

@@ -22,7 +22,7 @@ target_compile_definitions(confmap_ros_messages PUBLIC CONFMAP_WITH_ROS=1)
 add_library(confmap_ros STATIC bag_run.cc)
 target_link_libraries(confmap_ros PUBLIC confmap_ros_messages confmap_jobs)
 
-confmap_add_test(ros_test LABEL ros bag_run_test.cc)
+confmap_add_test(ros_test LABEL ros bag_run_test.cc bag_depth_test.cc)
 if(TARGET ros_test)
   target_link_libraries(ros_test PRIVATE confmap_ros)
   target_compile_definitions(ros_test PRIVATE CONFMAP_ROS_PYTHON="/usr/bin/python3"
@@ -36,7 +36,7 @@ foreach(lib roscpp rosconsole xmlrpcpp message_filters tf2_ros boost_system)
   list(APPEND confmap_node_libraries ${confmap_ros_lib_${lib}})
 endforeach()
 add_executable(confmap_node confmap_node.cc)
-target_link_libraries(confmap_node PRIVATE confmap_ros_messages ${confmap_node_libraries})
+target_link_libraries(confmap_node PRIVATE confmap_ros_messages confmap_plan ${confmap_node_libraries})
 
 confmap_add_test(ros_node_test LABEL ros confmap_node_test.cc)
 if(TARGET ros_node_test)

@@ -15,7 +15,9 @@
 #include <tf2_msgs/TFMessage.h>
 
 #include "confmap/core/error.h"
+#include "confmap/core/options.h"
 #include "confmap/io/euroc.h"
+#include "confmap/pipeline/depth_input.h"
 #include "ros/messages.h"
 
 namespace confmap::ros1 {
@@ -386,7 +388,267 @@ std::string GroundTruthBeside(const BagOptions& o) {
   return "";
 }
 
+// The depth images (and confidence images) of a bag: stamps, the depth's frame and size.
+struct DepthIndex {
+  std::vector<uint64_t> depth, confidence;  // header stamps, ns, sorted
+  std::string frame;                        // frame_id of the depth images
+};
+
+DepthIndex IndexDepth(const rosbag::Bag& bag, const BagOptions& o) {
+  DepthIndex index;
+  std::vector<std::string> topics{o.depth_topic};
+  if (!o.confidence_topic.empty()) topics.push_back(o.confidence_topic);
+  rosbag::View view(bag, rosbag::TopicQuery(topics));
+  for (const rosbag::MessageInstance& m : view) {
+    const auto image = m.instantiate<sensor_msgs::Image>();
+    if (!image) continue;
+    const bool depth = m.getTopic() == o.depth_topic;
+    (depth ? index.depth : index.confidence).push_back(image->header.stamp.toNSec());
+    if (depth && index.frame.empty()) index.frame = image->header.frame_id;
+  }
+  for (auto* stamps : {&index.depth, &index.confidence}) {
+    std::sort(stamps->begin(), stamps->end());
+    stamps->erase(std::unique(stamps->begin(), stamps->end()), stamps->end());
+  }
+  return index;
+}
+
+// A depth frame's stamp and, where there is one, its confidence image's.
+using DepthFrameStamps = std::pair<uint64_t, std::optional<uint64_t>>;
+
+struct DepthSelection {
+  std::size_t outside = 0;             // depth images outside the poses
+  std::size_t without_confidence = 0;  // … with no confidence image of their stamp
+};
+
+// The nearest stamp within max_dt of `stamp`, if any.
+std::optional<uint64_t> NearestStamp(const std::vector<uint64_t>& sorted, uint64_t stamp, double max_dt) {
+  const auto max_ns = static_cast<int64_t>(std::llround(max_dt * 1e9));
+  std::optional<uint64_t> best;
+  const auto it = std::lower_bound(sorted.begin(), sorted.end(), stamp);
+  for (auto c : {it, it == sorted.begin() ? it : std::prev(it)}) {
+    if (c == sorted.end()) continue;
+    const int64_t d = std::llabs(static_cast<int64_t>(*c) - static_cast<int64_t>(stamp));
+    if (d <= max_ns && (!best || d < std::llabs(static_cast<int64_t>(*best) - static_cast<int64_t>(stamp)))) best = *c;
+  }
+  return best;
+}
+
+PinholeCamera DepthCameraOf(const rosbag::Bag& bag, const TopicTypes& topics, const BagOptions& o) {
+  const std::string info_topic = CameraInfoTopic(o.depth_topic);
+  if (!topics.count(info_topic))
+    Fail("{}: no topic {} for the depth camera (the bag has: {})", o.path, info_topic, Listing(topics));
+  RequireTopic(topics, o.path, info_topic, {kCameraInfo});
+  rosbag::View view(bag, rosbag::TopicQuery(info_topic));
+  for (const rosbag::MessageInstance& m : view)
+    if (const auto info = m.instantiate<sensor_msgs::CameraInfo>()) return CameraFromCameraInfo(*info, o.path + ": " + info_topic);
+  Fail("{}: {} holds no message", o.path, info_topic);
+}
+
+// T_pose_depth: from the poses' frame to the depth images' frame, when the poses are of another
+// frame (a pose topic of the body or the left camera, depth from a camera of its own): the bag's
+// TF between the two, else (with a warning) none.
+std::optional<Transform> T_pose_depth(const rosbag::Bag& bag, const TopicTypes& topics, const PoseLookup& poses,
+                                      const std::string& depth_frame, const std::string& path) {
+  const std::string& pose_frame = poses.child_frame();
+  if (pose_frame.empty() || depth_frame.empty() || pose_frame == depth_frame) return std::nullopt;
+  std::vector<std::string> tf_topics;
+  for (const char* topic : {"/tf_static", "/tf"})
+    if (topics.count(topic) && topics.at(topic) == kTf) tf_topics.push_back(topic);
+  if (!tf_topics.empty()) {
+    tf2::BufferCore buffer(::ros::Duration(1e6));
+    rosbag::View view(bag, rosbag::TopicQuery(tf_topics));
+    for (const rosbag::MessageInstance& m : view)
+      if (const auto msg = m.instantiate<tf2_msgs::TFMessage>())
+        for (const auto& t : msg->transforms) buffer.setTransform(t, "bag", m.getTopic() == "/tf_static");
+    try {
+      return FromTransform(buffer.lookupTransform(pose_frame, depth_frame, ::ros::Time(0)).transform);
+    } catch (const tf2::TransformException&) {
+    }
+  }
+  spdlog::warn("{}: poses are of frame '{}', the depth images of '{}', and the bag's TF does not join them; the poses "
+               "are taken as the depth camera's",
+               path, pose_frame, depth_frame);
+  return std::nullopt;
+}
+
+// Reads the selected depth frames in order in one pass over the depth and confidence topics.
+class DepthReader {
+ public:
+  DepthReader(const BagOptions& o, std::vector<DepthFrameStamps> frames, const PinholeCamera& camera)
+      : o_(o), frames_(std::move(frames)), camera_(camera), bag_(OpenBag(o.path)) {
+    std::vector<std::string> topics{o.depth_topic};
+    if (!o.confidence_topic.empty()) topics.push_back(o.confidence_topic);
+    for (const auto& [d, c] : frames_) {
+      wanted_depth_.insert(d);
+      if (c) wanted_confidence_.insert(*c);
+    }
+    view_ = std::make_unique<rosbag::View>(*bag_, rosbag::TopicQuery(topics));
+    it_ = view_->begin();
+  }
+
+  DepthFrame Read(std::size_t i) {
+    const auto [d, c] = frames_[i];
+    try {
+      while (!(depth_.count(d) && (!c || confidence_.count(*c)))) {
+        if (it_ == view_->end()) Fail("{}: the depth images at {} s ended early", o_.path, d * 1e-9);
+        const rosbag::MessageInstance& m = *it_;
+        if (const auto image = m.instantiate<sensor_msgs::Image>()) {
+          const uint64_t stamp = image->header.stamp.toNSec();
+          const std::string what = fmt::format("{}: {} at {:.6f} s", o_.path, m.getTopic(), stamp * 1e-9);
+          if (m.getTopic() == o_.depth_topic && wanted_depth_.count(stamp))
+            depth_[stamp] = Checked(DepthFromImage(*image, what, counts_), what);
+          else if (m.getTopic() == o_.confidence_topic && wanted_confidence_.count(stamp))
+            confidence_[stamp] = Checked(ConfidenceFromImage(*image, o_.confidence_convention, what, counts_), what);
+        }
+        ++it_;
+      }
+    } catch (const rosbag::BagException& e) {
+      Fail("{}: cannot read the depth images ({})", o_.path, e.what());
+    }
+    DepthFrame frame;
+    frame.depth = Take(depth_, d);
+    frame.confidence = c ? Take(confidence_, *c) : DepthConsistencyConfidence(frame.depth);
+    return frame;
+  }
+
+  nlohmann::json Counts() const {
+    return {{"invalid_depth_pixels", counts_.invalid_depth_pixels},
+            {"out_of_range_confidence_pixels", counts_.out_of_range_confidence},
+            {"invalid_confidence_pixels", counts_.invalid_confidence_pixels}};
+  }
+
+ private:
+  cv::Mat Checked(cv::Mat image, const std::string& what) const {
+    if (image.cols != camera_.width || image.rows != camera_.height)
+      Fail("{} is {}x{}, the camera_info {}x{}", what, image.cols, image.rows, camera_.width, camera_.height);
+    return image;
+  }
+  static cv::Mat Take(std::map<uint64_t, cv::Mat>& cache, uint64_t stamp) {
+    cv::Mat image = cache[stamp];
+    cache.erase(stamp);
+    return image;
+  }
+
+  BagOptions o_;
+  std::vector<DepthFrameStamps> frames_;
+  PinholeCamera camera_;
+  std::unique_ptr<rosbag::Bag> bag_;
+  std::unique_ptr<rosbag::View> view_;
+  rosbag::View::iterator it_;
+  std::set<uint64_t> wanted_depth_, wanted_confidence_;
+  std::map<uint64_t, cv::Mat> depth_, confidence_;
+  DepthInputCounts counts_;
+};
+
+// Every frame_step-th depth image with a pose (and, with a confidence topic, a confidence image
+// of its stamp), at most max_frames: their stamps in `selected`, poses and times in `sequence`.
+DepthSelection SelectDepthFrames(const DepthIndex& index, const PoseLookup& poses, const std::optional<Transform>& T_depth,
+                                 const RunOptions& options, std::vector<DepthFrameStamps>& selected,
+                                 DepthSequence& sequence) {
+  const BagOptions& o = options.bag;
+  DepthSelection counts;
+  for (std::size_t i = 0; i < index.depth.size(); i += options.frame_step) {
+    if (options.max_frames > 0 && static_cast<int>(selected.size()) >= options.max_frames) break;
+    const uint64_t stamp = index.depth[i];
+    const std::optional<Transform> T = poses.At(stamp);
+    if (!T) {
+      ++counts.outside;
+      continue;
+    }
+    std::optional<uint64_t> confidence;
+    if (!o.confidence_topic.empty()) {
+      confidence = NearestStamp(index.confidence, stamp, o.max_pair_dt);
+      if (!confidence) {
+        ++counts.without_confidence;
+        continue;
+      }
+    }
+    selected.emplace_back(stamp, confidence);
+    sequence.T_world_cam.push_back(T_depth ? *T * *T_depth : *T);
+    sequence.times.push_back(stamp * 1e-9);
+  }
+  return counts;
+}
+
+nlohmann::json DepthBagReport(const BagOptions& o, const TopicTypes& topics, const PoseLookup& poses,
+                              const DepthIndex& index, const DepthSelection& counts, std::size_t mapped) {
+  nlohmann::json topic_types = nlohmann::json::object();
+  for (const auto& [topic, type] : topics) topic_types[topic] = type;
+  return {{"path", o.path},
+          {"topics", topic_types},
+          {"depth_topic", o.depth_topic},
+          {"confidence_topic", o.confidence_topic.empty() ? "none: depth consistency stand-in" : o.confidence_topic},
+          {"confidence_convention", EnumToString(o.confidence_convention)},
+          {"depth_frame", index.frame},
+          {"pose_source", poses.source()},
+          {"camera", CameraInfoTopic(o.depth_topic)},
+          {"depth_images", index.depth.size()},
+          {"confidence_images", index.confidence.size()},
+          {"frames_outside_poses", counts.outside},
+          {"frames_without_confidence", counts.without_confidence},
+          {"poses_rejected", poses.rejected()},
+          {"frames_mapped", mapped}};
+}
+
+// The run's mapper options as the depth job's.
+DepthFusionOptions DepthOptionsOf(const RunOptions& options) {
+  DepthFusionOptions o;
+  o.tsdf = options.mapper.tsdf;
+  o.mesh = options.mapper.mesh;
+  o.esdf = options.mapper.esdf;
+  o.max_memory_mb = options.mapper.max_memory_mb;
+  o.origin = options.mapper.origin;
+  o.evaluation = options.evaluation;
+  return o;
+}
+
 }  // namespace
+
+DepthSequence ReadBagDepthSequence(const RunOptions& options, nlohmann::json& report,
+                                   std::function<nlohmann::json()>& input_counts) {
+  const BagOptions& o = options.bag;
+  if (!o.left_topic.empty() || !o.right_topic.empty())
+    Fail("{}: give --depth-topic or --left-topic/--right-topic, not both", o.path);
+  if (!o.confidence_topic.empty() && o.confidence_topic == o.depth_topic)
+    Fail("{}: --depth-topic and --confidence-topic are both {}", o.path, o.depth_topic);
+  options.Validate();
+  DepthSequence sequence;
+  std::vector<DepthFrameStamps> selected;
+  try {
+    const std::unique_ptr<rosbag::Bag> bag = OpenBag(o.path);
+    const TopicTypes topics = Topics(*bag);
+    RequireTopic(topics, o.path, o.depth_topic, {kImage});
+    if (!o.confidence_topic.empty()) RequireTopic(topics, o.path, o.confidence_topic, {kImage});
+    sequence.camera = DepthCameraOf(*bag, topics, o);
+    const DepthIndex index = IndexDepth(*bag, o);
+    if (index.depth.empty()) Fail("{}: topic {} holds no image", o.path, o.depth_topic);
+    BagOptions pose_options = o;
+    if (!o.tf_parent.empty()) pose_options.tf_child = index.frame;  // TF: the depth's own frame
+    const PoseLookup poses(*bag, topics, pose_options);
+    const std::optional<Transform> T_depth = T_pose_depth(*bag, topics, poses, index.frame, o.path);
+    const DepthSelection counts = SelectDepthFrames(index, poses, T_depth, options, selected, sequence);
+    report["bag"] = DepthBagReport(o, topics, poses, index, counts, selected.size());
+    if (selected.empty())
+      Fail("{}: none of the {} depth images of {} has a pose{}", o.path, index.depth.size(), o.depth_topic,
+           o.confidence_topic.empty() ? "" : " and a confidence image");
+    if (counts.outside > 0)
+      spdlog::warn("{}: {} depth images lie outside the poses of {} and are skipped", o.path, counts.outside, poses.source());
+    if (counts.without_confidence > 0)
+      spdlog::warn("{}: {} depth images have no image on {} within {} s and are skipped", o.path, counts.without_confidence,
+                   o.confidence_topic, o.max_pair_dt);
+    if (o.confidence_topic.empty())
+      spdlog::info("{}: no --confidence-topic: each depth pixel's confidence is its agreement with its 3x3 neighbours "
+                   "(docs/depth_input.md)", o.path);
+  } catch (const rosbag::BagException& e) {
+    Fail("{}: cannot read the bag ({})", o.path, e.what());
+  }
+  auto reader = std::make_shared<DepthReader>(o, selected, sequence.camera);
+  sequence.read = [reader](std::size_t i) { return reader->Read(i); };
+  input_counts = [reader] { return nlohmann::json{{"depth_input", reader->Counts()}}; };
+  sequence.ground_truth_mesh = GroundTruthBeside(o);
+  return sequence;
+}
 
 StereoSequence ReadBagSequence(const RunOptions& options, nlohmann::json& report) {
   const BagOptions& o = options.bag;
@@ -427,9 +689,68 @@ StereoSequence ReadBagSequence(const RunOptions& options, nlohmann::json& report
 
 nlohmann::json RunBag(const RunOptions& options, const std::string& out_dir) {
   nlohmann::json report = nlohmann::json::object();
+  if (!options.bag.depth_topic.empty()) {
+    if (!options.save_map.empty() || !options.resume.empty())
+      Fail("{}: --save-map and --resume work on stereo input; a depth bag's run writes its folder only", options.bag.path);
+    std::function<nlohmann::json()> input_counts;
+    const DepthSequence sequence = ReadBagDepthSequence(options, report, input_counts);
+    const DepthFusionReport r = FuseDepthSequence(
+        sequence, DepthOptionsOf(options), out_dir,
+        [&options](const TsdfOptions& effective) {
+          RunOptions echoed = options;
+          echoed.mapper.tsdf = effective;
+          return PresetYamlLine(options.preset) + OptionsToYaml(echoed);
+        },
+        [&report, &input_counts] {
+          nlohmann::json extra = report;
+          extra.update(input_counts());
+          return extra;
+        });
+    return r.metrics;
+  }
   const StereoSequence sequence = ReadBagSequence(options, report);
   return MapSequence(sequence, options, out_dir, report);
 }
+
+namespace {
+
+// Frame k's depth sensor messages (and, with the first frame, the depth camera's place on the rig).
+void WriteDepthSensor(rosbag::Bag& bag, const sim::Simulation& sim, std::size_t k, const sim::StereoFrame& frame,
+                      std_msgs::Header header) {
+  using T = SimulatedBagTopics;
+  const sim::DepthSensorOptions& o = sim.depth_sensor;
+  const sim::SensorDepth sensed = sim.SenseDepth(k, frame);
+  header.frame_id = o.Registered() ? T::kLeftFrame : T::kDepthFrame;
+  if (k == 0 && !o.Registered()) {
+    tf2_msgs::TFMessage rig;
+    geometry_msgs::TransformStamped t;
+    t.header = header;
+    t.header.frame_id = T::kLeftFrame;
+    t.child_frame_id = T::kDepthFrame;
+    t.transform = ToTransform(sim.T_left_depth());
+    rig.transforms.push_back(t);
+    bag.write("/tf_static", header.stamp, rig);
+  }
+  cv::Mat depth = sensed.depth;
+  std::string encoding = "32FC1";
+  if (o.encoding == sim::DepthEncoding::k16UC1) {
+    depth = cv::Mat(sensed.depth.size(), CV_16U);
+    for (int i = 0; i < depth.rows * depth.cols; ++i) {
+      const double mm = std::round(1e3 * sensed.depth.at<float>(i));
+      depth.at<uint16_t>(i) = mm > 0 && mm <= 65535 ? static_cast<uint16_t>(mm) : 0;  // 0 = none, as beyond 65.5 m
+    }
+    encoding = "16UC1";
+  }
+  bag.write(T::kDepthImage, header.stamp, *cv_bridge::CvImage(header, encoding, depth).toImageMsg());
+  sensor_msgs::CameraInfo info = RectifiedCameraInfo(sim.rig.camera, 0.0, false, header.frame_id);
+  info.header = header;
+  bag.write(T::kDepthInfo, header.stamp, info);
+  cv::Mat confidence = sensed.confidence;
+  if (o.confidence_convention == ConfidenceConvention::kZed) confidence = 100.0f * (1.0f - sensed.confidence);
+  bag.write(T::kConfidence, header.stamp, *cv_bridge::CvImage(header, "32FC1", confidence).toImageMsg());
+}
+
+}  // namespace
 
 sim::DatasetPaths WriteSimulationBag(const sim::Simulation& sim, const sim::SimulatorOptions& options,
                                      const std::string& out_dir, const sim::Progress& progress) {
@@ -453,6 +774,7 @@ sim::DatasetPaths WriteSimulationBag(const sim::Simulation& sim, const sim::Simu
         info.header = header;
         bag.write(right ? T::kRightInfo : T::kLeftInfo, stamp, info);
       }
+      if (sim.depth_sensor.enabled) WriteDepthSensor(bag, sim, k, frame, header);
       nav_msgs::Odometry odom;
       odom.header = header;
       odom.header.frame_id = T::kWorldFrame;

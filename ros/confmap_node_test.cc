@@ -12,17 +12,24 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <memory>
+#include <mutex>
 #include <cmath>
 #include <thread>
 
 #include <cv_bridge/cv_bridge.h>
+#include <nav_msgs/GetPlan.h>
 #include <ros/ros.h>
+#include <visualization_msgs/MarkerArray.h>
 #include <std_srvs/Trigger.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2_msgs/TFMessage.h>
 
 #include "confmap/io/map_file.h"
 #include "confmap/sim/simulator.h"
+#include "confmap/eval/mesh_metrics.h"
+#include "confmap/io/ply.h"
+#include "ros/bag_run.h"
 #include "ros/messages.h"
 #include "tests/support/cli.h"
 
@@ -87,20 +94,28 @@ bool WaitFor(Done done, double seconds) {
   return done();
 }
 
-TEST(ConfmapNode, PublishesMeshVoxelsEsdfSliceAndDepthFromASimulatedSequence) {
-  const std::string dir = testing::FreshTempDir("node");
+// A private rosmaster on a free loopback port, with this process as a ROS node; roscpp is
+// initialised once a process, so the suites below run in processes of their own (one test each,
+// gtest_discover_tests' default).
+void StartMaster(const std::string& dir, std::unique_ptr<Child>& master) {
   const int port = FreeLoopbackPort();
   setenv("ROS_MASTER_URI", ("http://127.0.0.1:" + std::to_string(port)).c_str(), 1);
   setenv("ROS_IP", "127.0.0.1", 1);
   setenv("ROS_HOME", dir.c_str(), 1);
   setenv("ROS_LOG_DIR", dir.c_str(), 1);
-  Child master({CONFMAP_ROSMASTER, "--core", "-p", std::to_string(port)}, dir + "/master.log");
-
+  master = std::make_unique<Child>(std::vector<std::string>{CONFMAP_ROSMASTER, "--core", "-p", std::to_string(port)},
+                                   dir + "/master.log");
   int argc = 1;
   char name[] = "confmap_node_test";
   char* argv[] = {name, nullptr};
   ::ros::init(argc, argv, "confmap_node_test", ::ros::init_options::NoSigintHandler | ::ros::init_options::AnonymousName);
   ASSERT_TRUE(WaitFor([] { return ::ros::master::check(); }, 20.0)) << testing::ReadFile(dir + "/master.log");
+}
+
+TEST(ConfmapNode, PublishesMeshVoxelsEsdfSliceAndDepthFromASimulatedSequence) {
+  const std::string dir = testing::FreshTempDir("node");
+  std::unique_ptr<Child> master;
+  ASSERT_NO_FATAL_FAILURE(StartMaster(dir, master));
   ::ros::AsyncSpinner spinner(2);
   spinner.start();
   ::ros::NodeHandle nh;
@@ -234,6 +249,112 @@ TEST(ConfmapNode, PublishesMeshVoxelsEsdfSliceAndDepthFromASimulatedSequence) {
   EXPECT_EQ(depth.encoding, "32FC1");
   EXPECT_EQ(depth.width, 320u);
   EXPECT_NE(log.find("frames fused, "), std::string::npos) << "the closing figures\n" << log;
+  spinner.stop();
+  ::ros::shutdown();
+}
+
+// Depth mode on the simulator's depth bag (depth, camera_info, confidence and odometry, as a ZED
+// and a VIO would send them), played by `rosbag play` through the master: the node pairs each
+// depth image with its confidence by stamp, places it by odometry and publishes surface voxels
+// with a confidence field, inside the tank. The stand-in (for depth without confidence) is never
+// needed: every frame had its confidence. Then ~plan_next_view plans the next view in that map.
+TEST(ConfmapNode, DepthModeMapsASimulatedDepthBagPlayedThroughTheMasterAndPlansTheNextView) {
+  const std::string dir = testing::FreshTempDir("node_depth");
+  sim::SimulatorOptions so;
+  so.camera.width = 320;
+  so.camera.height = 240;
+  so.trajectory.frames = 30;
+  so.mesh_resolution = 0.2;
+  so.depth_sensor.enabled = true;
+  const std::string bag = WriteSimulationBag(sim::MakeSimulation(so), so, dir).root;
+
+  std::unique_ptr<Child> master;
+  ASSERT_NO_FATAL_FAILURE(StartMaster(dir, master));
+  ::ros::AsyncSpinner spinner(2);
+  spinner.start();
+  ::ros::NodeHandle nh;
+  ::ros::param::set("/confmap_node/input", std::string("depth"));
+  ::ros::param::set("/confmap_node/mapper/esdf/enabled", true);
+  ::ros::param::set("/confmap_node/pose_source", std::string("odom"));
+  ::ros::param::set("/confmap_node/publish_period", 0.5);
+  ::ros::param::set("/confmap_node/mapper/threads", 2);
+  std::mutex mutex;
+  sensor_msgs::PointCloud2 voxels;
+  std::size_t depth_out = 0;
+  const auto voxels_sub = nh.subscribe<sensor_msgs::PointCloud2>("/confmap_node/surface_voxels", 1,
+                                                                [&](const sensor_msgs::PointCloud2ConstPtr& m) {
+                                                                  std::lock_guard<std::mutex> lock(mutex);
+                                                                  voxels = *m;
+                                                                });
+  const auto depth_sub = nh.subscribe<sensor_msgs::Image>("/confmap_node/depth", 8, [&](const sensor_msgs::ImageConstPtr&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    ++depth_out;
+  });
+  visualization_msgs::MarkerArray candidates;
+  const auto candidates_sub = nh.subscribe<visualization_msgs::MarkerArray>(
+      "/confmap_node/view_candidates", 1, [&](const visualization_msgs::MarkerArrayConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mutex);
+        candidates = *m;
+      });
+  Child node({CONFMAP_NODE_BINARY, "depth/image:=/depth/image", "depth/camera_info:=/depth/camera_info",
+              "confidence/image:=/confidence/image", "odom:=/odom"},
+             dir + "/node.log");
+  // Played once the node listens (a stand-in publisher sees its subscription), at half speed.
+  {
+    auto probe = nh.advertise<sensor_msgs::Image>("/depth/image", 1);
+    ASSERT_TRUE(WaitFor([&] { return probe.getNumSubscribers() > 0; }, 30.0)) << testing::ReadFile(dir + "/node.log");
+  }
+  Child player({"/usr/bin/rosbag", "play", "--quiet", "-r", "0.5", bag}, dir + "/play.log");
+  const bool arrived = WaitFor(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        return voxels.width >= 1000 && depth_out >= 20;
+      },
+      120.0);
+  player.Stop();
+  // The next view from the last camera: a path through the map's free space, clear of the true
+  // walls (the ground-truth mesh beside the bag, which the node never saw), and the candidates.
+  nav_msgs::GetPlan plan;
+  const bool planned = arrived && ::ros::service::call("/confmap_node/plan_next_view", plan);
+  const bool marked = WaitFor(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        return candidates.markers.size() > 2;
+      },
+      10.0);
+  node.Stop();
+  const std::string log = testing::ReadFile(dir + "/node.log");
+  std::lock_guard<std::mutex> lock(mutex);
+  ASSERT_TRUE(arrived) << "voxels " << voxels.width << ", depth frames out " << depth_out << "\n"
+                       << log << testing::ReadFile(dir + "/play.log");
+  ASSERT_TRUE(planned) << log;
+  ASSERT_GE(plan.response.plan.poses.size(), 2u) << log;
+  EXPECT_EQ(plan.response.plan.header.frame_id, "world");
+  const Mesh truth = ReadPlyMesh(dir + "/ground_truth_mesh.ply");
+  const MeshDistance to_truth(truth, 1.0);
+  for (const auto& waypoint : plan.response.plan.poses) {
+    const auto& q = waypoint.pose.position;
+    EXPECT_GT(to_truth.Distance(Eigen::Vector3f(q.x, q.y, q.z)), 0.25) << q.x << " " << q.y << " " << q.z;
+  }
+  EXPECT_TRUE(marked) << "no candidate markers\n" << log;
+  EXPECT_NE(log.find("next view at"), std::string::npos) << log;
+  std::size_t confident = 0;
+  for (sensor_msgs::PointCloud2ConstIterator<float> c(voxels, "confidence"); c != c.end(); ++c) {
+    ASSERT_GE(*c, 0.0f);
+    ASSERT_LE(*c, 1.0f);
+    confident += *c > 0.2f;
+  }
+  EXPECT_GT(confident, 100u) << "of " << voxels.width;
+  std::printf("depth mode: %u surface voxels, %zu above confidence 0.2, %zu depth frames fused and published\n",
+              voxels.width, confident, depth_out);
+  for (sensor_msgs::PointCloud2ConstIterator<float> p(voxels, "x"); p != p.end(); ++p) {
+    ASSERT_GT(p[2], -0.2f);  // the tank: floor at z = 0, 1.5 m deep, 6.45 m wide
+    ASSERT_LT(p[2], 1.7f);
+    ASSERT_GT(p[1], -0.2f);
+    ASSERT_LT(p[1], 6.65f);
+  }
+  EXPECT_EQ(log.find("no confidence/image"), std::string::npos) << log;
+  EXPECT_NE(log.find("frames fused, "), std::string::npos) << log;
   spinner.stop();
   ::ros::shutdown();
 }

@@ -101,6 +101,46 @@ StereoCalibration CalibrationFromCameraInfo(const sensor_msgs::CameraInfo& left,
   return c;
 }
 
+PinholeCamera CameraFromCameraInfo(const sensor_msgs::CameraInfo& info, const std::string& what) {
+  const bool has_p = info.P[0] > 0 && info.P[5] > 0;
+  PinholeCamera camera{has_p ? info.P[0] : info.K[0], has_p ? info.P[5] : info.K[4], has_p ? info.P[2] : info.K[2],
+                       has_p ? info.P[6] : info.K[5], static_cast<int>(info.width), static_cast<int>(info.height)};
+  if (!(camera.fx > 0 && camera.fy > 0))
+    Fail("{}: neither P nor K holds positive focal lengths (P[0] = {}, K[0] = {})", what, info.P[0], info.K[0]);
+  if (info.width == 0 || info.height == 0) Fail("{}: the image size is {}x{}", what, info.width, info.height);
+  camera.Validate(what.c_str());
+  return camera;
+}
+
+namespace {
+
+// The message's pixels without a copy (the caller converts them into an image of its own).
+cv::Mat PixelsOf(const sensor_msgs::Image& image, int type, const std::string& what) {
+  const std::size_t row = image.width * CV_ELEM_SIZE(type);
+  if (image.step < row || image.data.size() < static_cast<std::size_t>(image.step) * image.height)
+    Fail("{}: the image's data ({} bytes, step {}) is too short for {}x{} {}", what, image.data.size(), image.step, image.width,
+         image.height, image.encoding);
+  if (image.is_bigendian) Fail("{}: big-endian {} images are not supported", what, image.encoding);
+  return cv::Mat(static_cast<int>(image.height), static_cast<int>(image.width), type,
+                 const_cast<uint8_t*>(image.data.data()), image.step);
+}
+
+}  // namespace
+
+cv::Mat DepthFromImage(const sensor_msgs::Image& image, const std::string& what, DepthInputCounts& counts) {
+  if (image.encoding == "32FC1") return DepthInMetres(PixelsOf(image, CV_32F, what), what, counts);
+  if (image.encoding == "16UC1" || image.encoding == "mono16")
+    return DepthInMetres(PixelsOf(image, CV_16U, what), what, counts);
+  Fail("{}: encoding '{}' is not a depth encoding (32FC1 metres or 16UC1 millimetres)", what, image.encoding);
+}
+
+cv::Mat ConfidenceFromImage(const sensor_msgs::Image& image, ConfidenceConvention convention, const std::string& what,
+                            DepthInputCounts& counts) {
+  if (image.encoding != "32FC1")
+    Fail("{}: encoding '{}' is not a confidence encoding (32FC1, {})", what, image.encoding, EnumToString(convention));
+  return ConfidenceToUnit(PixelsOf(image, CV_32F, what), convention, what, counts);
+}
+
 sensor_msgs::CameraInfo RectifiedCameraInfo(const PinholeCamera& camera, double baseline, bool right,
                                             const std::string& frame_id) {
   sensor_msgs::CameraInfo info;

@@ -17,6 +17,7 @@
 
 #include "confmap/core/camera.h"
 #include "confmap/core/mesh.h"
+#include "confmap/pipeline/depth_input.h"
 #include "confmap/stereo/calibration.h"
 
 namespace confmap::ros1 {
@@ -31,6 +32,21 @@ cv::Mat ToGrey(const sensor_msgs::CompressedImage& image, const std::string& wha
 // of each camera and x_right = R_r⁻¹ (R_l x_left − (B, 0, 0)). `what` names the topics in errors.
 StereoCalibration CalibrationFromCameraInfo(const sensor_msgs::CameraInfo& left, const sensor_msgs::CameraInfo& right,
                                             const std::string& what);
+
+// The pinhole camera of a depth image's camera_info: its projection matrix P (the camera the
+// image is in after registration or rectification), or K where P is zero. Throws naming `what`
+// when neither holds positive focal lengths or the size is zero.
+PinholeCamera CameraFromCameraInfo(const sensor_msgs::CameraInfo& info, const std::string& what);
+
+// A depth image in metres (CV_32F) from 32FC1 metres or 16UC1 (or mono16) millimetres, the
+// depth_image_proc conventions; non-finite or negative metres become 0 and are counted. Throws
+// naming `what` and the encoding for any other encoding.
+cv::Mat DepthFromImage(const sensor_msgs::Image& image, const std::string& what, DepthInputCounts& counts);
+
+// A 32FC1 confidence image in `convention` as [0, 1] (CV_32F). Throws naming `what` and the
+// encoding for any other encoding.
+cv::Mat ConfidenceFromImage(const sensor_msgs::Image& image, ConfidenceConvention convention, const std::string& what,
+                            DepthInputCounts& counts);
 
 // A left or right camera_info of the rectified pinhole camera (zero D, identity R; the right one
 // with P[3] = −fx·B).

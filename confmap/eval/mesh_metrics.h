@@ -46,6 +46,18 @@ struct MeshAccuracy {
 // Distances to the truth are measured up to this, so a completeness tolerance is at most this.
 inline constexpr double kMaxEvaluationDistance = 1.0;  // metres
 
+// How a job scores its mesh against a ground truth.
+struct EvaluationOptions {
+  float tolerance = 0.05f;        // metres: completeness counts truth within this of the mesh
+  float sample_spacing = 0.02f;   // metres between truth surface samples
+};
+
+template <class V>
+void VisitFields(V& v, EvaluationOptions& o) {
+  v("tolerance", o.tolerance);
+  v("sample_spacing", o.sample_spacing);
+}
+
 // Accuracy of `mesh` against `truth`; completeness from truth samples every `spacing` metres.
 // Meshes with different origins (Mesh::origin) are compared in the same world frame.
 // Throws confmap::Error unless 0 < tolerance ≤ kMaxEvaluationDistance and spacing > 0.

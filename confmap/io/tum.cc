@@ -110,6 +110,9 @@ std::vector<TumFrame> ReadTumRgbd(const std::string& dir, double max_dt, int* sk
   std::vector<StampedFile> rgb;
   const std::string rgb_list = (fs::path(dir) / "rgb.txt").string();
   if (fs::exists(rgb_list)) rgb = ReadTumFileList(rgb_list);
+  std::vector<StampedFile> confidence;
+  const std::string confidence_list = (fs::path(dir) / "confidence.txt").string();
+  if (fs::exists(confidence_list)) confidence = ReadTumFileList(confidence_list);
   std::vector<TumFrame> frames;
   int missing = 0;
   for (const auto& d : depth) {
@@ -125,6 +128,10 @@ std::vector<TumFrame> ReadTumRgbd(const std::string& dir, double max_dt, int* sk
     if (!rgb.empty()) {
       const StampedFile& r = rgb[Nearest(rgb, d.time)];
       if (std::abs(r.time - d.time) <= max_dt) frame.intensity_path = r.path;
+    }
+    if (!confidence.empty()) {
+      const StampedFile& c = confidence[Nearest(confidence, d.time)];
+      if (std::abs(c.time - d.time) <= max_dt) frame.confidence_path = c.path;
     }
     frames.push_back(frame);
   }
@@ -142,6 +149,17 @@ cv::Mat ReadDepthPng(const std::string& path, double scale, int width, int heigh
   cv::Mat depth;
   raw.convertTo(depth, CV_32F, 1.0 / scale);
   return depth;
+}
+
+cv::Mat ReadConfidencePng(const std::string& path, int width, int height) {
+  const cv::Mat raw = cv::imread(path, cv::IMREAD_ANYDEPTH);
+  if (raw.empty()) Fail("{}: cannot read confidence image", path);
+  if (raw.type() != CV_16U) Fail("{}: expected a 16-bit single-channel confidence PNG (confidence x 65535)", path);
+  if (raw.cols != width || raw.rows != height)
+    Fail("{}: image is {}x{}, expected {}x{} like the depth", path, raw.cols, raw.rows, width, height);
+  cv::Mat confidence;
+  raw.convertTo(confidence, CV_32F, 1.0 / 65535.0);
+  return confidence;
 }
 
 }  // namespace confmap

@@ -36,16 +36,22 @@ std::vector<StampedFile> ReadTumFileList(const std::string& path);
 struct TumFrame {
   double time = 0;
   std::string depth_path;
-  std::string intensity_path;  // empty when the sequence has no rgb.txt
+  std::string intensity_path;   // empty when the sequence has no rgb.txt
+  std::string confidence_path;  // empty when it has no confidence.txt (confmap's own addition)
   Transform T_world_cam;
 };
 
 // Frames of `dir`: every depth image with a ground-truth pose within `max_dt` seconds (the
-// nearest one), and the nearest rgb image within `max_dt` if rgb.txt exists. Depth images with no
-// pose that close are skipped, and counted in `skipped` if given.
+// nearest one), and the nearest rgb image within `max_dt` if rgb.txt exists, and likewise the
+// nearest confidence image if confidence.txt exists (a list like depth.txt of 16-bit PNGs holding
+// the depth's confidence × 65535; not part of TUM's layout). Depth images with no pose that close
+// are skipped, and counted in `skipped` if given.
 std::vector<TumFrame> ReadTumRgbd(const std::string& dir, double max_dt = 0.02, int* skipped = nullptr);
 
 // A 16-bit depth PNG in metres (value / scale; 0 = invalid), checked against the expected size.
 cv::Mat ReadDepthPng(const std::string& path, double scale, int width, int height);
+
+// A confidence PNG of confidence.txt: 16-bit, value / 65535, as CV_32F in [0, 1].
+cv::Mat ReadConfidencePng(const std::string& path, int width, int height);
 
 }  // namespace confmap

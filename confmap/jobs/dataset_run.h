@@ -11,21 +11,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "confmap/core/confidence_convention.h"
+#include "confmap/eval/mesh_metrics.h"
 #include "confmap/pipeline/mapper.h"
 #include "confmap/pipeline/presets.h"
 
 namespace confmap {
-
-struct EvaluationOptions {
-  float tolerance = 0.05f;        // metres: completeness counts truth within this of the mesh
-  float sample_spacing = 0.02f;   // metres between truth surface samples
-};
-
-template <class V>
-void VisitFields(V& v, EvaluationOptions& o) {
-  v("tolerance", o.tolerance);
-  v("sample_spacing", o.sample_spacing);
-}
 
 // A ROS 1 bag as the input of a run (read by ros/; the options live here so that one config.yaml
 // describes a run whatever its input).
@@ -37,6 +28,11 @@ struct BagOptions {
   std::string pose_topic;
   std::string tf_parent, tf_child;
   double max_pair_dt = 1e-3;            // seconds: a left and a right image pair when this close
+  // Depth input instead of stereo (a depth camera, a network): sensor_msgs/Image in 32FC1 metres or
+  // 16UC1 millimetres, the camera from the camera_info beside it, poses of its header's frame.
+  std::string depth_topic;
+  std::string confidence_topic;         // 32FC1 beside the depth, in `confidence_convention`; empty = a stand-in
+  ConfidenceConvention confidence_convention = ConfidenceConvention::kUnit;
   // PLY to score against; empty = ground_truth_mesh_visible.ply or else ground_truth_mesh.ply beside the bag, if any
   std::string ground_truth_mesh;
 };
@@ -50,6 +46,9 @@ void VisitFields(V& v, BagOptions& o) {
   v("tf_parent", o.tf_parent);
   v("tf_child", o.tf_child);
   v("max_pair_dt", o.max_pair_dt);
+  v("depth_topic", o.depth_topic);
+  v("confidence_topic", o.confidence_topic);
+  v("confidence_convention", o.confidence_convention);
   v("ground_truth_mesh", o.ground_truth_mesh);
 }
 

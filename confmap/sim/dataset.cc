@@ -165,11 +165,27 @@ DatasetPaths WriteTum(const Simulation& sim, const SimulatorOptions& options, co
   std::string rgb = "# grey images: the left camera of a rectified stereo pair\n" + header + "# timestamp filename\n";
   std::string depth = "# depth maps: z-depth, 16-bit PNG, metres x 5000, 0 = no surface\n" + header + "# timestamp filename\n";
   std::string gt = "# ground truth trajectory: camera to world\n" + header + "# timestamp tx ty tz qx qy qz qw\n";
+  const bool sensor = sim.depth_sensor.enabled;
+  std::string confidence = "# the depth's confidence: 16-bit PNG, confidence x 65535\n" + header + "# timestamp filename\n";
+  if (sensor) {
+    EnsureDirectory(Join(out_dir, "confidence"));
+    depth = "# depth maps: the simulated depth sensor's z-depth, 16-bit PNG, metres x 5000, 0 = none\n" + header +
+            "# timestamp filename\n";
+  }
   for (std::size_t k = 0; k < sim.poses.size(); ++k) {
     const StereoFrame frame = sim.Render(k);
     const std::string t = TumStamp(sim.poses[k].stamp_ns);
     WritePng(Join(out_dir, "rgb/" + t + ".png"), frame.left);
-    WritePng(Join(out_dir, "depth/" + t + ".png"), DepthPng(frame.depth, 5000.0));
+    if (sensor) {
+      const SensorDepth sensed = sim.SenseDepth(k, frame);
+      WritePng(Join(out_dir, "depth/" + t + ".png"), DepthPng(sensed.depth, 5000.0));
+      cv::Mat confidence_png;
+      sensed.confidence.convertTo(confidence_png, CV_16U, 65535.0);
+      WritePng(Join(out_dir, "confidence/" + t + ".png"), confidence_png);
+      confidence += fmt::format("{} confidence/{}.png\n", t, t);
+    } else {
+      WritePng(Join(out_dir, "depth/" + t + ".png"), DepthPng(frame.depth, 5000.0));
+    }
     truth.Add(k, frame.depth);
     rgb += fmt::format("{} rgb/{}.png\n", t, t);
     depth += fmt::format("{} depth/{}.png\n", t, t);
@@ -186,6 +202,7 @@ DatasetPaths WriteTum(const Simulation& sim, const SimulatorOptions& options, co
                                       c.fx, c.fy, c.cx, c.cy, c.width, c.height));
   const DatasetPaths paths = truth.Finish(options);
   WriteTextFileAtomically(Join(out_dir, "groundtruth.txt"), gt);
+  if (sensor) WriteTextFileAtomically(Join(out_dir, "confidence.txt"), confidence);
   WriteTextFileAtomically(Join(out_dir, "depth.txt"), depth);
   WriteTextFileAtomically(Join(out_dir, "rgb.txt"), rgb);
   return paths;
@@ -195,7 +212,8 @@ void ClearSimulationFolder(const std::string& out_dir) {
   namespace fs = std::filesystem;
   // Everything WriteEuroc, WriteTum and the bag writer put there.
   static const char* const kWritten[] = {"mav0",          "rgb",          "depth",     "rgb.txt",
-                                         "depth.txt",     "groundtruth.txt", "intrinsics.txt", "sequence.bag",
+                                         "depth.txt",     "confidence",   "confidence.txt",
+                                         "groundtruth.txt", "intrinsics.txt", "sequence.bag",
                                          "ground_truth_mesh.ply", "ground_truth_mesh_visible.ply", "simulation.yaml"};
   std::error_code ec;
   const bool ours = fs::exists(Join(out_dir, "simulation.yaml"), ec);

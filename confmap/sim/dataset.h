@@ -15,7 +15,9 @@
 // TUM layout under OUT:
 //   rgb.txt, rgb/<t>.png (left image), depth.txt, depth/<t>.png (16-bit, metres × 5000, 0 = none or
 //   beyond 13.1 m), groundtruth.txt (t tx ty tz qx qy qz qw, camera to world), intrinsics.txt
-//   (fx fy cx cy width height), ground_truth_mesh.ply, ground_truth_mesh_visible.ply, simulation.yaml
+//   (fx fy cx cy width height), ground_truth_mesh.ply, ground_truth_mesh_visible.ply, simulation.yaml;
+//   with depth_sensor.enabled, depth/ holds the depth sensor's depth (depth_sensor.h) instead of the
+//   true depth, and confidence.txt, confidence/<t>.png (16-bit, confidence × 65535) its confidence
 // ground_truth_mesh_visible.ply holds the faces some left frame saw unoccluded within
 // visible_range: the surface a map of the sequence could at best be complete against.
 #pragma once

@@ -1,5 +1,7 @@
 #include "confmap/sim/simulator.h"
 
+#include <cmath>
+
 #include "confmap/core/error.h"
 
 namespace confmap {
@@ -29,11 +31,34 @@ void Validate(const SimulatorOptions& o) {
   Validate(o.trajectory, "trajectory");
   if (o.scene == SceneKind::kTank) Validate(o.tank, "tank");
   else Validate(o.fjord, "fjord");
+  Validate(o.depth_sensor, "depth_sensor");
+  if (o.depth_sensor.enabled && !o.depth_sensor.Registered() && o.format != DatasetFormat::kRosbag)
+    Fail("depth_sensor.offset_x/y/z, tilt_deg: only a rosbag holds a depth camera apart from the left one; "
+         "the {} layout's depth is the left camera's", EnumToString(o.format));
 }
 
 StereoFrame Simulation::Render(std::size_t k) const {
   if (k >= poses.size()) Fail("simulation: frame {} of {}", k, poses.size());
   return RenderStereo(world.scene, rig, poses[k].T_world_cam, image, Hash64(seed * 0x100000001b3ULL + k));
+}
+
+Transform Simulation::T_left_depth() const {
+  Transform T = Transform::Identity();
+  T.linear() = Eigen::AngleAxisd(depth_sensor.tilt_deg * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(depth_sensor.offset_x, depth_sensor.offset_y, depth_sensor.offset_z);
+  return T;
+}
+
+SensorDepth Simulation::SenseDepth(std::size_t k, const StereoFrame& frame) const {
+  const double focal_times_baseline = rig.camera.fx * rig.baseline;
+  const uint64_t noise_seed = Hash64(seed * 0x100000001b3ULL + k) ^ 0x64657074680aULL;
+  if (depth_sensor.Registered()) return sim::SenseDepth(frame.depth, focal_times_baseline, depth_sensor, noise_seed);
+  const Transform T_world_left = poses.at(k).T_world_cam;
+  Transform T_left_light = Transform::Identity();
+  T_left_light.translation() = Eigen::Vector3d(image.light_x, image.light_y, image.light_z);
+  cv::Mat depth;
+  RenderImage(world.scene, rig.camera, T_world_left * T_left_depth(), T_world_left * T_left_light, image, noise_seed, &depth);
+  return sim::SenseDepth(depth, focal_times_baseline, depth_sensor, noise_seed);
 }
 
 Simulation MakeSimulation(const SimulatorOptions& o) {
@@ -44,6 +69,7 @@ Simulation MakeSimulation(const SimulatorOptions& o) {
   sim.rig = MakeRig(o.camera);
   sim.poses = MakeTrajectory(sim.world, o.tank, o.fjord, o.trajectory, o.camera.rate_hz);
   sim.image = o.image;
+  sim.depth_sensor = o.depth_sensor;
   return sim;
 }
 

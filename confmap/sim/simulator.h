@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "confmap/core/options.h"
+#include "confmap/sim/depth_sensor.h"
 #include "confmap/sim/render.h"
 #include "confmap/sim/trajectory.h"
 #include "confmap/sim/worlds.h"
@@ -44,6 +45,7 @@ struct SimulatorOptions {
   CameraOptions camera;
   ImageOptions image;
   TrajectoryOptions trajectory;
+  DepthSensorOptions depth_sensor;  // a depth camera beside the stereo pair (--with-depth)
 };
 
 template <class V>
@@ -58,6 +60,7 @@ void VisitFields(V& v, SimulatorOptions& o) {
   v("camera", o.camera);
   v("image", o.image);
   v("trajectory", o.trajectory);
+  v("depth_sensor", o.depth_sensor);
 }
 
 // Throws confmap::Error naming the option's path (e.g. "image.turbidity") and what was expected.
@@ -68,10 +71,16 @@ struct Simulation {
   CameraRig rig;
   std::vector<TrajectoryPose> poses;  // T_world_cam of the left camera (= the body frame)
   ImageOptions image;
+  DepthSensorOptions depth_sensor;
   uint64_t seed = 1;
 
   // The pair, ground-truth depth and regions of frame k (0 ≤ k < poses.size()).
   StereoFrame Render(std::size_t k) const;
+  // The depth camera's pose on the rig: identity when its depth is registered to the left camera.
+  Transform T_left_depth() const;
+  // Frame k's depth-sensor output (depth_sensor.h); `frame` is Render(k), whose true depth it
+  // perturbs when the depth is registered (else the depth camera's own view is rendered).
+  SensorDepth SenseDepth(std::size_t k, const StereoFrame& frame) const;
 };
 
 Simulation MakeSimulation(const SimulatorOptions& options);

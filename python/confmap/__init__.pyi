@@ -78,6 +78,10 @@ class Simulation:
     @property
     def options(self) -> Dict[str, Any]: ...
 
+class ViewPlanner:
+    def __init__(self, mapper: Mapper, options: Options = None) -> None: ...
+    def next(self, position: npt.ArrayLike, decision_index: int = 0) -> Dict[str, Any]: ...
+
 def stereo(
     left: npt.NDArray[np.uint8],
     right: npt.NDArray[np.uint8],

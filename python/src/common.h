@@ -33,6 +33,9 @@ std::string Describe(const py::handle& object);
 // ValueError naming `name` for anything else.
 cv::Mat ImageView(const py::handle& object, const char* name, int cv_depth, bool colour, int rows, int cols);
 
+// A transform as a new 4×4 float64 array.
+py::array_t<double> PoseArray(const Transform& T);
+
 // A 4×4 float64 rigid transform: R orthonormal (|RᵀR − I| ≤ 1e-4), det R > 0, last row 0 0 0 1.
 Transform RigidPose(const py::handle& object, const char* name);
 

@@ -84,10 +84,7 @@ class PySimulation {
       f = sim_.Render(static_cast<std::size_t>(k));
     }
     const sim::TrajectoryPose& pose = sim_.poses[k];
-    py::array_t<double> T({4, 4});
-    auto t = T.mutable_unchecked<2>();
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) t(r, c) = pose.T_world_cam.matrix()(r, c);
+    const py::array_t<double> T = PoseArray(pose.T_world_cam);
     py::dict out;
     out["index"] = k;
     out["stamp_ns"] = pose.stamp_ns;

@@ -18,6 +18,7 @@
 #include "confmap/jobs/dataset_run.h"
 #include "confmap/pipeline/mapper.h"
 #include "confmap/pipeline/presets.h"
+#include "confmap/plan/view_planner.h"
 #include "confmap/stereo/calibration.h"
 #include "confmap/sim/simulator.h"
 #include "python/src/common.h"
@@ -601,6 +602,13 @@ class PyMapper {
     return mapper_->tsdf().size();
   }
   const Mapper& mapper() const { return *mapper_; }
+  // Runs f(mapper) under the Mapper's lock, without the GIL (f must not touch Python objects).
+  template <class F>
+  void Locked(F&& f) {
+    py::gil_scoped_release release;
+    std::lock_guard<std::mutex> lock(mutex_);
+    f(*mapper_);
+  }
   py::object baseline() const {
     return mapper_->rig() ? py::object(py::float_(mapper_->rig()->baseline())) : py::object(py::none());
   }
@@ -882,6 +890,102 @@ gives the values that preset sets, and the dict names it under "preset".)doc");
 }  // namespace
 }  // namespace confmap::python
 
+namespace confmap::python {
+
+py::array_t<double> PoseArray(const Transform& T) {
+  py::array_t<double> out({4, 4});
+  auto o = out.mutable_unchecked<2>();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) o(r, c) = T.matrix()(r, c);
+  return out;
+}
+
+namespace {
+
+py::dict ViewScoreDict(const ViewScore& s) {
+  py::dict out;
+  out["T_world_cam"] = PoseArray(s.T_world_cam);
+  out["frontier"] = s.frontier;
+  out["confidence_gain"] = s.confidence_gain;
+  out["path_cost"] = s.path_cost;
+  out["utility"] = s.utility;
+  return out;
+}
+
+// confmap.ViewPlanner: the next view on a Mapper's map (plan/view_planner.h), as `confmap explore`
+// plans each of its decisions: the ESDF brought up to date, the confidence model fitted to the map.
+class PyViewPlanner {
+ public:
+  PyViewPlanner(py::object mapper, const py::object& options) : mapper_(std::move(mapper)) {
+    ReadOptions(options, "options", options_);
+    options_.Validate("options");
+  }
+
+  py::dict Next(const py::object& position, int decision_index) {
+    const std::vector<Eigen::Vector3f> from = Points(py::array_t<double>(position).reshape({1, 3}), "position");
+    RequireFinite(from, "position");
+    ViewDecision decision;
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+    float best = 0;
+    mapper_.cast<PyMapper&>().Locked([&](Mapper& mapper) {
+      if (!mapper.options().esdf.enabled)
+        Fail("ViewPlanner: the Mapper keeps no ESDF to plan in; make it with options {{'esdf': {{'enabled': True}}}}");
+      mapper.UpdateEsdf();
+      origin = mapper.origin().vector();
+      StereoConfidenceModel model;
+      model.FitBest(mapper.tsdf(), options_.min_weight);
+      best = model.best;
+      const ViewPlanner planner(mapper.tsdf(), mapper.esdf(), mapper.camera(), options_, model);
+      decision = planner.Next(from[0] - origin.cast<float>(), decision_index);
+    });
+    // Back to the world: the planner works in the map's frame (Mapper::origin).
+    auto to_world = [&](ViewScore s) {
+      s.T_world_cam.translation() += origin;
+      return s;
+    };
+    py::dict out;
+    out["found"] = decision.found;
+    out["model_best"] = best;
+    py::list candidates;
+    for (const ViewScore& c : decision.candidates) candidates.append(ViewScoreDict(to_world(c)));
+    out["candidates"] = candidates;
+    if (!decision.found) return out;
+    out.attr("update")(ViewScoreDict(to_world(decision.chosen)));
+    py::array_t<double> path({static_cast<py::ssize_t>(decision.path.points.size()), py::ssize_t{3}});
+    auto p = path.mutable_unchecked<2>();
+    for (std::size_t i = 0; i < decision.path.points.size(); ++i)
+      for (int k = 0; k < 3; ++k) p(i, k) = decision.path.points[i][k] + origin[k];
+    out["path"] = path;
+    out["path_length"] = decision.path.length;
+    out["min_clearance"] = decision.path.min_clearance;
+    return out;
+  }
+
+ private:
+  py::object mapper_;  // keeps the Mapper alive
+  ViewPlannerOptions options_;
+};
+
+void BindViewPlanner(py::module_& m) {
+  py::class_<PyViewPlanner>(m, "ViewPlanner", R"doc(
+Where to look next on a Mapper's map (docs/planner.md): candidate camera poses in free space
+within options.sample_radius of a position, each scored by the unobserved space its view reaches
+(frontier) and the low-confidence surface it would see better (confidence_gain), less the way
+there, as `confmap explore` plans. The Mapper must keep an ESDF (options {'esdf': {'enabled': True}}).)doc")
+      .def(py::init<py::object, const py::object&>(), py::arg("mapper"), py::arg("options") = py::none(),
+           "mapper: a confmap.Mapper; options: None, a dict or a YAML file of the `planner` keys of `confmap explore`'s "
+           "config.yaml (confidence_weight 0 is the frontier planner).")
+      .def("next", &PyViewPlanner::Next, py::arg("position"), py::arg("decision_index") = 0,
+           R"doc(The next view from `position` (3 world metres): a dict with found; where found, T_world_cam
+(4×4), frontier, confidence_gain, path_cost, utility, path (N×3 world points from position to the
+view, every segment checked clear of the map's obstacles), path_length and min_clearance (metres);
+candidates (every scored candidate, best first, with the same keys) and model_best (the
+confidence the model learnt from the map). decision_index varies the candidates reproducibly.)doc");
+}
+
+}  // namespace
+}  // namespace confmap::python
+
 PYBIND11_MODULE(_confmap, m) {
   using namespace confmap::python;
   m.doc() = "Confidence-aware TSDF mapping from stereo: the compiled part of the confmap package.";
@@ -894,4 +998,5 @@ PYBIND11_MODULE(_confmap, m) {
   BindStereoAndOptions(m);
   BindEvalAndSimulation(m);
   BindJobs(m);
+  BindViewPlanner(m);
 }

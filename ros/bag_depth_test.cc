@@ -1,0 +1,247 @@
+// Depth bags as run input (`run --bag --depth-topic`), against truth from outside the bag reader:
+// fuse-depth on the same simulated frames written as a TUM folder, the simulator's ground-truth
+// mesh, and the exact error lines for bad depth bags.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include <cv_bridge/cv_bridge.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+
+#include "confmap/core/error.h"
+#include "confmap/sim/dataset.h"
+#include "ros/bag_run.h"
+#include "ros/messages.h"
+#include "tests/support/cli.h"
+
+namespace confmap::ros1 {
+namespace {
+
+namespace fs = std::filesystem;
+using T = SimulatedBagTopics;
+
+sim::SimulatorOptions DepthLapOptions() {
+  sim::SimulatorOptions o;
+  o.camera.width = 320;
+  o.camera.height = 240;
+  o.trajectory.frames = 20;
+  o.mesh_resolution = 0.2;
+  o.depth_sensor.enabled = true;
+  return o;
+}
+
+// The same depth lap as a TUM folder (fuse-depth's input) and as bags: 32FC1 metres with unit
+// confidence, 16UC1 millimetres with the ZED convention, and from a depth camera of its own.
+struct DepthLap {
+  std::string tum, bag, bag_16uc1_zed, bag_offset;
+  PinholeCamera camera;
+};
+const DepthLap& WrittenDepthLap() {
+  static const DepthLap lap = [] {
+    DepthLap w;
+    sim::SimulatorOptions o = DepthLapOptions();
+    o.format = sim::DatasetFormat::kTum;
+    const sim::Simulation sim = sim::MakeSimulation(o);
+    w.camera = sim.rig.camera;
+    w.tum = testing::FreshTempDir("depth_tum");
+    sim::WriteTum(sim, o, w.tum);
+    o.format = sim::DatasetFormat::kRosbag;
+    w.bag = WriteSimulationBag(sim, o, testing::FreshTempDir("depth_bag")).root;
+    sim::SimulatorOptions zed = o;
+    zed.depth_sensor.encoding = sim::DepthEncoding::k16UC1;
+    zed.depth_sensor.confidence_convention = ConfidenceConvention::kZed;
+    w.bag_16uc1_zed = WriteSimulationBag(sim::MakeSimulation(zed), zed, testing::FreshTempDir("depth_bag_zed")).root;
+    sim::SimulatorOptions offset = o;
+    offset.depth_sensor.offset_x = 0.05, offset.depth_sensor.offset_y = 0.08, offset.depth_sensor.offset_z = -0.02;
+    offset.depth_sensor.tilt_deg = 12;
+    w.bag_offset = WriteSimulationBag(sim::MakeSimulation(offset), offset, testing::FreshTempDir("depth_bag_offset")).root;
+    return w;
+  }();
+  return lap;
+}
+
+// fuse-depth's fusion settings, given to both jobs so that only the input path differs.
+RunOptions DepthRun(const std::string& bag, ConfidenceConvention convention = ConfidenceConvention::kUnit) {
+  RunOptions o;
+  o.render_width = 256;
+  o.bag.path = bag;
+  o.bag.depth_topic = T::kDepthImage;
+  o.bag.confidence_topic = T::kConfidence;
+  o.bag.confidence_convention = convention;
+  o.bag.pose_topic = T::kOdometry;
+  o.mapper.tsdf = DepthTsdfDefaults();
+  o.mapper.tsdf.threads = 2;
+  o.mapper.mesh = MeshOptions();
+  return o;
+}
+
+DepthFusionOptions FuseDepthOptions(const std::string& tum, const PinholeCamera& camera) {
+  DepthFusionOptions o;
+  o.tum = tum;
+  o.fx = camera.fx, o.fy = camera.fy, o.cx = camera.cx, o.cy = camera.cy;
+  o.tsdf.threads = 2;
+  return o;
+}
+
+void ExpectSameMap(const nlohmann::json& a, const nlohmann::json& b, const std::string& what) {
+  EXPECT_EQ(a["frames"], b["frames"]) << what;
+  const double blocks = b["blocks"].get<double>();
+  EXPECT_NEAR(a["blocks"].get<double>(), blocks, 0.01 * blocks) << what;
+  ASSERT_TRUE(a.contains("accuracy_mean_m") && b.contains("accuracy_mean_m")) << what;
+  EXPECT_NEAR(a["accuracy_mean_m"].get<double>(), b["accuracy_mean_m"].get<double>(), 5e-4) << what;
+}
+
+// The bar of depth input: the depth bag maps the lap as fuse-depth maps the same frames (blocks
+// within 1 %, accuracy within 0.5 mm), a 16UC1 bag with the ZED convention as the 32FC1 one with
+// unit confidence, and the sensor's confidence is what makes the map good. Control: the same
+// frames fused with every pixel at full confidence map clearly worse (the mismatches count).
+TEST(BagDepth, DepthBagMapsLikeFuseDepthOnTheSameFramesInEveryEncoding) {
+  const DepthLap& lap = WrittenDepthLap();
+  const DepthFusionReport fused = RunDepthFusion(FuseDepthOptions(lap.tum, lap.camera), testing::FreshTempDir("fd_out"));
+  const std::string out = testing::FreshTempDir("depth_bag_out");
+  const nlohmann::json m = RunBag(DepthRun(lap.bag), out);
+  EXPECT_EQ(m["frames"], 20);
+  EXPECT_EQ(m["bag"]["frames_mapped"], 20);
+  EXPECT_EQ(m["bag"]["depth_frame"], T::kLeftFrame);
+  EXPECT_EQ(m["depth_input"]["invalid_depth_pixels"], 0);
+  ExpectSameMap(m, fused.metrics, "32FC1 bag against fuse-depth");
+  EXPECT_LT(m["accuracy_mean_m"].get<double>(), 0.03);
+  EXPECT_GT(m["completeness"].get<double>(), 0.5);
+  for (const char* file : {"mesh.ply", "surface_voxels.ply", "trajectory.txt", "config.yaml", "metrics.json"})
+    EXPECT_TRUE(fs::is_regular_file(out + "/" + file)) << file;
+
+  const nlohmann::json zed = RunBag(DepthRun(lap.bag_16uc1_zed, ConfidenceConvention::kZed), testing::FreshTempDir("zed_out"));
+  ExpectSameMap(zed, m, "16UC1 + zed bag against 32FC1 + unit");
+  EXPECT_EQ(zed["bag"]["confidence_convention"], "zed");
+
+  const std::string unweighted = testing::FreshTempDir("depth_tum_unweighted");
+  fs::copy(lap.tum, unweighted, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+  fs::remove(unweighted + "/confidence.txt");
+  const DepthFusionReport plain = RunDepthFusion(FuseDepthOptions(unweighted, lap.camera), testing::FreshTempDir("fd_plain"));
+  std::printf("accuracy: bag %.2f mm, fuse-depth %.2f mm, 16UC1/zed bag %.2f mm, without confidence %.2f mm\n",
+              1e3 * m["accuracy_mean_m"].get<double>(), 1e3 * fused.metrics["accuracy_mean_m"].get<double>(),
+              1e3 * zed["accuracy_mean_m"].get<double>(), 1e3 * plain.metrics["accuracy_mean_m"].get<double>());
+  EXPECT_GT(plain.metrics["accuracy_mean_m"].get<double>(), m["accuracy_mean_m"].get<double>() + 1.5e-3);
+}
+
+// A depth camera of its own, 5–8 cm from the left camera and tilted 12°: its frame comes from the
+// depth's header, and its pose through the bag's TF, whether the poses are odometry of the left
+// camera (composed with /tf_static) or the TF tree (world → the depth frame). Both place every
+// frame alike and map as well as the registered depth. Control: the odometry taken as the depth
+// camera's own pose (the rig transform left out) maps clearly worse.
+TEST(BagDepth, DepthFromACameraOfItsOwnIsPlacedThroughTf) {
+  const DepthLap& lap = WrittenDepthLap();
+  const nlohmann::json registered = RunBag(DepthRun(lap.bag), testing::FreshTempDir("reg_out"));
+  const nlohmann::json by_odom = RunBag(DepthRun(lap.bag_offset), testing::FreshTempDir("offset_odom"));
+  RunOptions tf = DepthRun(lap.bag_offset);
+  tf.bag.pose_topic.clear();
+  tf.bag.tf_parent = T::kWorldFrame;
+  tf.bag.tf_child = T::kLeftFrame;
+  const nlohmann::json by_tf = RunBag(tf, testing::FreshTempDir("offset_tf"));
+  EXPECT_EQ(by_odom["bag"]["depth_frame"], T::kDepthFrame);
+  EXPECT_EQ(by_tf["bag"]["pose_source"], std::string("tf world -> ") + T::kDepthFrame);
+  ExpectSameMap(by_tf, by_odom, "TF against odometry + /tf_static");
+  EXPECT_LT(by_odom["accuracy_mean_m"].get<double>(), registered["accuracy_mean_m"].get<double>() + 5e-3);
+
+  // The control: the same sequence with the rig transform undone.
+  nlohmann::json report;
+  std::function<nlohmann::json()> counts;
+  DepthSequence wrong = ReadBagDepthSequence(DepthRun(lap.bag_offset), report, counts);
+  sim::SimulatorOptions offset = DepthLapOptions();
+  offset.format = sim::DatasetFormat::kRosbag;
+  offset.depth_sensor.offset_x = 0.05, offset.depth_sensor.offset_y = 0.08, offset.depth_sensor.offset_z = -0.02;
+  offset.depth_sensor.tilt_deg = 12;
+  const Transform T_left_depth = sim::MakeSimulation(offset).T_left_depth();
+  for (Transform& T_world_depth : wrong.T_world_cam) T_world_depth = T_world_depth * T_left_depth.inverse();
+  DepthFusionOptions fusion;
+  fusion.tsdf = DepthTsdfDefaults();
+  fusion.tsdf.threads = 2;
+  const DepthFusionReport r =
+      FuseDepthSequence(wrong, fusion, testing::FreshTempDir("offset_wrong"), [](const TsdfOptions&) { return std::string(); });
+  ASSERT_TRUE(r.accuracy);
+  std::printf("accuracy: registered %.2f mm, own camera by odometry %.2f mm, by TF %.2f mm, rig transform left out %.2f mm\n",
+              1e3 * registered["accuracy_mean_m"].get<double>(), 1e3 * by_odom["accuracy_mean_m"].get<double>(),
+              1e3 * by_tf["accuracy_mean_m"].get<double>(), 1e3 * r.accuracy->mean);
+  EXPECT_GT(r.accuracy->mean, by_odom["accuracy_mean_m"].get<double>() + 0.01);
+}
+
+// A copy of the depth bag beside it (with its ground truth), each image passed through
+// edit(topic, image) and dropped where that returns false; the depth camera_info is dropped where
+// edit(its topic, a blank image) returns false.
+template <class Edit>
+std::string EditedBag(const std::string& name, Edit edit) {
+  const std::string path = (fs::path(WrittenDepthLap().bag).parent_path() / name).string();
+  rosbag::Bag in(WrittenDepthLap().bag, rosbag::bagmode::Read), out(path, rosbag::bagmode::Write);
+  for (const rosbag::MessageInstance& m : rosbag::View(in)) {
+    if (const auto image = m.instantiate<sensor_msgs::Image>()) {
+      sensor_msgs::Image copy = *image;
+      if (edit(m.getTopic(), copy)) out.write(m.getTopic(), m.getTime(), copy);
+    } else if (m.getTopic() != T::kDepthInfo || edit(m.getTopic(), *std::make_unique<sensor_msgs::Image>())) {
+      out.write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
+    }
+  }
+  return path;
+}
+
+std::string RunError(const RunOptions& options) {
+  try {
+    RunBag(options, testing::FreshTempDir("depth_bad_out"));
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Bad depth input: one line naming the bag, topic and what is wrong, and no output; NaN depth is
+// not an error but counted in metrics.json (and left out of the map).
+TEST(BagDepth, BadDepthBagsGetOneLineAndNanDepthIsCounted) {
+  const std::string mono = EditedBag("mono.bag", [](const std::string& topic, sensor_msgs::Image& image) {
+    if (topic == T::kDepthImage) {
+      const cv::Mat grey(image.height, image.width, CV_8U, cv::Scalar(10));
+      image = *cv_bridge::CvImage(image.header, "mono8", grey).toImageMsg();
+    }
+    return true;
+  });
+  std::string e = RunError(DepthRun(mono));
+  EXPECT_NE(e.find(mono + ": /depth/image at 1.000000 s: encoding 'mono8' is not a depth encoding (32FC1 metres or "
+                   "16UC1 millimetres)"),
+            std::string::npos)
+      << e;
+
+  const std::string small = EditedBag("small.bag", [](const std::string& topic, sensor_msgs::Image& image) {
+    if (topic == T::kConfidence) image = *cv_bridge::CvImage(image.header, "32FC1", cv::Mat(120, 160, CV_32F, 0.5f)).toImageMsg();
+    return true;
+  });
+  e = RunError(DepthRun(small));
+  EXPECT_NE(e.find(small + ": /confidence/image at 1.000000 s is 160x120, the camera_info 320x240"), std::string::npos) << e;
+
+  const std::string no_info =
+      EditedBag("no_info.bag", [](const std::string& topic, sensor_msgs::Image&) { return topic != T::kDepthInfo; });
+  e = RunError(DepthRun(no_info));
+  EXPECT_NE(e.find(no_info + ": no topic /depth/camera_info for the depth camera (the bag has: "), std::string::npos) << e;
+
+  RunOptions both = DepthRun(WrittenDepthLap().bag);
+  both.bag.left_topic = T::kLeftImage;
+  both.bag.right_topic = T::kRightImage;
+  EXPECT_EQ(RunError(both), WrittenDepthLap().bag + ": give --depth-topic or --left-topic/--right-topic, not both");
+  for (const std::string& line : {e, RunError(both)}) EXPECT_EQ(line.find('\n'), std::string::npos) << line;
+
+  int spoiled = 0;
+  const std::string nan = EditedBag("nan.bag", [&spoiled](const std::string& topic, sensor_msgs::Image& image) {
+    if (topic == T::kDepthImage && spoiled++ < 3) {
+      cv::Mat depth = cv_bridge::toCvCopy(image, "32FC1")->image;
+      depth(cv::Rect(0, 0, 10, 10)).setTo(std::numeric_limits<float>::quiet_NaN());
+      image = *cv_bridge::CvImage(image.header, "32FC1", depth).toImageMsg();
+    }
+    return true;
+  });
+  const nlohmann::json m = RunBag(DepthRun(nan), testing::FreshTempDir("nan_out"));
+  ASSERT_TRUE(m.contains("depth_input") && m.contains("accuracy_mean_m")) << m.dump(1);
+  EXPECT_EQ(m["depth_input"]["invalid_depth_pixels"], 300);
+  EXPECT_EQ(m["frames"], 20);
+  EXPECT_LT(m["accuracy_mean_m"].get<double>(), 0.03);
+}
+
+}  // namespace
+}  // namespace confmap::ros1
