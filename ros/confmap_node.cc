@@ -24,6 +24,7 @@
 // warned about, throttled.
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <optional>
 #include <condition_variable>
@@ -343,12 +344,21 @@ class MappingNode {
         return std::nullopt;
       }
     }
+    const double t = header.stamp.toSec();
+    // The odometry of an image's stamp often comes just after the image (as TF may): wait for it
+    // up to 0.2 s, as the TF lookup does.
+    for (int wait = 0; wait < 10; ++wait) {
+      {
+        std::lock_guard<std::mutex> lock(odom_mutex_);
+        if (!odom_.empty() && odom_.back().time >= t - 1e-6) break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     std::vector<StampedPose> poses;
     {
       std::lock_guard<std::mutex> lock(odom_mutex_);
       poses.assign(odom_.begin(), odom_.end());
     }
-    const double t = header.stamp.toSec();
     if (poses.empty() || t < poses.front().time - 1e-6 || t > poses.back().time + 1e-6) return std::nullopt;
     const Transform T_world_child = InterpolatePose(poses, t, "odom", 1e-6);
     std::string child;
