@@ -600,6 +600,8 @@ DepthFusionOptions DepthOptionsOf(const RunOptions& options) {
   o.max_memory_mb = options.mapper.max_memory_mb;
   o.origin = options.mapper.origin;
   o.evaluation = options.evaluation;
+  if (options.mapper.threads != 0)  // the Mapper's rule: mapper.threads overrides the stages'
+    o.tsdf.threads = o.mesh.threads = o.esdf.threads = options.mapper.threads;
   return o;
 }
 
