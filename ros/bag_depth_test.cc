@@ -7,13 +7,17 @@
 
 #include <cv_bridge/cv_bridge.h>
 #include <rosbag/bag.h>
+#include <nav_msgs/Odometry.h>
 #include <rosbag/view.h>
 
 #include "confmap/core/error.h"
 #include "confmap/sim/dataset.h"
 #include "ros/bag_run.h"
 #include "ros/messages.h"
+#include "confmap/eval/mesh_metrics.h"
+#include "confmap/io/ply.h"
 #include "tests/support/cli.h"
+#include "tests/support/real_data.h"
 
 namespace confmap::ros1 {
 namespace {
@@ -241,6 +245,81 @@ TEST(BagDepth, BadDepthBagsGetOneLineAndNanDepthIsCounted) {
   EXPECT_EQ(m["depth_input"]["invalid_depth_pixels"], 300);
   EXPECT_EQ(m["frames"], 20);
   EXPECT_LT(m["accuracy_mean_m"].get<double>(), 0.03);
+}
+
+// Real frames: a network's depth played by the real EuRoC pairs' own stereo depth and
+// confidence (the rectified pairs through the stereo Mapper), written to a depth bag with the
+// rectified camera's camera_info and its poses. The depth path must build the map the stereo
+// path built from the same depth: blocks within 1 %, the mesh within 5 mm of the stereo one and
+// covering it (measured: 0.00 mm, completeness 1.000). Control: the same bag read under the
+// wrong confidence convention (zed: c = 1 − v/100) moves the surface (2.5 mm).
+TEST(BagDepth, RealEurocStereoDepthAsADepthBagMapsLikeTheStereoPath) {
+  CONFMAP_REQUIRE_REAL_DATA("euroc_v1_01_first40");
+  const std::string dir = testing::FreshTempDir("depth_real");
+  const testing::CommandResult written = testing::RunCommand(
+      CONFMAP_ROS_PYTHON, std::string(CONFMAP_ROS_TEST_DIR) + "/euroc_to_bag.py " +
+                              testing::RealDataPath("euroc_v1_01_first40") + " " + dir + "/stereo.bag 8");
+  ASSERT_EQ(written.exit_code, 0) << written.output;
+  RunOptions stereo;
+  stereo.calib = testing::RealDataPath("kalibr_camchains/voxblox_euroc_camchain.yaml");
+  stereo.bag.path = dir + "/stereo.bag";
+  stereo.bag.left_topic = "/cam0/image_raw";
+  stereo.bag.right_topic = "/cam1/image_raw";
+  stereo.bag.pose_topic = "/vicon/body";
+  stereo.mapper.threads = 2;
+  nlohmann::json report;
+  const StereoSequence sequence = ReadBagSequence(stereo, report);
+  Mapper mapper(stereo.mapper, sequence.calibration, sequence.size);
+  const StereoRig& rig = *mapper.rig();
+  {
+    rosbag::Bag bag(dir + "/depth.bag", rosbag::bagmode::Write);
+    for (std::size_t i = 0; i < sequence.T_world_cam0.size(); ++i) {
+      cv::Mat left, right;
+      sequence.read(i, left, right);
+      Mapper::PreparedPair pair = mapper.Prepare(left, right);
+      std_msgs::Header header;
+      header.stamp.fromSec(sequence.times[i]);
+      header.frame_id = "cam0_rectified";
+      bag.write(T::kDepthImage, header.stamp, *cv_bridge::CvImage(header, "32FC1", pair.stereo.depth).toImageMsg());
+      bag.write(T::kConfidence, header.stamp, *cv_bridge::CvImage(header, "32FC1", pair.stereo.confidence).toImageMsg());
+      sensor_msgs::CameraInfo info = RectifiedCameraInfo(rig.camera(), 0.0, false, header.frame_id);
+      info.header = header;
+      bag.write(T::kDepthInfo, header.stamp, info);
+      nav_msgs::Odometry odom;
+      odom.header = header;
+      odom.header.frame_id = "world";
+      odom.child_frame_id = header.frame_id;
+      odom.pose.pose = ToPose(sequence.T_world_cam0[i] * rig.T_cam0_rect());
+      bag.write(T::kOdometry, header.stamp, odom);
+      mapper.Fuse(std::move(pair), sequence.T_world_cam0[i]);
+    }
+  }
+  const Mesh stereo_mesh = mapper.ExtractMesh();
+  ASSERT_GT(stereo_mesh.triangles.size(), 1000u);
+  RunOptions depth;
+  depth.render_width = 256;
+  depth.mapper = stereo.mapper;
+  depth.bag.path = dir + "/depth.bag";
+  depth.bag.depth_topic = T::kDepthImage;
+  depth.bag.confidence_topic = T::kConfidence;
+  depth.bag.pose_topic = T::kOdometry;
+  const std::string out = testing::FreshTempDir("depth_real_out");
+  const nlohmann::json m = RunBag(depth, out);
+  EXPECT_EQ(m["frames"], 8);
+  const double blocks = static_cast<double>(mapper.tsdf().size());
+  EXPECT_NEAR(m["blocks"].get<double>(), blocks, 0.01 * blocks);
+  const MeshAccuracy against_stereo = EvaluateMesh(ReadPlyMesh(out + "/mesh.ply"), stereo_mesh, 0.02, 0.01);
+  depth.bag.confidence_convention = ConfidenceConvention::kZed;
+  const std::string wrong_out = testing::FreshTempDir("depth_real_zed");
+  const nlohmann::json wrong = RunBag(depth, wrong_out);
+  const MeshAccuracy wrong_against_stereo = EvaluateMesh(ReadPlyMesh(wrong_out + "/mesh.ply"), stereo_mesh, 0.02, 0.01);
+  std::printf("real depth bag against the stereo path: mean %.2f mm, completeness %.3f; read as zed: mean %.2f mm, "
+              "completeness %.3f, %s out-of-range confidence pixels\n",
+              1e3 * against_stereo.mean, against_stereo.completeness, 1e3 * wrong_against_stereo.mean,
+              wrong_against_stereo.completeness, wrong["depth_input"]["out_of_range_confidence_pixels"].dump().c_str());
+  EXPECT_LT(against_stereo.mean, 0.005);
+  EXPECT_GT(against_stereo.completeness, 0.9);
+  EXPECT_GT(wrong_against_stereo.mean, against_stereo.mean + 1e-3);  // the weights moved the surface
 }
 
 }  // namespace
