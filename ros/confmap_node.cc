@@ -173,7 +173,11 @@ using SyncPolicy = message_filters::sync_policies::ApproximateTime<sensor_msgs::
 class MappingNode {
  public:
   MappingNode(::ros::NodeHandle& nh, ::ros::NodeHandle& pnh)
-      : nh_(nh), options_(LoadMapperOptions(pnh)), planner_options_(LoadPlannerOptions(pnh)), tf_listener_(tf_),
+      : nh_(nh),
+        options_(LoadMapperOptions(pnh)),
+        planner_options_(LoadPlannerOptions(pnh)),
+        viewed_(planner_options_.viewed),
+        tf_listener_(tf_),
         sync_(SyncPolicy(5)) {
     pnh.param<std::string>("world_frame", world_frame_, "world");
     pnh.param<std::string>("pose_source", pose_source_, "tf");
@@ -444,10 +448,20 @@ class MappingNode {
     {
       std::lock_guard<std::mutex> lock(map_mutex_);
       mapper_->IntegrateDepth(frame, *T_world_cam);
+      RecordView(*T_world_cam);
       last_stamp_ = depth_msg.header.stamp.toSec();
       last_position_ = T_world_cam->translation();
     }
     Published(depth_msg.header, frame.depth, frame.confidence, 1e3 * timer.Seconds());
+  }
+
+  // What the view planner counts as looked through (under map_mutex_), in the map's frame as the
+  // layers are; only where the ESDF is on, as the planner needs it.
+  void RecordView(const Transform& T_world_cam) {
+    if (!options_.esdf.enabled) return;
+    Transform T_map_cam = T_world_cam;
+    T_map_cam.translation() -= mapper_->origin().vector();
+    viewed_.AddView(mapper_->camera(), T_map_cam, mapper_->tsdf(), planner_options_.min_weight);
   }
 
   // The frame's depth and confidence out, and the counts.
@@ -473,6 +487,7 @@ class MappingNode {
     {
       std::lock_guard<std::mutex> lock(map_mutex_);
       mapper_->Integrate(left, right, *T_world_cam0);
+      RecordView(*T_world_cam0);
       last_stamp_ = left_msg.header.stamp.toSec();
       last_position_ = T_world_cam0->translation();
       depth = mapper_->last_stereo().depth.clone();
@@ -562,7 +577,7 @@ class MappingNode {
     mapper_->UpdateEsdf();
     StereoConfidenceModel model;
     model.FitBest(mapper_->tsdf(), planner_options_.min_weight);
-    const ViewPlanner planner(mapper_->tsdf(), mapper_->esdf(), mapper_->camera(), planner_options_, model);
+    const ViewPlanner planner(mapper_->tsdf(), mapper_->esdf(), mapper_->camera(), planner_options_, model, &viewed_);
     Timer timer;
     const ViewDecision decision = planner.Next((start - origin).cast<float>(), decisions_++);
     candidates_pub_.publish(CandidateMarkers(decision, origin, world_frame_, response.plan.header.stamp));
@@ -596,6 +611,7 @@ class MappingNode {
     std::lock_guard<std::mutex> lock(map_mutex_);
     if (mapper_ && depth_camera_) mapper_ = std::make_unique<Mapper>(options_, *depth_camera_);
     else if (mapper_) mapper_ = std::make_unique<Mapper>(options_, *mapper_->rig());
+    viewed_ = ViewedSpace(planner_options_.viewed);
     ROS_INFO("confmap_node: map cleared");
     return true;
   }
@@ -603,6 +619,7 @@ class MappingNode {
   ::ros::NodeHandle& nh_;
   MapperOptions options_;
   ViewPlannerOptions planner_options_;
+  ViewedSpace viewed_;  // what the fused views have looked through, under map_mutex_
   std::string world_frame_, pose_source_, output_dir_;
   tf2_ros::Buffer tf_;
   tf2_ros::TransformListener tf_listener_;

@@ -66,7 +66,8 @@ class Dive {
       : options_(o),
         sim_(sim::MakeSimulation(simulator)),
         lap_(sim_.poses),
-        mapper_(ExploreMapperOptions(o), StereoRig::Rectified(sim_.rig.camera, sim_.rig.baseline)) {
+        mapper_(ExploreMapperOptions(o), StereoRig::Rectified(sim_.rig.camera, sim_.rig.baseline)),
+        viewed_(o.planner.viewed) {
     sim_.poses.clear();
     const Transform& start = lap_.front().T_world_cam;
     position_ = start.translation().cast<float>();
@@ -80,6 +81,7 @@ class Dive {
     sim_.poses.push_back({stamp, T_world_cam});
     const sim::StereoFrame frame = sim_.Render(sim_.poses.size() - 1);
     mapper_.Integrate(frame.left, frame.right, T_world_cam);
+    viewed_.AddView(mapper_.camera(), T_world_cam, mapper_.tsdf(), options_.planner.min_weight);
     position_ = T_world_cam.translation().cast<float>();
     length_ += moved;
   }
@@ -127,6 +129,7 @@ class Dive {
   sim::Simulation sim_;
   std::vector<sim::TrajectoryPose> lap_;
   Mapper mapper_;
+  ViewedSpace viewed_;  // what the views flown have looked through
   Eigen::Vector3f position_;
   float yaw_ = 0;
   double length_ = 0;
@@ -189,7 +192,8 @@ bool Decide(Dive& dive, int index, const Mesh& truth, nlohmann::json& decisions,
   options.path.min_z = std::max(options.path.min_z, static_cast<float>(water.min().z()));
   StereoConfidenceModel model;
   model.FitBest(dive.mapper_.tsdf(), options.min_weight);
-  const ViewPlanner views(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), options, model);
+  const ViewPlanner views(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), options, model,
+                          &dive.viewed_);
   Timer timer;
   const ViewDecision decision = views.Next(dive.position_, index);
   const double ms = 1e3 * timer.Seconds();

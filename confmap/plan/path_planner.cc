@@ -76,7 +76,14 @@ float PathPlanner::Clearance(const Eigen::Vector3f& p) const {
 
 float PathPlanner::ClearanceNear(const Eigen::Vector3f& p, const Eigen::Vector3f* here) const {
   const float c = Clearance(p);
-  if (here && c == -kInfinity && (p - *here).norm() <= 2.0f * options_.robot_radius) return options_.robot_radius;
+  if (!here || (p - *here).norm() > 2.0f * options_.robot_radius) return c;
+  if (c == -kInfinity) return options_.robot_radius;  // the camera's blind spot around the robot
+  // Where the robot sits nearer a surface than robot_radius (one the map found beside it), or in a
+  // pocket of just enough clearance with every neighbour a little short of it, it may leave by
+  // points no nearer than it is now, nor than 0.75 robot_radius, instead of being stuck.
+  const float at_here = Clearance(*here), floor = 0.75f * options_.robot_radius;
+  const float enough = at_here == -kInfinity ? floor : std::min(at_here, floor);
+  if (c > 0.0f && c < options_.robot_radius && c >= enough) return options_.robot_radius;
   return c;
 }
 

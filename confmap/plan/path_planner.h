@@ -70,9 +70,11 @@ class PathPlanner {
 
   // The shortest lattice path from start to goal, then shortcut; not found when either end lacks
   // the clearance, no path exists within the observed free space, or max_expansions runs out.
-  // The robot is at `start`, so unobserved space within twice robot_radius of it counts as just
-  // clear enough (a stereo camera sees nothing nearer than its minimum range): it can leave the
-  // blind spot it sits in, but not plan through unknown space beyond it.
+  // The robot is at `start`, so within twice robot_radius of it unobserved space counts as just
+  // clear enough (a stereo camera sees nothing nearer than its minimum range), and so do points
+  // no nearer a surface than the start, nor than 0.75 robot_radius (a surface the map found beside
+  // the robot, a pocket of just enough clearance): it can leave where it sits, but not plan
+  // through unknown space or with less clearance beyond that.
   PlannedPath Plan(const Eigen::Vector3f& start, const Eigen::Vector3f& goal) const;
 
   // Where paths from a start reach: the lattice nodes (every lattice_stride voxels from the

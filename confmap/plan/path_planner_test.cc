@@ -162,6 +162,37 @@ TEST(PathPlanner, TheRobotLeavesTheBlindSpotItSitsInButNoGoalLiesInOne) {
   EXPECT_FALSE(planner.Plan(kGoal, blind).found) << "an unobserved goal is not a place to go";
 }
 
+TEST(PathPlanner, ARobotFoundNearerAWallThanItsRadiusLeavesWithoutComingNearer) {
+  const Sdf world = SlotWorld(1.0f);
+  const EsdfLayer esdf = AnalyticEsdf(world, kLo, kHi);
+  PathPlannerOptions options;
+  options.robot_radius = 0.3f;
+  const PathPlanner planner(esdf, options);
+  const Eigen::Vector3f close(0.85f, 0.6f, 0.0f);  // 0.15 m from the wall
+  const PlannedPath away = planner.Plan(close, kStart);
+  ASSERT_TRUE(away.found);
+  EXPECT_GE(LeastTrueClearance(away, world), 0.15f - 1e-3f);
+  // Past twice its radius from where it sat, the path keeps the full clearance again.
+  for (std::size_t i = 1; i < away.points.size(); ++i)
+    if ((away.points[i] - close).norm() > 0.6f) EXPECT_GE(world(away.points[i]), 0.3f - 1e-3f);
+  EXPECT_FALSE(planner.Plan({1.05f, 0.6f, 0.0f}, kStart).found) << "inside the wall there is no way out";
+  // A pocket: clearance 0.32 m at the start, 0.28 m a voxel away on every side (a dip two voxels
+  // wide in the field around it), which no path leaves at the full 0.3 m.
+  EsdfLayer dip = AnalyticEsdf([](const Eigen::Vector3f&) { return 1.0f; }, kLo, kHi);
+  const GridGeometry& g = dip.geometry();
+  const Eigen::Vector3f pocket = g.VoxelCenter(g.VoxelOf({0.0f, 0.0f, 0.0f}));
+  for (const Eigen::Vector3f& p : {pocket, Eigen::Vector3f(0.5f, 0.0f, 0.0f)}) {
+    const GlobalVoxelIndex c = g.VoxelOf(p);
+    for (int64_t dz = -2; dz <= 2; ++dz)
+      for (int64_t dy = -2; dy <= 2; ++dy)
+        for (int64_t dx = -2; dx <= 2; ++dx) dip.FindVoxel({c.x + dx, c.y + dy, c.z + dz})->distance = 0.28f;
+    dip.FindVoxel(c)->distance = 0.32f;
+  }
+  const PathPlanner in_dip(dip, options);
+  EXPECT_TRUE(in_dip.Plan(pocket, {1.5f, 0.0f, 0.0f}).found) << "the robot leaves the pocket it sits in";
+  EXPECT_FALSE(in_dip.SegmentFree({0.3f, 0.0f, 0.0f}, {0.7f, 0.0f, 0.0f})) << "but nowhere else passes 0.28 m";
+}
+
 TEST(PathPlanner, EndsWithoutClearanceAndBadOptionsAreRefused) {
   const EsdfLayer esdf = AnalyticEsdf(SlotWorld(1.0f), kLo, kHi);
   PathPlannerOptions options;

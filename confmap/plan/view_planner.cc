@@ -27,6 +27,7 @@ void StereoConfidenceModel::FitBest(const TsdfLayer& tsdf, float min_weight) {
 
 void ViewPlannerOptions::Validate(const std::string& context) const {
   if (candidates < 1) Fail("{}.candidates: must be at least 1, got {}", context, candidates);
+  if (headings < 1) Fail("{}.headings: must be at least 1, got {}", context, headings);
   if (!(sample_radius > 0)) Fail("{}.sample_radius: must be positive metres, got {}", context, sample_radius);
   if (!(max_height_change >= 0)) Fail("{}.max_height_change: must be at least 0 m, got {}", context, max_height_change);
   if (!(max_range > 0)) Fail("{}.max_range: must be positive metres, got {}", context, max_range);
@@ -34,11 +35,19 @@ void ViewPlannerOptions::Validate(const std::string& context) const {
   if (!(frontier_weight >= 0 && confidence_weight >= 0 && path_weight >= 0))
     Fail("{}: frontier_weight, confidence_weight and path_weight must be at least 0", context);
   path.Validate(context + ".path");
+  viewed.Validate(context + ".viewed");
 }
 
 ViewPlanner::ViewPlanner(const TsdfLayer& tsdf, const EsdfLayer& esdf, const PinholeCamera& camera,
-                         const ViewPlannerOptions& options, const StereoConfidenceModel& model)
-    : tsdf_(tsdf), esdf_(esdf), camera_(camera), options_(options), model_(model), paths_(esdf, options.path) {
+                         const ViewPlannerOptions& options, const StereoConfidenceModel& model,
+                         const ViewedSpace* viewed)
+    : tsdf_(tsdf),
+      esdf_(esdf),
+      camera_(camera),
+      options_(options),
+      model_(model),
+      viewed_(viewed),
+      paths_(esdf, options.path) {
   options_.Validate("planner");
 }
 
@@ -62,8 +71,9 @@ float ViewPlanner::RayGain(const Eigen::Vector3f& origin, const Eigen::Vector3f&
     const Eigen::Vector3f p = origin + t * direction;
     const TsdfVoxel* v = tsdf_.FindVoxel(g.VoxelOf(p));
     if (!v || (v->weight < options_.min_weight && !v->free_space)) {
-      frontier = true;  // the ray leaves what the map has seen
-      return 0.0f;
+      if (viewed_ && viewed_->Viewed(p)) continue;  // looked through before: open water, nothing to map
+      frontier = true;  // the ray leaves what the map has seen: a surface beyond is new, at best this confidence
+      return model_.Predict(t, 1.0f);
     }
     if (v->weight < options_.min_weight || v->distance > 0.0f) continue;
     // The surface: its normal from the field's gradient, for the incidence.
@@ -117,13 +127,18 @@ ViewDecision ViewPlanner::Next(const Eigen::Vector3f& from, int decision_index) 
     const float r = options_.sample_radius * std::sqrt(unit(rng)), angle = 2.0f * static_cast<float>(M_PI) * unit(rng);
     const Eigen::Vector3f p = from + Eigen::Vector3f(r * std::cos(angle), r * std::sin(angle),
                                                      options_.max_height_change * (2.0f * unit(rng) - 1.0f));
-    const float yaw = 2.0f * static_cast<float>(M_PI) * unit(rng);
+    const float first_yaw = 2.0f * static_cast<float>(M_PI) * unit(rng);
     const float way = reach.At(g, p);
     if (std::isnan(way) || paths_.Clearance(p) < options_.path.robot_radius) continue;
-    ViewScore score = Score(CameraPose(p, yaw), from);
-    score.utility -= options_.path_weight * (way - score.path_cost);
-    score.path_cost = way;  // the way there along the lattice, not the straight line
-    decision.candidates.push_back(score);
+    ViewScore best;
+    for (int h = 0; h < options_.headings; ++h) {
+      const float yaw = first_yaw + 2.0f * static_cast<float>(M_PI) * h / options_.headings;
+      ViewScore score = Score(CameraPose(p, yaw), from);
+      if (h == 0 || score.utility > best.utility) best = score;
+    }
+    best.utility -= options_.path_weight * (way - best.path_cost);
+    best.path_cost = way;  // the way there along the lattice, not the straight line
+    decision.candidates.push_back(best);
   }
   std::stable_sort(decision.candidates.begin(), decision.candidates.end(),
                    [](const ViewScore& a, const ViewScore& b) { return a.utility > b.utility; });

@@ -111,6 +111,27 @@ TEST(ViewPlanner, TheModelFavoursNearAndHeadOnViewsAndLearnsItsBestFromTheMap) {
   EXPECT_FLOAT_EQ(model.best, 0.6f);
 }
 
+TEST(ViewPlanner, SpaceAViewHasLookedThroughIsNoFrontier) {
+  // The −x end unobserved, as open water is however often a stereo camera looks at it.
+  const RoomMap map([](const Eigen::Vector3f& p) { return p.x() > -1.5f; }, Everywhere);
+  const Eigen::Vector3f here(0, 0, 0);
+  ViewedSpaceOptions o;
+  o.range = 6.0f;
+  ViewedSpace viewed(o);
+  const ViewPlanner before(map.tsdf, map.esdf, Camera(), Options(), {}, &viewed);
+  viewed.AddView(Camera(), before.CameraPose(here, static_cast<float>(M_PI)), map.tsdf, 1e-4f);
+  EXPECT_GT(viewed.cells(), 100u);
+  const ViewPlanner after(map.tsdf, map.esdf, Camera(), Options(), {}, &viewed);
+  EXPECT_EQ(after.Score(after.CameraPose(here, static_cast<float>(M_PI)), here).frontier, 0.0f);
+  // Control: without the record the same view still looks into the unseen.
+  const ViewPlanner unrecorded(map.tsdf, map.esdf, Camera(), Options());
+  EXPECT_GT(unrecorded.Score(unrecorded.CameraPose(here, static_cast<float>(M_PI)), here).frontier, 0.6f);
+  // A view stops at the surfaces the map knows: nothing behind the +x wall is marked.
+  viewed.AddView(Camera(), before.CameraPose(here, 0.0f), map.tsdf, 1e-4f);
+  EXPECT_TRUE(viewed.Viewed({2.0f, 0.0f, -0.3f}));
+  EXPECT_FALSE(viewed.Viewed({3.6f, 0.0f, -0.3f}));
+}
+
 TEST(ViewPlanner, TheSameSeedGivesTheSameDecision) {
   const RoomMap map([](const Eigen::Vector3f& p) { return p.x() > -1.5f; }, Everywhere);
   const ViewPlanner planner(map.tsdf, map.esdf, Camera(), Options());
