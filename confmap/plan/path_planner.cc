@@ -174,7 +174,9 @@ PlannedPath PathPlanner::Plan(const Eigen::Vector3f& start, const Eigen::Vector3
   PlannedPath out;
   if (ClearanceNear(start, &start) < options_.robot_radius || Clearance(goal) < options_.robot_radius) return out;
   const GridGeometry& g = esdf_.geometry();
-  const GlobalVoxelIndex last = g.VoxelOf(goal);
+  // The lattice node the search ends at (Explore's), which the goal's own voxel is only one time
+  // in stride³.
+  const GlobalVoxelIndex last = Snap(g.VoxelOf(start), options_.lattice_stride, g.VoxelOf(goal));
   Search search;
   Explore(start, &goal, kInfinity, search);
   out.expansions = search.expansions;

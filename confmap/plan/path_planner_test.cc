@@ -87,6 +87,27 @@ TEST(PathPlanner, PassesAWideEnoughSlotKeepingTheClearanceAlongEverySegment) {
                                   (Eigen::Vector3f(1.1f, 0.2f, 0) - kGoal).norm()));
 }
 
+TEST(PathPlanner, GoalsOffTheLatticeAreReachedThroughTheSlotToo) {
+  // A goal's voxel lies on the search's lattice (every second voxel from the start's) one time in
+  // eight; every other goal must be reached by the same checked way, not by a straight line.
+  const Sdf world = SlotWorld(1.0f);
+  const EsdfLayer esdf = AnalyticEsdf(world, kLo, kHi);
+  PathPlannerOptions options;
+  options.robot_radius = 0.3f;
+  const PathPlanner planner(esdf, options);
+  for (int parity = 0; parity < 8; ++parity) {
+    // Straight across from the start, behind the wall: the way is through the slot.
+    const Eigen::Vector3f goal =
+        Eigen::Vector3f(2.2f, 0.6f, 0.0f) + kVoxel * Eigen::Vector3f(parity & 1, (parity >> 1) & 1, (parity >> 2) & 1);
+    const PlannedPath path = planner.Plan(kStart, goal);
+    ASSERT_TRUE(path.found) << parity;
+    EXPECT_EQ(path.points.back(), goal) << parity;
+    EXPECT_GE(LeastTrueClearance(path, world), 0.3f) << parity;
+    for (std::size_t i = 1; i < path.points.size(); ++i)
+      EXPECT_TRUE(planner.SegmentFree(path.points[i - 1], path.points[i], nullptr, &kStart)) << parity << " " << i;
+  }
+}
+
 TEST(PathPlanner, RefusesASlotNarrowerThanTheRobotAndPassesItWhenTheRobotIsSmaller) {
   const Sdf world = SlotWorld(0.5f);
   const EsdfLayer esdf = AnalyticEsdf(world, kLo, kHi);

@@ -919,6 +919,17 @@ class PyViewPlanner {
   PyViewPlanner(py::object mapper, const py::object& options) : mapper_(std::move(mapper)) {
     ReadOptions(options, "options", options_);
     options_.Validate("options");
+    viewed_ = ViewedSpace(options_.viewed);
+  }
+
+  // Marks what a view flown from T_world_cam looked through (plan/viewed_space.h), in the map's frame.
+  void RecordView(const py::object& T_world_cam) {
+    const Transform T = RigidPose(T_world_cam, "T_world_cam");
+    mapper_.cast<PyMapper&>().Locked([&](Mapper& mapper) {
+      Transform T_map_cam = T;
+      T_map_cam.translation() -= mapper.origin().vector();
+      viewed_.AddView(mapper.camera(), T_map_cam, mapper.tsdf(), options_.min_weight);
+    });
   }
 
   py::dict Next(const py::object& position, int decision_index) {
@@ -935,7 +946,7 @@ class PyViewPlanner {
       StereoConfidenceModel model;
       model.FitBest(mapper.tsdf(), options_.min_weight);
       best = model.best;
-      const ViewPlanner planner(mapper.tsdf(), mapper.esdf(), mapper.camera(), options_, model);
+      const ViewPlanner planner(mapper.tsdf(), mapper.esdf(), mapper.camera(), options_, model, &viewed_);
       decision = planner.Next(from[0] - origin.cast<float>(), decision_index);
     });
     // Back to the world: the planner works in the map's frame (Mapper::origin).
@@ -964,6 +975,7 @@ class PyViewPlanner {
  private:
   py::object mapper_;  // keeps the Mapper alive
   ViewPlannerOptions options_;
+  ViewedSpace viewed_;  // the views recorded with record_view
 };
 
 void BindViewPlanner(py::module_& m) {
@@ -980,7 +992,12 @@ there, as `confmap explore` plans. The Mapper must keep an ESDF (options {'esdf'
 (4×4), frontier, confidence_gain, path_cost, utility, path (N×3 world points from position to the
 view, every segment checked clear of the map's obstacles), path_length and min_clearance (metres);
 candidates (every scored candidate, best first, with the same keys) and model_best (the
-confidence the model learnt from the map). decision_index varies the candidates reproducibly.)doc");
+confidence the model learnt from the map). decision_index varies the candidates reproducibly.)doc")
+      .def("record_view", &PyViewPlanner::RecordView, py::arg("T_world_cam"),
+           R"doc(Records that a view was flown from T_world_cam (4×4, after the Mapper fused its frame): the space
+it looked through, up to options.viewed.range and the map's surfaces, is no frontier to later
+decisions, though open water leaves it unobserved in the map. Record every frame flown, as
+`confmap explore` and confmap_node do; without records every unobserved voxel counts as unseen.)doc");
 }
 
 }  // namespace

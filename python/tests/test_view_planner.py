@@ -73,3 +73,24 @@ def test_planner_needs_the_esdf_and_known_options():
     mapper = confmap.Mapper({"esdf": {"enabled": True}}, sim.camera)
     with pytest.raises(ValueError, match="position"):
         confmap.ViewPlanner(mapper).next([np.nan, 0.0, 0.0])
+
+
+def test_recorded_views_are_no_frontier_and_without_records_nothing_changes(tank):
+    sim, mapper, start = tank
+    recorded, unrecorded = confmap.ViewPlanner(mapper), confmap.ViewPlanner(mapper)
+    before = recorded.next(start)
+    # Views from the start all around (the first frame's turned about the vertical): where they
+    # met no surface the map knows, the map stays unobserved, but they have looked through it.
+    first = sim[0]["T_world_cam"]
+    for k in range(12):
+        a = 2 * np.pi * k / 12
+        turn = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+        T = first.copy()
+        T[:3, :3] = turn @ first[:3, :3]
+        recorded.record_view(T)
+    after, control = recorded.next(start), unrecorded.next(start)
+    frontier = lambda d: sum(c["frontier"] for c in d["candidates"])
+    assert frontier(after) < 0.9 * frontier(before), (frontier(after), frontier(before))
+    assert frontier(control) == pytest.approx(frontier(before))
+    with pytest.raises(ValueError, match="T_world_cam"):
+        recorded.record_view(np.zeros((4, 4)))
