@@ -186,10 +186,13 @@ bool Decide(Dive& dive, int index, const Mesh& truth, nlohmann::json& decisions,
                                           ExploreMapperOptions(dive.options_).mesh.min_weight);
   ViewPlannerOptions options = dive.options_.planner;
   if (dive.options_.planner_kind == ExplorePlanner::kFrontier) options.confidence_weight = 0.0f;
-  // Stay in the water: below its surface by the robot's radius, within the water body's depth.
+  // Stay in the water body by the robot's radius: below its surface, which no stereo camera sees,
+  // and above its bottom (the tank's floor, known as its depth is), where a texture-poor patch
+  // leaves the map unobserved and the blind spot around the robot would let it sink.
   const Eigen::AlignedBox3d& water = dive.sim_.world.water;
   options.path.max_z = std::min(options.path.max_z, static_cast<float>(water.max().z()) - options.path.robot_radius);
-  options.path.min_z = std::max(options.path.min_z, static_cast<float>(water.min().z()));
+  options.path.min_z =
+      std::max(options.path.min_z, static_cast<float>(water.min().z()) + options.path.robot_radius);
   StereoConfidenceModel model;
   model.FitBest(dive.mapper_.tsdf(), options.min_weight);
   const ViewPlanner views(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), options, model,

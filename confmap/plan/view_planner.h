@@ -42,7 +42,7 @@ struct ViewPlannerOptions {
   float max_range = 5.0f;          // metres: a ray that meets nothing by then adds nothing
   int rays_x = 12, rays_y = 9;     // the frustum's ray grid
   float frontier_weight = 1.0f;    // utility of the share of rays that reach unobserved space
-  float confidence_weight = 4.0f;  // … of the mean confidence gain over the rays; 0: the frontier planner
+  float confidence_weight = 8.0f;  // … of the mean confidence gain over the rays; 0: the frontier planner
   float path_weight = 0.1f;        // cost per metre of the way there
   float min_weight = 1e-4f;        // TSDF voxels below this weight are unobserved
   uint64_t seed = 1;

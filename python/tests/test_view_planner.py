@@ -52,7 +52,7 @@ def test_utility_is_the_documented_sum_and_the_frontier_planner_ignores_confiden
     _, mapper, start = tank
     confident = confmap.ViewPlanner(mapper).next(start)
     frontier = confmap.ViewPlanner(mapper, {"confidence_weight": 0.0}).next(start)
-    for decision, weight in ((confident, 4.0), (frontier, 0.0)):
+    for decision, weight in ((confident, 8.0), (frontier, 0.0)):
         for c in decision["candidates"]:
             expected = c["frontier"] + weight * c["confidence_gain"] - 0.1 * c["path_cost"]
             assert c["utility"] == pytest.approx(expected, abs=1e-5)
