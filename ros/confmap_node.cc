@@ -448,7 +448,7 @@ class MappingNode {
     {
       std::lock_guard<std::mutex> lock(map_mutex_);
       mapper_->IntegrateDepth(frame, *T_world_cam);
-      RecordView(*T_world_cam);
+      RecordView(*T_world_cam, frame.depth, frame.confidence);
       last_stamp_ = depth_msg.header.stamp.toSec();
       last_position_ = T_world_cam->translation();
     }
@@ -456,12 +456,14 @@ class MappingNode {
   }
 
   // What the view planner counts as looked through (under map_mutex_), in the map's frame as the
-  // layers are; only where the ESDF is on, as the planner needs it.
-  void RecordView(const Transform& T_world_cam) {
+  // layers are, and what confidence the frame's depth got at its ranges and incidences; only where
+  // the ESDF is on, as the planner needs it.
+  void RecordView(const Transform& T_world_cam, const cv::Mat& depth, const cv::Mat& confidence) {
     if (!options_.esdf.enabled) return;
     Transform T_map_cam = T_world_cam;
     T_map_cam.translation() -= mapper_->origin().vector();
     viewed_.AddView(mapper_->camera(), T_map_cam, mapper_->tsdf(), planner_options_.min_weight);
+    confidence_model_.Observe(depth, confidence, mapper_->camera());
   }
 
   // The frame's depth and confidence out, and the counts.
@@ -487,7 +489,7 @@ class MappingNode {
     {
       std::lock_guard<std::mutex> lock(map_mutex_);
       mapper_->Integrate(left, right, *T_world_cam0);
-      RecordView(*T_world_cam0);
+      RecordView(*T_world_cam0, mapper_->last_stereo().depth, mapper_->last_stereo().confidence);
       last_stamp_ = left_msg.header.stamp.toSec();
       last_position_ = T_world_cam0->translation();
       depth = mapper_->last_stereo().depth.clone();
@@ -575,7 +577,7 @@ class MappingNode {
     const Eigen::Vector3d start = from_request ? Eigen::Vector3d(p.x, p.y, p.z) : last_position_;
     const Eigen::Vector3d origin = mapper_->origin().vector();
     mapper_->UpdateEsdf();
-    StereoConfidenceModel model;
+    StereoConfidenceModel model = confidence_model_;
     model.FitBest(mapper_->tsdf(), planner_options_.min_weight);
     const ViewPlanner planner(mapper_->tsdf(), mapper_->esdf(), mapper_->camera(), planner_options_, model, &viewed_);
     Timer timer;
@@ -612,6 +614,7 @@ class MappingNode {
     if (mapper_ && depth_camera_) mapper_ = std::make_unique<Mapper>(options_, *depth_camera_);
     else if (mapper_) mapper_ = std::make_unique<Mapper>(options_, *mapper_->rig());
     viewed_ = ViewedSpace(planner_options_.viewed);
+    confidence_model_ = StereoConfidenceModel();
     ROS_INFO("confmap_node: map cleared");
     return true;
   }
@@ -620,6 +623,7 @@ class MappingNode {
   MapperOptions options_;
   ViewPlannerOptions planner_options_;
   ViewedSpace viewed_;  // what the fused views have looked through, under map_mutex_
+  StereoConfidenceModel confidence_model_;  // learnt from the fused frames, under map_mutex_
   std::string world_frame_, pose_source_, output_dir_;
   tf2_ros::Buffer tf_;
   tf2_ros::TransformListener tf_listener_;

@@ -82,6 +82,7 @@ class Dive {
     const sim::StereoFrame frame = sim_.Render(sim_.poses.size() - 1);
     mapper_.Integrate(frame.left, frame.right, T_world_cam);
     viewed_.AddView(mapper_.camera(), T_world_cam, mapper_.tsdf(), options_.planner.min_weight);
+    model_.Observe(mapper_.last_stereo().depth, mapper_.last_stereo().confidence, mapper_.camera());
     position_ = T_world_cam.translation().cast<float>();
     length_ += moved;
   }
@@ -130,6 +131,7 @@ class Dive {
   std::vector<sim::TrajectoryPose> lap_;
   Mapper mapper_;
   ViewedSpace viewed_;  // what the views flown have looked through
+  StereoConfidenceModel model_;  // learnt from the frames flown
   Eigen::Vector3f position_;
   float yaw_ = 0;
   double length_ = 0;
@@ -171,6 +173,25 @@ Coverage SurfaceCoverage(const TsdfLayer& tsdf, const Mesh& truth, float toleran
   return out;
 }
 
+// The confidence the frames flown got by range and incidence: what the planner learnt.
+nlohmann::json ModelJson(const StereoConfidenceModel& model) {
+  nlohmann::json mean = nlohmann::json::array(), pixels = nlohmann::json::array();
+  for (int r = 0; r < StereoConfidenceModel::kRangeCells; ++r) {
+    nlohmann::json m = nlohmann::json::array(), n = nlohmann::json::array();
+    for (int i = 0; i < StereoConfidenceModel::kIncidenceCells; ++i) {
+      const float c = model.cell_mean(r, i);
+      m.push_back(std::isnan(c) ? nlohmann::json(nullptr) : nlohmann::json(std::round(c * 1e3) / 1e3));
+      n.push_back(model.cell_pixels(r, i));
+    }
+    mean.push_back(m);
+    pixels.push_back(n);
+  }
+  return {{"range_cell_m", StereoConfidenceModel::kRangeCell},
+          {"cos_incidence_cells", StereoConfidenceModel::kIncidenceCells},
+          {"mean_confidence", mean},
+          {"pixels", pixels}};
+}
+
 nlohmann::json ScoreJson(const ViewScore& s) {
   const Eigen::Vector3d p = s.T_world_cam.translation();
   const Eigen::Vector3d f = s.T_world_cam.linear().col(2);
@@ -193,7 +214,7 @@ bool Decide(Dive& dive, int index, const Mesh& truth, nlohmann::json& decisions,
   options.path.max_z = std::min(options.path.max_z, static_cast<float>(water.max().z()) - options.path.robot_radius);
   options.path.min_z =
       std::max(options.path.min_z, static_cast<float>(water.min().z()) + options.path.robot_radius);
-  StereoConfidenceModel model;
+  StereoConfidenceModel model = dive.model_;
   model.FitBest(dive.mapper_.tsdf(), options.min_weight);
   const ViewPlanner views(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), options, model,
                           &dive.viewed_);
@@ -334,9 +355,9 @@ nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir
   WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(echoed));
   WriteProgressPlot(out_dir + "/explore.png", decisions, dive.length_, coverage);
   // The lap's "decisions" are its progress every 25 frames: it decides nothing.
-  WriteTextFileAtomically(out_dir + "/plan.json",
-                          nlohmann::json({{options.planner_kind == ExplorePlanner::kLap ? "progress" : "decisions",
-                                           decisions}}).dump(2) + "\n");
+  nlohmann::json plan = {{options.planner_kind == ExplorePlanner::kLap ? "progress" : "decisions", decisions},
+                         {"confidence_model", ModelJson(dive.model_)}};
+  WriteTextFileAtomically(out_dir + "/plan.json", plan.dump(2) + "\n");
   WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
   return metrics;
 }

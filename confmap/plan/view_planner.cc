@@ -8,23 +8,6 @@
 
 namespace confmap {
 
-float StereoConfidenceModel::Predict(float range, float cos_incidence) const {
-  const float fall = std::clamp((range - near_range) / std::max(far_range - near_range, 1e-6f), 0.0f, 1.0f);
-  return best * (1.0f - fall) * std::clamp(cos_incidence, 0.0f, 1.0f);
-}
-
-void StereoConfidenceModel::FitBest(const TsdfLayer& tsdf, float min_weight) {
-  const float band = tsdf.geometry().voxel_size();
-  std::vector<float> confidence;
-  for (const BlockIndex& index : tsdf.SortedIndices())
-    for (const TsdfVoxel& v : *tsdf.Find(index))
-      if (v.weight >= min_weight && !v.free_space && std::abs(v.distance) < band) confidence.push_back(v.confidence);
-  if (confidence.size() < 10) return;  // too little map to learn from: keep the default
-  const auto k = static_cast<std::ptrdiff_t>(0.9 * (confidence.size() - 1));
-  std::nth_element(confidence.begin(), confidence.begin() + k, confidence.end());
-  best = std::clamp(confidence[k], 0.05f, 1.0f);
-}
-
 void ViewPlannerOptions::Validate(const std::string& context) const {
   if (candidates < 1) Fail("{}.candidates: must be at least 1, got {}", context, candidates);
   if (headings < 1) Fail("{}.headings: must be at least 1, got {}", context, headings);

@@ -4,8 +4,9 @@
 // surface seen with a low confidence that it would see closer or more head-on and to the surface
 // it would newly map beyond a frontier, less the way there. The best reachable candidate is the
 // next view, with its path.
-// Owns: sampling candidates, the ray casting that scores them and the stereo confidence model.
-// Does not own: paths (path_planner.h), the map (tsdf/, esdf/), flying or rendering.
+// Owns: sampling candidates and the ray casting that scores them.
+// Does not own: what confidence a view gives (confidence_model.h), paths (path_planner.h), the map
+// (tsdf/, esdf/), flying or rendering.
 #pragma once
 
 #include <string>
@@ -13,25 +14,12 @@
 
 #include "confmap/core/camera.h"
 #include "confmap/esdf/esdf_layer.h"
+#include "confmap/plan/confidence_model.h"
 #include "confmap/plan/path_planner.h"
 #include "confmap/plan/viewed_space.h"
 #include "confmap/tsdf/tsdf_layer.h"
 
 namespace confmap {
-
-// What pixel confidence a stereo view gives a surface at a range and incidence: `best` up to
-// near_range, falling linearly to 0 at far_range (turbid water and texture fade with distance),
-// times the cosine of the angle between the ray and the surface normal (a slanted surface
-// stretches the matching window across depths). FitBest sets `best` from the map itself: the
-// 90th percentile of its surface voxels' fused confidence, what this water and these surfaces allow.
-struct StereoConfidenceModel {
-  float best = 0.9f;
-  float near_range = 1.0f;  // metres
-  float far_range = 6.0f;   // metres
-
-  float Predict(float range, float cos_incidence) const;
-  void FitBest(const TsdfLayer& tsdf, float min_weight);
-};
 
 struct ViewPlannerOptions {
   int candidates = 32;             // positions sampled per decision

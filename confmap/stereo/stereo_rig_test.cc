@@ -130,14 +130,7 @@ TEST(StereoRig, RealEurocPairSharesRowsAfterRectify) {
   EXPECT_NEAR(cam1_in_rect.z(), 0, 1e-6);
 
   const std::string root = testing::RealDataPath("euroc_v1_01_first40/mav0/");
-  std::ifstream index(root + "cam0/data.csv");
-  std::vector<std::string> names;
-  for (std::string line; std::getline(index, line);) {
-    if (line.empty() || line[0] == '#') continue;
-    std::string name = line.substr(line.find(',') + 1);
-    while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back()))) name.pop_back();
-    names.push_back(name);
-  }
+  const std::vector<std::string> names = testing::EurocImageNames(root + "cam0/");
   ASSERT_GE(names.size(), 3u);
   for (const std::string& name : {names.front(), names[names.size() / 2], names.back()}) {
     SCOPED_TRACE(name);

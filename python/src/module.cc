@@ -929,6 +929,7 @@ class PyViewPlanner {
       Transform T_map_cam = T;
       T_map_cam.translation() -= mapper.origin().vector();
       viewed_.AddView(mapper.camera(), T_map_cam, mapper.tsdf(), options_.min_weight);
+      model_.Observe(mapper.last_stereo().depth, mapper.last_stereo().confidence, mapper.camera());
     });
   }
 
@@ -938,14 +939,16 @@ class PyViewPlanner {
     ViewDecision decision;
     Eigen::Vector3d origin = Eigen::Vector3d::Zero();
     float best = 0;
+    double pixels = 0;
     mapper_.cast<PyMapper&>().Locked([&](Mapper& mapper) {
       if (!mapper.options().esdf.enabled)
         Fail("ViewPlanner: the Mapper keeps no ESDF to plan in; make it with options {{'esdf': {{'enabled': True}}}}");
       mapper.UpdateEsdf();
       origin = mapper.origin().vector();
-      StereoConfidenceModel model;
+      StereoConfidenceModel model = model_;
       model.FitBest(mapper.tsdf(), options_.min_weight);
       best = model.best;
+      pixels = model.pixels();
       const ViewPlanner planner(mapper.tsdf(), mapper.esdf(), mapper.camera(), options_, model, &viewed_);
       decision = planner.Next(from[0] - origin.cast<float>(), decision_index);
     });
@@ -957,6 +960,7 @@ class PyViewPlanner {
     py::dict out;
     out["found"] = decision.found;
     out["model_best"] = best;
+    out["model_pixels"] = pixels;
     py::list candidates;
     for (const ViewScore& c : decision.candidates) candidates.append(ViewScoreDict(to_world(c)));
     out["candidates"] = candidates;
@@ -976,6 +980,7 @@ class PyViewPlanner {
   py::object mapper_;  // keeps the Mapper alive
   ViewPlannerOptions options_;
   ViewedSpace viewed_;  // the views recorded with record_view
+  StereoConfidenceModel model_;  // learnt from the stereo frames recorded with record_view
 };
 
 void BindViewPlanner(py::module_& m) {
@@ -991,13 +996,16 @@ there, as `confmap explore` plans. The Mapper must keep an ESDF (options {'esdf'
            R"doc(The next view from `position` (3 world metres): a dict with found; where found, T_world_cam
 (4×4), frontier, confidence_gain, path_cost, utility, path (N×3 world points from position to the
 view, every segment checked clear of the map's obstacles), path_length and min_clearance (metres);
-candidates (every scored candidate, best first, with the same keys) and model_best (the
-confidence the model learnt from the map). decision_index varies the candidates reproducibly.)doc")
+candidates (every scored candidate, best first, with the same keys), model_best (the best
+confidence the map holds, the model's prior) and model_pixels (the pixels of the recorded stereo
+frames the model learnt its range and incidence response from). decision_index varies the candidates reproducibly.)doc")
       .def("record_view", &PyViewPlanner::RecordView, py::arg("T_world_cam"),
            R"doc(Records that a view was flown from T_world_cam (4×4, after the Mapper fused its frame): the space
 it looked through, up to options.viewed.range and the map's surfaces, is no frontier to later
-decisions, though open water leaves it unobserved in the map. Record every frame flown, as
-`confmap explore` and confmap_node do; without records every unobserved voxel counts as unseen.)doc");
+decisions, though open water leaves it unobserved in the map; and the confidence the Mapper's last
+stereo frame got at each range and incidence teaches the planner's confidence model (a depth
+Mapper's frames teach it nothing: the prior stays). Record every frame flown, as `confmap explore`
+and confmap_node do; without records every unobserved voxel counts as unseen.)doc");
 }
 
 }  // namespace

@@ -92,5 +92,25 @@ def test_recorded_views_are_no_frontier_and_without_records_nothing_changes(tank
     frontier = lambda d: sum(c["frontier"] for c in d["candidates"])
     assert frontier(after) < 0.9 * frontier(before), (frontier(after), frontier(before))
     assert frontier(control) == pytest.approx(frontier(before))
+    # A depth Mapper keeps no stereo frame: the confidence model stays the prior.
+    assert after["model_pixels"] == 0
     with pytest.raises(ValueError, match="T_world_cam"):
         recorded.record_view(np.zeros((4, 4)))
+
+
+def test_recorded_stereo_frames_teach_the_confidence_model(tank):
+    sim = tank[0]
+    mapper = confmap.Mapper({"esdf": {"enabled": True}}, sim.camera, sim.baseline)
+    taught, untaught = confmap.ViewPlanner(mapper), confmap.ViewPlanner(mapper)
+    for k in range(3):
+        frame = sim[k]
+        mapper.integrate(frame["left"], frame["right"], frame["T_world_cam"])
+        taught.record_view(frame["T_world_cam"])
+    start = sim[0]["T_world_cam"][:3, 3]
+    learnt, prior = taught.next(start), untaught.next(start)
+    # 160×120 frames, every 4th pixel with a depth and a normal: a few hundred each.
+    assert learnt["model_pixels"] > 300, learnt["model_pixels"]
+    assert prior["model_pixels"] == 0
+    # What the model predicts moves the confidence the candidates would add.
+    gains = lambda d: sorted(c["confidence_gain"] for c in d["candidates"])
+    assert gains(learnt) != pytest.approx(gains(prior), abs=1e-3)

@@ -4,9 +4,12 @@
 // the folder is absent, and have "Real" in their names, so that CTest labels them `real`.
 #pragma once
 
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -23,6 +26,19 @@ inline void ExpectNamedReal() {
   const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
   const std::string name = std::string(info->test_suite_name()) + "." + info->name();
   EXPECT_NE(name.find("Real"), std::string::npos) << name << " reads real data: put Real in its name";
+}
+
+// The image names a EuRoC camera folder's data.csv lists, in its order (cam_dir: ".../mav0/cam0/").
+inline std::vector<std::string> EurocImageNames(const std::string& cam_dir) {
+  std::ifstream index(cam_dir + "data.csv");
+  std::vector<std::string> names;
+  for (std::string line; std::getline(index, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::string name = line.substr(line.find(',') + 1);
+    while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back()))) name.pop_back();
+    names.push_back(name);
+  }
+  return names;
 }
 
 }  // namespace confmap::testing
