@@ -1,6 +1,7 @@
 // TSDF integration and meshing on the 720×540 tank sequence: ms per frame for both integrators
 // and both distance models, with 1 and 2 threads, on exact depth and on noisy depth (σ = 0.005·z²,
-// deterministic), mesh extraction time, memory per block, the mesh's exact mean error and its
+// deterministic), mesh extraction time, surface-voxel extraction time (the default neighbourhood
+// confidence against the voxel-alone consistency), memory per block, the mesh's exact mean error and its
 // completeness (share of the seen ground truth within 5 cm of the mesh).
 //   build/bench/tsdf_bench            (CONFMAP_BENCH_FRAMES=300 for the full sequence)
 //   build/bench/tsdf_bench --benchmark_filter=noisy   (the noisy-depth rows only)
@@ -74,6 +75,14 @@ void MeshErrorCounters(benchmark::State& state, const TsdfLayer& layer) {
   state.counters["mesh_mean_err_mm"] = 1e3 * sum / std::max<std::size_t>(1, mesh.vertices.size());
   state.counters["mesh_vertices"] = mesh.vertices.size();
   state.counters["completeness"] = EvaluateMesh(mesh, SeenTruth(), 0.05).completeness;
+  MeshOptions voxels;  // defaults: the neighbourhood confidence
+  Timer neighbourhood;
+  state.counters["surface_voxels"] = ExtractSurfaceVoxels(layer, voxels).points.size();
+  state.counters["surface_voxels_s"] = neighbourhood.Seconds();
+  voxels.voxel_confidence.mode = VoxelConfidenceMode::kConsistency;
+  Timer consistency;
+  ExtractSurfaceVoxels(layer, voxels);
+  state.counters["surface_voxels_consistency_s"] = consistency.Seconds();
 }
 
 void BM_Integrate(benchmark::State& state) {

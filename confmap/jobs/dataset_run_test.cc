@@ -108,9 +108,9 @@ TEST(EurocRealData, MapsTheViconRoomWithALevelFloor) {
 // The reported confidence on real frames, which have no ground truth: an independent
 // reconstruction stands in for it, OpenCV's SGBM (the quality preset) fused by plain averaging
 // (constant weights, accumulated). Surface voxels far from it must report low confidence, and the
-// default (consistency) confidence must rank the distance to it better than the pixel mean alone
-// (control). Measured over every observed surface voxel of the 40 frames: 0.386 of random against
-// 0.402 (the oracle 0.232).
+// default (neighbourhood) confidence must rank the distance to it better than the pixel mean alone
+// (control). Measured over every observed surface voxel of the 40 frames: 0.39 of random against
+// the pixel mean's 0.40 and consistency's 0.39 (the oracle 0.23).
 TEST(EurocRealData, SurfaceVoxelsFarFromAnIndependentReconstructionReportLowConfidence) {
   CONFMAP_REQUIRE_REAL_DATA(kEuroc);
   RunOptions reference = EurocRun();
@@ -135,29 +135,33 @@ TEST(EurocRealData, SurfaceVoxelsFarFromAnIndependentReconstructionReportLowConf
     RunDataset(run, testing::FreshTempDir("euroc_voxels"), &voxels);
     return voxels;
   };
+  const PointCloud reported = voxels_of(VoxelConfidenceOptions{}.mode);
   const PointCloud consistency = voxels_of(VoxelConfidenceMode::kConsistency);
   const PointCloud pixel_mean = voxels_of(VoxelConfidenceMode::kPixelMean);
+  ASSERT_EQ(reported.points.size(), pixel_mean.points.size());
   ASSERT_EQ(consistency.points.size(), pixel_mean.points.size());
   const MeshDistance to_reference(reference_mesh, 1.0);
-  std::vector<float> error, c_consistency, c_pixel;
+  std::vector<float> error, c_reported, c_consistency, c_pixel;
   double near_sum = 0, far_sum = 0;
   int near = 0, far = 0;
-  for (std::size_t i = 0; i < consistency.points.size(); ++i) {
-    const double d = to_reference.Distance(consistency.points[i]);
+  for (std::size_t i = 0; i < reported.points.size(); ++i) {
+    const double d = to_reference.Distance(reported.points[i]);
     if (!std::isfinite(d)) continue;
     error.push_back(static_cast<float>(d));
+    c_reported.push_back(reported.properties[0].values[i]);
     c_consistency.push_back(consistency.properties[0].values[i]);
     c_pixel.push_back(pixel_mean.properties[0].values[i]);
-    if (d < 0.025) near_sum += c_consistency.back(), ++near;
-    if (d > 0.10) far_sum += c_consistency.back(), ++far;
+    if (d < 0.025) near_sum += c_reported.back(), ++near;
+    if (d > 0.10) far_sum += c_reported.back(), ++far;
   }
   ASSERT_GT(error.size(), 1000u);
   ASSERT_GT(far, 20);
-  const Sparsification a = ComputeSparsification(error, c_consistency), b = ComputeSparsification(error, c_pixel);
-  std::printf("%zu voxels: consistency %.3f of random, pixel mean %.3f, oracle %.3f; mean confidence %.3f within "
-              "2.5 cm of the reference (%d), %.3f beyond 10 cm (%d)\n",
-              error.size(), a.auc / a.auc_random, b.auc / b.auc_random, a.auc_optimal / a.auc_random, near_sum / near,
-              near, far_sum / far, far);
+  const Sparsification a = ComputeSparsification(error, c_reported), b = ComputeSparsification(error, c_pixel);
+  const Sparsification c = ComputeSparsification(error, c_consistency);
+  std::printf("%zu voxels: reported %.3f of random, consistency %.3f, pixel mean %.3f, oracle %.3f; mean confidence "
+              "%.3f within 2.5 cm of the reference (%d), %.3f beyond 10 cm (%d)\n",
+              error.size(), a.auc / a.auc_random, c.auc / c.auc_random, b.auc / b.auc_random,
+              a.auc_optimal / a.auc_random, near_sum / near, near, far_sum / far, far);
   EXPECT_LT(a.auc / a.auc_random, 0.72);
   EXPECT_LT(a.auc, b.auc);
   EXPECT_LT(far_sum / far, 0.8 * near_sum / near);

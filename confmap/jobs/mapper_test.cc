@@ -106,6 +106,44 @@ TEST(MapperAccuracy, ClassicalMatcherMapsATankLapCloseToTheTruthWithAConfidenceT
   EXPECT_LT(s.auc, 0.6 * s.auc_random) << s.auc << " (optimal " << s.auc_optimal << ", random " << s.auc_random << ")";
 }
 
+// A turbid lap: the voxels the mesh thresholds keep, ranked by the confidence they report, against
+// their own error. The tank's walls lie on voxel faces, so a wall voxel's true distance is half a
+// voxel and |Φ| alone would rank its error; the same lap on a grid shifted by a quarter voxel
+// takes that away, and the ranking must hold there too. Control: the frames' spread alone
+// (consistency) ranks far worse on both grids. Measured at this half resolution: 0.65 and 0.67 of
+// random against consistency's 0.95 and 0.94 (full resolution, docs/confidence.md: 0.56 and 0.67).
+TEST(MapperAccuracy, TurbidTankSurfaceVoxelsRankTheirOwnErrorOnEitherGridPhase) {
+  sim::SimulatorOptions tank = SmallTank(90);
+  tank.image.turbidity = 0.3;
+  const sim::Simulation sim = sim::MakeSimulation(tank);
+  const Mesh truth = sim::WorldMesh(sim.world, 0.1);
+  const MeshDistance to_truth(truth, 1.0, 0.1);
+  for (const double shift : {0.0, 0.0125}) {
+    MapperOptions options;  // the Mapper's defaults, at half resolution
+    options.stereo.sgbm.num_disparities = 64;
+    options.threads = 2;
+    options.origin.automatic = false;
+    options.origin.x = options.origin.y = options.origin.z = shift;
+    Mapper mapper(options, StereoRig::Rectified(sim.rig.camera, sim.rig.baseline));
+    Fuse(sim, mapper, 0, sim.poses.size());
+    auto share_of_random = [&](VoxelConfidenceMode mode) {
+      MeshOptions mesh = options.mesh;
+      mesh.voxel_confidence.mode = mode;
+      PointCloud voxels = mapper.SurfaceVoxels(mesh);
+      EXPECT_GT(voxels.points.size(), 5000u);
+      for (Eigen::Vector3f& p : voxels.points) p += voxels.origin.cast<float>();
+      const Sparsification s = MapConfidenceQuality(voxels.points, voxels.properties[2].values, voxels.properties[0].values, to_truth);
+      return std::array<double, 2>{s.auc / s.auc_random, s.auc_optimal / s.auc_random};
+    };
+    const auto neighbourhood = share_of_random(VoxelConfidenceMode::kNeighbourhood);
+    const auto consistency = share_of_random(VoxelConfidenceMode::kConsistency);
+    std::printf("grid shifted by %.4f m: neighbourhood %.3f of random, consistency %.3f (oracle %.3f)\n", shift,
+                neighbourhood[0], consistency[0], neighbourhood[1]);
+    EXPECT_LT(neighbourhood[0], 0.75) << shift;
+    EXPECT_LT(neighbourhood[0], consistency[0] - 0.1) << shift;
+  }
+}
+
 Transform Rotation(double roll_deg, double yaw_deg) {
   Transform T = Transform::Identity();
   T.linear() = (Eigen::AngleAxisd(roll_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()) *

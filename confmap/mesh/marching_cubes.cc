@@ -33,6 +33,15 @@ void MeshOptions::Validate(const std::string& context) const {
     Fail("{}.voxel_confidence.spread_voxels: expected a positive number of voxels, got {}", context, c.spread_voxels);
   if (!(std::isfinite(c.prior_spread_voxels) && c.prior_spread_voxels >= 0))
     Fail("{}.voxel_confidence.prior_spread_voxels: expected 0 or more voxels, got {}", context, c.prior_spread_voxels);
+  if (!(std::isfinite(c.neighbourhood_voxels) && c.neighbourhood_voxels >= 1 && c.neighbourhood_voxels <= 16))
+    Fail("{}.voxel_confidence.neighbourhood_voxels: expected a radius of 1 to 16 voxels, got {}", context,
+         c.neighbourhood_voxels);
+  if (!(std::isfinite(c.neighbour_min_weight) && c.neighbour_min_weight >= 0))
+    Fail("{}.voxel_confidence.neighbour_min_weight: expected a finite weight of 0 or more, got {}", context,
+         c.neighbour_min_weight);
+  if (!std::isfinite(c.neighbour_min_confidence))
+    Fail("{}.voxel_confidence.neighbour_min_confidence: expected a finite number, got {}", context,
+         c.neighbour_min_confidence);
 }
 
 namespace {
@@ -264,24 +273,34 @@ Mesh IncrementalMesher::Assemble() const {
 PointCloud ExtractSurfaceVoxels(const TsdfLayer& layer, const MeshOptions& options) {
   options.Validate("mesh");
   const GridGeometry& g = layer.geometry();
-  PointCloud cloud;
-  cloud.properties = {{"confidence", {}}, {"weight", {}}, {"distance", {}}, {"distance_std", {}}, {"observations", {}}};
+  // The voxels exported and those the confidence's neighbourhoods are made of (which do not hang on
+  // the thresholds of the export, so a voxel reports the same in every export).
+  std::vector<GlobalVoxelIndex> surface;
+  std::vector<char> kept;
   for (const BlockIndex& index : layer.SortedIndices()) {
     const auto& block = *layer.Find(index);
     for (int i = 0; i < g.voxels_per_block(); ++i) {
       const TsdfVoxel& v = block.voxel(i);
-      if (v.weight < options.min_weight || v.confidence < options.min_confidence ||
-          std::abs(v.distance) >= 0.5f * g.voxel_size())
-        continue;
-      const float confidence = ReportedConfidence(v, options.voxel_confidence, g.voxel_size());
-      cloud.points.push_back(g.VoxelCenter(g.GlobalOf(index, g.FromLinear(i))));
-      cloud.colors.push_back(Vibgyor(confidence, options.confidence_min, options.confidence_max));
-      cloud.properties[0].values.push_back(confidence);
-      cloud.properties[1].values.push_back(v.weight);
-      cloud.properties[2].values.push_back(v.distance);
-      cloud.properties[3].values.push_back(std::sqrt(v.distance_variance));  // NaN: unknown
-      cloud.properties[4].values.push_back(static_cast<float>(v.observations));
+      if (std::abs(v.distance) >= 0.5f * g.voxel_size()) continue;
+      const bool exported = v.weight >= options.min_weight && v.confidence >= options.min_confidence;
+      if (!exported && !IsNeighbourhoodVoxel(v, options.voxel_confidence)) continue;
+      surface.push_back(g.GlobalOf(index, g.FromLinear(i)));
+      kept.push_back(exported);
     }
+  }
+  const std::vector<float> confidence = ReportedConfidences(layer, surface, options.voxel_confidence);
+  PointCloud cloud;
+  cloud.properties = {{"confidence", {}}, {"weight", {}}, {"distance", {}}, {"distance_std", {}}, {"observations", {}}};
+  for (std::size_t k = 0; k < surface.size(); ++k) {
+    if (!kept[k]) continue;
+    const TsdfVoxel& v = *layer.FindVoxel(surface[k]);
+    cloud.points.push_back(g.VoxelCenter(surface[k]));
+    cloud.colors.push_back(Vibgyor(confidence[k], options.confidence_min, options.confidence_max));
+    cloud.properties[0].values.push_back(confidence[k]);
+    cloud.properties[1].values.push_back(v.weight);
+    cloud.properties[2].values.push_back(v.distance);
+    cloud.properties[3].values.push_back(std::sqrt(v.distance_variance));  // NaN: unknown
+    cloud.properties[4].values.push_back(static_cast<float>(v.observations));
   }
   return cloud;
 }

@@ -34,6 +34,8 @@ inline MeshOptions StereoMeshDefaults() {
   MeshOptions o;
   o.min_weight = 0.5f;
   o.min_confidence = 0.5f;
+  o.voxel_confidence.neighbour_min_weight = o.min_weight;
+  o.voxel_confidence.neighbour_min_confidence = o.min_confidence;
   return o;
 }
 

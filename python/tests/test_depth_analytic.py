@@ -127,7 +127,8 @@ def test_tilted_plane_mesh_vertices_within_a_fifth_of_a_voxel():
 @pytest.mark.parametrize("update", ["average", "decoupled"])
 def test_own_confidence_sets_the_voxel_confidence(update):
     """A network's constant confidence c: averaged per voxel, every surface voxel holds c (the
-    paper's pixel mean; the default consistency confidence also weighs the voxel's own spread)."""
+    paper's pixel mean; the default neighbourhood confidence also weighs the voxel's spread and its
+    neighbours)."""
     center, radius = np.zeros(3), 0.8
     options = {"tsdf": {**ANALYTIC["tsdf"], "weighting": "confidence", "weight_update": update},
                "mesh": {"min_weight": 1e-4, "min_confidence": 0.0, "voxel_confidence": {"mode": "pixel_mean"}}}
