@@ -276,7 +276,7 @@ PointCloud ExtractSurfaceVoxels(const TsdfLayer& layer, const MeshOptions& optio
   // The voxels exported and those the confidence's neighbourhoods are made of (which do not hang on
   // the thresholds of the export, so a voxel reports the same in every export).
   std::vector<GlobalVoxelIndex> surface;
-  std::vector<char> kept;
+  std::vector<const TsdfVoxel*> kept;  // the exported voxel, null for a neighbour only
   for (const BlockIndex& index : layer.SortedIndices()) {
     const auto& block = *layer.Find(index);
     for (int i = 0; i < g.voxels_per_block(); ++i) {
@@ -285,7 +285,7 @@ PointCloud ExtractSurfaceVoxels(const TsdfLayer& layer, const MeshOptions& optio
       const bool exported = v.weight >= options.min_weight && v.confidence >= options.min_confidence;
       if (!exported && !IsNeighbourhoodVoxel(v, options.voxel_confidence)) continue;
       surface.push_back(g.GlobalOf(index, g.FromLinear(i)));
-      kept.push_back(exported);
+      kept.push_back(exported ? &v : nullptr);
     }
   }
   const std::vector<float> confidence = ReportedConfidences(layer, surface, options.voxel_confidence);
@@ -293,7 +293,7 @@ PointCloud ExtractSurfaceVoxels(const TsdfLayer& layer, const MeshOptions& optio
   cloud.properties = {{"confidence", {}}, {"weight", {}}, {"distance", {}}, {"distance_std", {}}, {"observations", {}}};
   for (std::size_t k = 0; k < surface.size(); ++k) {
     if (!kept[k]) continue;
-    const TsdfVoxel& v = *layer.FindVoxel(surface[k]);
+    const TsdfVoxel& v = *kept[k];
     cloud.points.push_back(g.VoxelCenter(surface[k]));
     cloud.colors.push_back(Vibgyor(confidence[k], options.confidence_min, options.confidence_max));
     cloud.properties[0].values.push_back(confidence[k]);

@@ -1,7 +1,6 @@
 #include "confmap/mesh/voxel_confidence.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -24,13 +23,8 @@ using CellKey = std::tuple<int64_t, int64_t, int64_t>;
 CellKey CellOf(const GlobalVoxelIndex& v) { return {FloorDiv(v.x, kCell), FloorDiv(v.y, kCell), FloorDiv(v.z, kCell)}; }
 
 // For each of `voxels`, the indices into `voxels` of those within `radius` voxels of it, itself
-// included: offsets[i] to offsets[i + 1] in `indices`.
-struct Neighbourhoods {
-  std::vector<std::size_t> offsets;
-  std::vector<int> indices;
-};
-
-Neighbourhoods FindNeighbourhoods(const std::vector<GlobalVoxelIndex>& voxels, float radius) {
+// included.
+std::vector<std::vector<int>> FindNeighbourhoods(const std::vector<GlobalVoxelIndex>& voxels, float radius) {
   const int r = static_cast<int>(std::ceil(radius));
   const int side = kCell + 2 * r;
   // The ball as rows along x: the window offset of each row's centre and its half width.
@@ -71,14 +65,7 @@ Neighbourhoods FindNeighbourhoods(const std::vector<GlobalVoxelIndex>& voxels, f
     for (std::size_t s : written) window[s] = -1;
     written.clear();
   }
-  Neighbourhoods out;
-  out.offsets.reserve(voxels.size() + 1);
-  out.offsets.push_back(0);
-  for (const auto& l : lists) {
-    out.indices.insert(out.indices.end(), l.begin(), l.end());
-    out.offsets.push_back(out.indices.size());
-  }
-  return out;
+  return lists;
 }
 
 // The unit normal of the plane through `points` (the direction of their least spread), and their
@@ -127,7 +114,7 @@ struct SurfaceNeighbourhoods {
   const VoxelConfidenceOptions& o;
   std::vector<const TsdfVoxel*> voxel;
   std::vector<char> member;
-  Neighbourhoods hoods;
+  std::vector<std::vector<int>> neighbours;  // FindNeighbourhoods
 
   SurfaceNeighbourhoods(const TsdfLayer& l, const std::vector<GlobalVoxelIndex>& v, const VoxelConfidenceOptions& opt)
       : layer(l), voxels(v), o(opt), voxel(v.size()), member(v.size(), 0) {
@@ -135,10 +122,6 @@ struct SurfaceNeighbourhoods {
       voxel[i] = layer.FindVoxel(voxels[i]);
       member[i] = voxel[i] && IsNeighbourhoodVoxel(*voxel[i], o);
     }
-  }
-
-  std::pair<std::vector<int>::const_iterator, std::vector<int>::const_iterator> NeighboursOf(std::size_t i) const {
-    return {hoods.indices.begin() + hoods.offsets[i], hoods.indices.begin() + hoods.offsets[i + 1]};
   }
 
   // Each voxel's surface point, c − Φ·n, with n the normal of its neighbours' centres turned along
@@ -150,9 +133,8 @@ struct SurfaceNeighbourhoods {
     for (std::size_t i = 0; i < voxels.size(); ++i) {
       if (!voxel[i]) continue;
       points.clear();
-      const auto [begin, end] = NeighboursOf(i);
-      for (auto it = begin; it != end; ++it)
-        if (const int j = *it; member[j] || j == static_cast<int>(i)) points.push_back(g.VoxelCenter(voxels[j]).cast<double>());
+      for (const int j : neighbours[i])
+        if (member[j] || j == static_cast<int>(i)) points.push_back(g.VoxelCenter(voxels[j]).cast<double>());
       if (static_cast<int>(points.size()) < kMinNeighbours) continue;
       Eigen::Vector3d n = FitPlane(points).first;
       const double along = n.dot(DistanceGradient(layer, voxels[i], voxel[i]->distance));
@@ -172,9 +154,8 @@ struct SurfaceNeighbourhoods {
       if (!surface[i]) continue;
       points.clear();
       double se2 = 0;
-      const auto [begin, end] = NeighboursOf(i);
-      for (auto it = begin; it != end; ++it)
-        if (const int j = *it; surface[j] && member[j]) {
+      for (const int j : neighbours[i])
+        if (surface[j] && member[j]) {
           points.push_back(*surface[j]);
           se2 += DistanceStandardError2(*voxel[j], o, mu);
         }
@@ -202,7 +183,7 @@ std::vector<float> ReportedConfidences(const TsdfLayer& layer, const std::vector
   for (std::size_t i = 0; i < voxels.size(); ++i) out[i] = s.voxel[i] ? ReportedConfidence(*s.voxel[i], o, mu) : 0.0f;
   if (o.mode != VoxelConfidenceMode::kNeighbourhood) return out;
 
-  s.hoods = FindNeighbourhoods(voxels, o.neighbourhood_voxels);
+  s.neighbours = FindNeighbourhoods(voxels, o.neighbourhood_voxels);
   const std::vector<NeighbourPlane> plane = s.Planes(s.SurfacePoints());
   const double scale2 = std::pow(double(o.spread_voxels) * mu, 2);
   for (std::size_t i = 0; i < voxels.size(); ++i) {
