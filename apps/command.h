@@ -8,8 +8,10 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "confmap/core/options.h"
+#include "confmap/jobs/dataset_run.h"
 #include "confmap/pipeline/mapper.h"
 #include "confmap/pipeline/presets.h"
 
@@ -77,7 +79,18 @@ Preset AddPresetAndConfigOptions(CLI::App& app, Options& options, Target& target
   return preset;
 }
 
-// An option taking one of an enum's names, listed in --help.
+// The sequence job's own options (run and fuse-depth): which frames, the map file, resume, the
+// evaluation's tolerance (run_command.cc).
+void AddJobOptions(CLI::App& app, RunOptions& options);
+// The map's options every mapping command takes (run, demo, fuse-depth): TSDF, mesh, ESDF, origin,
+// threads and memory (run_command.cc).
+void AddMapOptions(CLI::App& app, MapperOptions& options);
+// run's and demo's: the stereo options, then AddMapOptions.
+void AddMapperOptions(CLI::App& app, MapperOptions& options);
+
+// The figures a user looks for first in a run's metrics.json, and the files written (run_command.cc).
+void LogRunSummary(const nlohmann::json& metrics, const std::string& out);
+
 // --map-origin X,Y,Z: a fixed map origin (mapper.origin) instead of the automatic one.
 inline void AddMapOriginOption(CLI::App& app, MapOriginOptions& origin) {
   app.add_option_function<std::vector<double>>(
@@ -88,6 +101,7 @@ inline void AddMapOriginOption(CLI::App& app, MapOriginOptions& origin) {
       ->delimiter(',');
 }
 
+// An option taking one of an enum's names, listed in --help.
 template <typename E>
 CLI::Option* AddEnumOption(CLI::App& app, const std::string& flag, E& value, const std::string& description) {
   return app

@@ -5,7 +5,6 @@
 #include "apps/command.h"
 #include "confmap/jobs/dataset_run.h"
 #include "confmap/jobs/map_tools.h"
-#include "confmap/jobs/depth_fusion.h"
 #include "confmap/sim/simulator.h"
 #include "confmap/stereo/stereo.h"
 
@@ -19,12 +18,12 @@ std::function<void()> SetupDefaults(CLI::App& app) {
       ->check(CLI::IsMember({"run", "fuse-depth", "simulate", "stereo", "mesh"}))
       ->capture_default_str();
   app.add_option("--preset", *preset,
-                 "Print the options as this preset sets them (run and stereo; " + EnumChoices<Preset>() + ")")
+                 "Print the options as this preset sets them (run, fuse-depth and stereo; " + EnumChoices<Preset>() + ")")
       ->capture_default_str();
   return [which, preset] {
     const Preset p = EnumFromString<Preset>(*preset, "--preset");
     std::string yaml;
-    if (*which == "run") {
+    if (*which == "run" || *which == "fuse-depth") {  // one job, one options struct
       RunOptions o;
       ApplyPreset(p, o.mapper);
       yaml = PresetYamlLine(p) + OptionsToYaml(o);
@@ -33,10 +32,7 @@ std::function<void()> SetupDefaults(CLI::App& app) {
       ApplyPreset(p, o);
       yaml = PresetYamlLine(p) + OptionsToYaml(o);
     } else if (p != kDefaultPreset) {
-      Fail("--preset: only run and stereo take a preset, not {}", *which);
-    } else if (*which == "fuse-depth") {
-      DepthFusionOptions o;
-      yaml = OptionsToYaml(o);
+      Fail("--preset: only run, fuse-depth and stereo take a preset, not {}", *which);
     } else if (*which == "mesh") {
       MeshMapOptions o;
       yaml = OptionsToYaml(o);

@@ -8,7 +8,6 @@
 
 namespace confmap::cli {
 
-void AddMapperOptions(CLI::App& app, MapperOptions& o);  // run_command.cc
 
 namespace {
 
@@ -31,7 +30,7 @@ std::function<void()> SetupDemo(CLI::App& app) {
     std::printf("  stage ms:     stereo %.0f, confidence %.1f, integration %.1f per frame; mesh %.0f\n",
                 m["stage_ms"]["stereo"].get<double>(), m["stage_ms"]["confidence"].get<double>(),
                 m["stage_ms"]["integration"].get<double>(), m["stage_ms"]["mesh"].get<double>());
-    if (m.contains("accuracy_mean_m"))
+    if (m.contains("map_confidence_auc") && m["accuracy_mean_m"].is_number())
       std::printf("  accuracy:     %.1f mm mean, %.1f mm RMSE against the ground-truth mesh\n"
                   "  completeness: %.3f of the seen surface within %.0f mm\n"
                   "  confidence:   map AUC %.4f (optimal %.4f, random %.4f; lower is better)\n",

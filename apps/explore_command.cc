@@ -1,6 +1,10 @@
 // confmap explore: an inspection dive in the simulator, planned closed-loop on the map
 // (docs/planner.md): plan the next view, fly there, render, map, plan again until the budget.
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include <spdlog/spdlog.h>
@@ -11,6 +15,18 @@
 namespace confmap::cli {
 namespace {
 
+// A seed as a whole number in [0, 2^63 - 1]: anything else (a sign, a fraction, digits past the
+// largest) is refused rather than clamped.
+int64_t ParseSeed(const std::string& text, const char* flag) {
+  const bool digits = !text.empty() && text.size() <= 19 &&
+                      std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+  errno = 0;
+  const unsigned long long value = digits ? std::strtoull(text.c_str(), nullptr, 10) : 0;
+  if (!digits || errno != 0 || value > static_cast<unsigned long long>(INT64_MAX))
+    Fail("{}: must be a whole number from 0 to {}, got '{}'", flag, INT64_MAX, text);
+  return static_cast<int64_t>(value);
+}
+
 std::function<void()> SetupExplore(CLI::App& app) {
   auto o = std::make_shared<ExploreOptions>();
   auto out = std::make_shared<std::string>();
@@ -20,9 +36,17 @@ std::function<void()> SetupExplore(CLI::App& app) {
   AddEnumOption(app, "--planner", o->planner_kind,
                 "confidence: frontiers and low-confidence surface; frontier: the same without the confidence term; "
                 "lap: the simulator's lap cut to the budget");
-  app.add_option("--seed", o->simulator.seed, "Seed of the world's textures and noise, and of the planner's samples")
-      ->each([o](const std::string&) { o->planner.seed = static_cast<uint64_t>(o->simulator.seed); })
-      ->capture_default_str();
+  // One seed for both: the world's and the planner's (CLI11 converts after `each` callbacks, so the
+  // value is parsed here, whole, rather than read back from the simulator's field).
+  app.add_option_function<std::string>(
+         "--seed",
+         [o](const std::string& text) {
+           const int64_t seed = ParseSeed(text, "--seed");
+           o->simulator.seed = seed;
+           o->planner.seed = static_cast<uint64_t>(seed);
+         },
+         "Seed of the world's textures and noise, and of the planner's samples (0 to 2^63 - 1)")
+      ->default_str(std::to_string(o->simulator.seed));
   app.add_option("--frame-spacing", o->frame_spacing_m, "Metres flown between frames")->capture_default_str();
   app.add_option("--robot-radius", o->planner.path.robot_radius, "Metres every path keeps from surfaces")
       ->capture_default_str();

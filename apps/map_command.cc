@@ -1,6 +1,7 @@
 // confmap mesh / info / merge: work on saved map files (.cmap, docs/map_format.md) without the
 // images that made them.
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 
 #include <spdlog/spdlog.h>
@@ -25,10 +26,11 @@ std::function<void()> SetupMesh(CLI::App& app) {
   app.add_option("--out", *out, "Output folder")->required();
   return [o, out] {
     const nlohmann::json m = MeshMap(*o, *out);
+    // view.html only where it was written: a build without the viewer warns and writes none.
     spdlog::info("{} blocks: {} triangles, {} surface voxels; wrote {}/mesh.ply, surface_voxels.ply, top.png, side.png, "
-                 "view.html, config.yaml, metrics.json",
+                 "{}config.yaml, metrics.json",
                  m["blocks"].get<std::size_t>(), m["mesh_triangles"].get<std::size_t>(), m["surface_voxels"].get<std::size_t>(),
-                 *out);
+                 *out, std::filesystem::is_regular_file(*out + "/view.html") ? "view.html, " : "");
   };
 }
 

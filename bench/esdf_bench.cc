@@ -18,7 +18,6 @@
 #include "bench/tank_sequence.h"
 #include "confmap/core/timer.h"
 #include "confmap/esdf/esdf_integrator.h"
-#include "confmap/jobs/depth_fusion.h"
 #include "confmap/sim/render.h"
 
 namespace confmap::bench {
@@ -270,10 +269,10 @@ void ReportErrors(benchmark::State& state, ErrorQuantiles& e, const std::string&
   state.counters[truth + "_p99_outside_mm"] = 1e3 * ErrorQuantiles::Quantile(e.outside, 0.99);
 }
 
-// fuse-depth's TSDF defaults with free space on noisy depth, then the batch ESDF.
+// The depth benchmarks' TSDF (BenchDepthTsdfOptions) with free space on noisy depth, then the batch ESDF.
 void BM_EsdfAccuracy(benchmark::State& state) {
   const auto variant = static_cast<EsdfVariant>(state.range(0));
-  TsdfOptions o = DepthFusionOptions{}.tsdf;
+  TsdfOptions o = BenchDepthTsdfOptions();
   o.voxel_size = 0.05f;
   o.truncation = 0.20f;
   o.max_depth = 6.0f;

@@ -20,6 +20,14 @@ struct TankSequence {
 // `frames` poses over one pass along the tank (and back along the other wall for the second half).
 TankSequence MakeTankSequence(int frames, int width = 720, int height = 540);
 
+// The TSDF the depth benchmarks time (docs/benchmarks.md's rows): the plain struct's options with
+// distances along the ray, as depth is fused without stereo's weighting.
+inline TsdfOptions BenchDepthTsdfOptions() {
+  TsdfOptions o;
+  o.distance = DistanceModel::kRay;
+  return o;
+}
+
 // Frame count from CONFMAP_BENCH_FRAMES, else `fallback`.
 int BenchFrames(int fallback);
 

@@ -13,7 +13,6 @@
 #include "confmap/core/timer.h"
 #include "confmap/eval/mesh_metrics.h"
 #include "confmap/mesh/marching_cubes.h"
-#include "confmap/jobs/depth_fusion.h"
 #include "confmap/sim/render.h"
 #include "confmap/sim/visibility.h"
 
@@ -49,9 +48,9 @@ const Mesh& SeenTruth() {
 
 enum Variant { kDefaults = 0, kInverseSquareAccumulate = 1, kNoSilhouetteGuard = 2 };
 
-// fuse-depth's TSDF defaults, with the integrator, distance model and thread count of the row.
+// The depth benchmarks' TSDF (BenchDepthTsdfOptions), with the integrator, distance model and thread count of the row.
 TsdfOptions BenchOptions(IntegratorKind kind, DistanceModel distance, int threads, Variant variant) {
-  TsdfOptions o = DepthFusionOptions{}.tsdf;
+  TsdfOptions o = BenchDepthTsdfOptions();
   o.voxel_size = 0.05f;
   o.truncation = 0.20f;
   o.max_depth = 6.0f;

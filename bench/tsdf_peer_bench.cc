@@ -25,7 +25,6 @@
 #include "bench/tank_sequence.h"
 #include "confmap/core/timer.h"
 #include "confmap/eval/mesh_metrics.h"
-#include "confmap/jobs/depth_fusion.h"
 #include "confmap/mesh/marching_cubes.h"
 #include "confmap/sim/render.h"
 #include "confmap/sim/visibility.h"
@@ -105,10 +104,10 @@ void ReserveFirstSlot(o3g::VoxelBlockGrid& grid) {
   (void)masks;
 }
 
-// confmap: fuse-depth's TSDF defaults (projective, ray distances), one thread. Returns the fastest
+// confmap: the depth benchmarks' TSDF (projective, ray distances), one thread. Returns the fastest
 // round's seconds; `layer` holds the last round's map.
 double TimeConfmap(const std::vector<DepthFrame>& frames, int rounds, TsdfLayer& layer) {
-  TsdfOptions options = DepthFusionOptions{}.tsdf;
+  TsdfOptions options = bench::BenchDepthTsdfOptions();
   options.voxel_size = kVoxel;
   options.truncation = kTruncation;
   options.max_depth = kMaxDepth;

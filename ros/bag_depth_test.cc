@@ -65,7 +65,7 @@ const DepthLap& WrittenDepthLap() {
   return lap;
 }
 
-// fuse-depth's fusion settings, given to both jobs so that only the input path differs.
+// The run's defaults (which fuse-depth shares), so that only the input path differs.
 RunOptions DepthRun(const std::string& bag, ConfidenceConvention convention = ConfidenceConvention::kUnit) {
   RunOptions o;
   o.render_width = 256;
@@ -74,24 +74,24 @@ RunOptions DepthRun(const std::string& bag, ConfidenceConvention convention = Co
   o.bag.confidence_topic = T::kConfidence;
   o.bag.confidence_convention = convention;
   o.bag.pose_topic = T::kOdometry;
-  o.mapper.tsdf = DepthTsdfDefaults();
-  o.mapper.tsdf.threads = 2;
-  o.mapper.mesh = MeshOptions();
+  o.mapper.threads = 2;
   return o;
 }
 
-DepthFusionOptions FuseDepthOptions(const std::string& tum, const PinholeCamera& camera) {
-  DepthFusionOptions o;
-  o.tum = tum;
-  o.fx = camera.fx, o.fy = camera.fy, o.cx = camera.cx, o.cy = camera.cy;
-  o.tsdf.threads = 2;
+// `confmap fuse-depth`'s options for the TUM copy of the same frames.
+RunOptions FuseDepthOptions(const std::string& tum, const PinholeCamera& camera) {
+  RunOptions o;
+  o.render_width = 256;
+  o.tum.path = tum;
+  o.tum.fx = camera.fx, o.tum.fy = camera.fy, o.tum.cx = camera.cx, o.tum.cy = camera.cy;
+  o.mapper.threads = 2;
   return o;
 }
 
 void ExpectSameMap(const nlohmann::json& a, const nlohmann::json& b, const std::string& what) {
   EXPECT_EQ(a["frames"], b["frames"]) << what;
-  const double blocks = b["blocks"].get<double>();
-  EXPECT_NEAR(a["blocks"].get<double>(), blocks, 0.01 * blocks) << what;
+  const double blocks = b["map"]["blocks"].get<double>();
+  EXPECT_NEAR(a["map"]["blocks"].get<double>(), blocks, 0.01 * blocks) << what;
   ASSERT_TRUE(a.contains("accuracy_mean_m") && b.contains("accuracy_mean_m")) << what;
   EXPECT_NEAR(a["accuracy_mean_m"].get<double>(), b["accuracy_mean_m"].get<double>(), 5e-4) << what;
 }
@@ -102,16 +102,19 @@ void ExpectSameMap(const nlohmann::json& a, const nlohmann::json& b, const std::
 // frames fused with every pixel at full confidence map clearly worse (the mismatches count).
 TEST(BagDepth, DepthBagMapsLikeFuseDepthOnTheSameFramesInEveryEncoding) {
   const DepthLap& lap = WrittenDepthLap();
-  const DepthFusionReport fused = RunDepthFusion(FuseDepthOptions(lap.tum, lap.camera), testing::FreshTempDir("fd_out"));
+  const nlohmann::json fused = RunTum(FuseDepthOptions(lap.tum, lap.camera), testing::FreshTempDir("fd_out"));
   const std::string out = testing::FreshTempDir("depth_bag_out");
   const nlohmann::json m = RunBag(DepthRun(lap.bag), out);
   EXPECT_EQ(m["frames"], 20);
   EXPECT_EQ(m["bag"]["frames_mapped"], 20);
   EXPECT_EQ(m["bag"]["depth_frame"], T::kLeftFrame);
   EXPECT_EQ(m["depth_input"]["invalid_depth_pixels"], 0);
-  ExpectSameMap(m, fused.metrics, "32FC1 bag against fuse-depth");
+  ExpectSameMap(m, fused, "32FC1 bag against fuse-depth");
+  // One job, one schema: fuse-depth writes no key that the bag's run lacks, but its depth input's.
+  for (const auto& [key, value] : fused.items()) EXPECT_TRUE(key == "depth_input" || m.contains(key)) << key;
   EXPECT_LT(m["accuracy_mean_m"].get<double>(), 0.03);
-  EXPECT_GT(m["completeness"].get<double>(), 0.5);
+  // The run's mesh thresholds keep what 20 frames confirm; every observed surface is still there.
+  EXPECT_GT(m["completeness_unthresholded"].get<double>(), 0.5);
   for (const char* file : {"mesh.ply", "surface_voxels.ply", "trajectory.txt", "config.yaml", "metrics.json"})
     EXPECT_TRUE(fs::is_regular_file(out + "/" + file)) << file;
 
@@ -122,11 +125,11 @@ TEST(BagDepth, DepthBagMapsLikeFuseDepthOnTheSameFramesInEveryEncoding) {
   const std::string unweighted = testing::FreshTempDir("depth_tum_unweighted");
   fs::copy(lap.tum, unweighted, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
   fs::remove(unweighted + "/confidence.txt");
-  const DepthFusionReport plain = RunDepthFusion(FuseDepthOptions(unweighted, lap.camera), testing::FreshTempDir("fd_plain"));
+  const nlohmann::json plain = RunTum(FuseDepthOptions(unweighted, lap.camera), testing::FreshTempDir("fd_plain"));
   std::printf("accuracy: bag %.2f mm, fuse-depth %.2f mm, 16UC1/zed bag %.2f mm, without confidence %.2f mm\n",
-              1e3 * m["accuracy_mean_m"].get<double>(), 1e3 * fused.metrics["accuracy_mean_m"].get<double>(),
-              1e3 * zed["accuracy_mean_m"].get<double>(), 1e3 * plain.metrics["accuracy_mean_m"].get<double>());
-  EXPECT_GT(plain.metrics["accuracy_mean_m"].get<double>(), m["accuracy_mean_m"].get<double>() + 1.5e-3);
+              1e3 * m["accuracy_mean_m"].get<double>(), 1e3 * fused["accuracy_mean_m"].get<double>(),
+              1e3 * zed["accuracy_mean_m"].get<double>(), 1e3 * plain["accuracy_mean_m"].get<double>());
+  EXPECT_GT(plain["accuracy_mean_m"].get<double>(), m["accuracy_mean_m"].get<double>() + 1.5e-3);
 }
 
 // A depth camera of its own, 5–8 cm from the left camera and tilted 12°: its frame comes from the
@@ -150,24 +153,19 @@ TEST(BagDepth, DepthFromACameraOfItsOwnIsPlacedThroughTf) {
 
   // The control: the same sequence with the rig transform undone.
   nlohmann::json report;
-  std::function<nlohmann::json()> counts;
-  DepthSequence wrong = ReadBagDepthSequence(DepthRun(lap.bag_offset), report, counts);
+  DepthSequence wrong = ReadBagDepthSequence(DepthRun(lap.bag_offset), report);
   sim::SimulatorOptions offset = DepthLapOptions();
   offset.format = sim::DatasetFormat::kRosbag;
   offset.depth_sensor.offset_x = 0.05, offset.depth_sensor.offset_y = 0.08, offset.depth_sensor.offset_z = -0.02;
   offset.depth_sensor.tilt_deg = 12;
   const Transform T_left_depth = sim::MakeSimulation(offset).T_left_depth();
   for (Transform& T_world_depth : wrong.T_world_cam) T_world_depth = T_world_depth * T_left_depth.inverse();
-  DepthFusionOptions fusion;
-  fusion.tsdf = DepthTsdfDefaults();
-  fusion.tsdf.threads = 2;
-  const DepthFusionReport r =
-      FuseDepthSequence(wrong, fusion, testing::FreshTempDir("offset_wrong"), [](const TsdfOptions&) { return std::string(); });
-  ASSERT_TRUE(r.accuracy);
+  const nlohmann::json r = MapSequence(wrong, DepthRun(lap.bag_offset), testing::FreshTempDir("offset_wrong"));
+  ASSERT_TRUE(r.contains("accuracy_mean_m"));
   std::printf("accuracy: registered %.2f mm, own camera by odometry %.2f mm, by TF %.2f mm, rig transform left out %.2f mm\n",
               1e3 * registered["accuracy_mean_m"].get<double>(), 1e3 * by_odom["accuracy_mean_m"].get<double>(),
-              1e3 * by_tf["accuracy_mean_m"].get<double>(), 1e3 * r.accuracy->mean);
-  EXPECT_GT(r.accuracy->mean, by_odom["accuracy_mean_m"].get<double>() + 0.01);
+              1e3 * by_tf["accuracy_mean_m"].get<double>(), 1e3 * r["accuracy_mean_m"].get<double>());
+  EXPECT_GT(r["accuracy_mean_m"].get<double>(), by_odom["accuracy_mean_m"].get<double>() + 0.01);
 }
 
 // A copy of the depth bag beside it (with its ground truth), each image passed through
@@ -247,6 +245,30 @@ TEST(BagDepth, BadDepthBagsGetOneLineAndNanDepthIsCounted) {
   EXPECT_LT(m["accuracy_mean_m"].get<double>(), 0.03);
 }
 
+// A bag whose depth and confidence images are each written twice (a driver that publishes twice):
+// every stamp is mapped once, from its first image, the repeats are counted in metrics.json, and
+// the map is the one of the bag without repeats (the control: the same frames, blocks, accuracy).
+TEST(BagDepth, RepeatedStampsAreMappedOnceAndCounted) {
+  const std::string path = (fs::path(WrittenDepthLap().bag).parent_path() / "repeated.bag").string();
+  {
+    rosbag::Bag in(WrittenDepthLap().bag, rosbag::bagmode::Read), out(path, rosbag::bagmode::Write);
+    for (const rosbag::MessageInstance& m : rosbag::View(in)) {
+      out.write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
+      if (m.getTopic() == T::kDepthImage || m.getTopic() == T::kConfidence)
+        out.write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
+    }
+  }
+  const nlohmann::json once = RunBag(DepthRun(WrittenDepthLap().bag), testing::FreshTempDir("repeat_ref"));
+  const nlohmann::json twice = RunBag(DepthRun(path), testing::FreshTempDir("repeat_out"));
+  EXPECT_EQ(twice["bag"]["depth_images"], 20);
+  EXPECT_EQ(twice["bag"]["depth_images_repeated"], 20);
+  EXPECT_EQ(twice["bag"]["confidence_images_repeated"], 20);
+  EXPECT_EQ(once["bag"]["depth_images_repeated"], 0);
+  EXPECT_EQ(twice["frames"], once["frames"]);
+  EXPECT_EQ(twice["map"]["blocks"], once["map"]["blocks"]);
+  EXPECT_EQ(twice["accuracy_mean_m"], once["accuracy_mean_m"]);
+}
+
 // Real frames: a network's depth played by the real EuRoC pairs' own stereo depth and
 // confidence (the rectified pairs through the stereo Mapper), written to a depth bag with the
 // rectified camera's camera_info and its poses. The depth path must build the map the stereo
@@ -307,7 +329,7 @@ TEST(BagDepth, RealEurocStereoDepthAsADepthBagMapsLikeTheStereoPath) {
   const nlohmann::json m = RunBag(depth, out);
   EXPECT_EQ(m["frames"], 8);
   const double blocks = static_cast<double>(mapper.tsdf().size());
-  EXPECT_NEAR(m["blocks"].get<double>(), blocks, 0.01 * blocks);
+  EXPECT_NEAR(m["map"]["blocks"].get<double>(), blocks, 0.01 * blocks);
   const MeshAccuracy against_stereo = EvaluateMesh(ReadPlyMesh(out + "/mesh.ply"), stereo_mesh, 0.02, 0.01);
   depth.bag.confidence_convention = ConfidenceConvention::kZed;
   const std::string wrong_out = testing::FreshTempDir("depth_real_zed");

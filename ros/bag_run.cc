@@ -390,8 +390,9 @@ std::string GroundTruthBeside(const BagOptions& o) {
 
 // The depth images (and confidence images) of a bag: stamps, the depth's frame and size.
 struct DepthIndex {
-  std::vector<uint64_t> depth, confidence;  // header stamps, ns, sorted
+  std::vector<uint64_t> depth, confidence;  // header stamps, ns, sorted, each once
   std::string frame;                        // frame_id of the depth images
+  std::size_t depth_repeated = 0, confidence_repeated = 0;  // images whose stamp an earlier one has
 };
 
 DepthIndex IndexDepth(const rosbag::Bag& bag, const BagOptions& o) {
@@ -406,9 +407,14 @@ DepthIndex IndexDepth(const rosbag::Bag& bag, const BagOptions& o) {
     (depth ? index.depth : index.confidence).push_back(image->header.stamp.toNSec());
     if (depth && index.frame.empty()) index.frame = image->header.frame_id;
   }
-  for (auto* stamps : {&index.depth, &index.confidence}) {
+  // A stamp is one frame: a repeated one (a driver that publishes twice, a bag merged from two
+  // recordings) is mapped once, from its first image, and counted.
+  for (auto [stamps, repeated] : {std::pair{&index.depth, &index.depth_repeated},
+                                  std::pair{&index.confidence, &index.confidence_repeated}}) {
     std::sort(stamps->begin(), stamps->end());
+    const std::size_t all = stamps->size();
     stamps->erase(std::unique(stamps->begin(), stamps->end()), stamps->end());
+    *repeated = all - stamps->size();
   }
   return index;
 }
@@ -496,9 +502,10 @@ class DepthReader {
         if (const auto image = m.instantiate<sensor_msgs::Image>()) {
           const uint64_t stamp = image->header.stamp.toNSec();
           const std::string what = fmt::format("{}: {} at {:.6f} s", o_.path, m.getTopic(), stamp * 1e-9);
-          if (m.getTopic() == o_.depth_topic && wanted_depth_.count(stamp))
+          // wanted_* lose a stamp once its image is read: a repeat of it is not read again.
+          if (m.getTopic() == o_.depth_topic && wanted_depth_.erase(stamp))
             depth_[stamp] = Checked(DepthFromImage(*image, what, counts_), what);
-          else if (m.getTopic() == o_.confidence_topic && wanted_confidence_.count(stamp))
+          else if (m.getTopic() == o_.confidence_topic && wanted_confidence_.erase(stamp))
             confidence_[stamp] = Checked(ConfidenceFromImage(*image, o_.confidence_convention, what, counts_), what);
         }
         ++it_;
@@ -584,6 +591,8 @@ nlohmann::json DepthBagReport(const BagOptions& o, const TopicTypes& topics, con
           {"pose_source", poses.source()},
           {"camera", CameraInfoTopic(o.depth_topic)},
           {"depth_images", index.depth.size()},
+          {"depth_images_repeated", index.depth_repeated},
+          {"confidence_images_repeated", index.confidence_repeated},
           {"confidence_images", index.confidence.size()},
           {"frames_outside_poses", counts.outside},
           {"frames_without_confidence", counts.without_confidence},
@@ -591,24 +600,9 @@ nlohmann::json DepthBagReport(const BagOptions& o, const TopicTypes& topics, con
           {"frames_mapped", mapped}};
 }
 
-// The run's mapper options as the depth job's.
-DepthFusionOptions DepthOptionsOf(const RunOptions& options) {
-  DepthFusionOptions o;
-  o.tsdf = options.mapper.tsdf;
-  o.mesh = options.mapper.mesh;
-  o.esdf = options.mapper.esdf;
-  o.max_memory_mb = options.mapper.max_memory_mb;
-  o.origin = options.mapper.origin;
-  o.evaluation = options.evaluation;
-  if (options.mapper.threads != 0)  // the Mapper's rule: mapper.threads overrides the stages'
-    o.tsdf.threads = o.mesh.threads = o.esdf.threads = options.mapper.threads;
-  return o;
-}
-
 }  // namespace
 
-DepthSequence ReadBagDepthSequence(const RunOptions& options, nlohmann::json& report,
-                                   std::function<nlohmann::json()>& input_counts) {
+DepthSequence ReadBagDepthSequence(const RunOptions& options, nlohmann::json& report) {
   const BagOptions& o = options.bag;
   if (!o.left_topic.empty() || !o.right_topic.empty())
     Fail("{}: give --depth-topic or --left-topic/--right-topic, not both", o.path);
@@ -636,6 +630,9 @@ DepthSequence ReadBagDepthSequence(const RunOptions& options, nlohmann::json& re
            o.confidence_topic.empty() ? "" : " and a confidence image");
     if (counts.outside > 0)
       spdlog::warn("{}: {} depth images lie outside the poses of {} and are skipped", o.path, counts.outside, poses.source());
+    if (index.depth_repeated + index.confidence_repeated > 0)
+      spdlog::warn("{}: {} depth and {} confidence images repeat the stamp of an earlier one; each stamp is mapped once, "
+                   "from its first image", o.path, index.depth_repeated, index.confidence_repeated);
     if (counts.without_confidence > 0)
       spdlog::warn("{}: {} depth images have no image on {} within {} s and are skipped", o.path, counts.without_confidence,
                    o.confidence_topic, o.max_pair_dt);
@@ -647,7 +644,7 @@ DepthSequence ReadBagDepthSequence(const RunOptions& options, nlohmann::json& re
   }
   auto reader = std::make_shared<DepthReader>(o, selected, sequence.camera);
   sequence.read = [reader](std::size_t i) { return reader->Read(i); };
-  input_counts = [reader] { return nlohmann::json{{"depth_input", reader->Counts()}}; };
+  sequence.input_counts = [reader] { return nlohmann::json(reader->Counts()); };
   sequence.ground_truth_mesh = GroundTruthBeside(o);
   return sequence;
 }
@@ -690,25 +687,12 @@ StereoSequence ReadBagSequence(const RunOptions& options, nlohmann::json& report
 }
 
 nlohmann::json RunBag(const RunOptions& options, const std::string& out_dir) {
+  options.ValidateInput();
+  options.CheckOutputApart(out_dir);
   nlohmann::json report = nlohmann::json::object();
   if (!options.bag.depth_topic.empty()) {
-    if (!options.save_map.empty() || !options.resume.empty())
-      Fail("{}: --save-map and --resume work on stereo input; a depth bag's run writes its folder only", options.bag.path);
-    std::function<nlohmann::json()> input_counts;
-    const DepthSequence sequence = ReadBagDepthSequence(options, report, input_counts);
-    const DepthFusionReport r = FuseDepthSequence(
-        sequence, DepthOptionsOf(options), out_dir,
-        [&options](const TsdfOptions& effective) {
-          RunOptions echoed = options;
-          echoed.mapper.tsdf = effective;
-          return PresetYamlLine(options.preset) + OptionsToYaml(echoed);
-        },
-        [&report, &input_counts] {
-          nlohmann::json extra = report;
-          extra.update(input_counts());
-          return extra;
-        });
-    return r.metrics;
+    const DepthSequence sequence = ReadBagDepthSequence(options, report);  // fills the report first
+    return MapSequence(sequence, options, out_dir, report);
   }
   const StereoSequence sequence = ReadBagSequence(options, report);
   return MapSequence(sequence, options, out_dir, report);

@@ -1,7 +1,7 @@
 // ROS 1 bags in and out of confmap, with no master: `confmap run --bag` and `confmap simulate
 // --format rosbag`. Owns: finding the stereo, camera_info and pose topics, pairing left and right
 // images by stamp, poses from a pose topic or the TF tree at each image stamp, and writing a
-// simulated sequence as a bag. Does not own: the frame loop and outputs (pipeline/dataset_run.h).
+// simulated sequence as a bag. Does not own: the frame loop and outputs (jobs/dataset_run.h).
 #pragma once
 
 #include <functional>
@@ -10,7 +10,6 @@
 #include <nlohmann/json.hpp>
 
 #include "confmap/jobs/dataset_run.h"
-#include "confmap/jobs/depth_fusion.h"
 #include "confmap/sim/dataset.h"
 
 namespace confmap::ros1 {
@@ -26,7 +25,7 @@ namespace confmap::ros1 {
 // bag that cannot be read.
 StereoSequence ReadBagSequence(const RunOptions& options, nlohmann::json& report);
 
-// The depth sequence of options.bag.depth_topic, ready for FuseDepthSequence: every frame_step-th
+// The depth sequence of options.bag.depth_topic, ready for MapSequence: every frame_step-th
 // depth image with a pose, at most max_frames, each with the confidence image of its stamp (within
 // max_pair_dt) when confidence_topic is given, else with the DepthConsistencyConfidence stand-in
 // (said once in the log). The camera comes from the camera_info beside the depth topic. Poses are
@@ -34,13 +33,12 @@ StereoSequence ReadBagSequence(const RunOptions& options, nlohmann::json& report
 // another frame, composed with the bag's TF from that frame to the depth's. Throws confmap::Error
 // naming the bag and topic for a missing topic or camera_info, a wrong message type, an unknown
 // encoding, or a depth or confidence image whose size is not the camera's. `report` receives the
-// bag's topics and counts; `input_counts` is set to what the frames read so far held wrong (NaN
-// depth, out-of-range confidence) as metrics.
-DepthSequence ReadBagDepthSequence(const RunOptions& options, nlohmann::json& report,
-                                   std::function<nlohmann::json()>& input_counts);
+// bag's topics and counts; the sequence's input_counts say what the frames read so far held wrong
+// (NaN depth, out-of-range confidence).
+DepthSequence ReadBagDepthSequence(const RunOptions& options, nlohmann::json& report);
 
-// `confmap run --bag`: ReadBagSequence, then MapSequence into `out_dir`; with bag.depth_topic,
-// ReadBagDepthSequence, then FuseDepthSequence with the run's mapper options.
+// `confmap run --bag`: ReadBagSequence (with bag.depth_topic, ReadBagDepthSequence), then
+// MapSequence into `out_dir`.
 nlohmann::json RunBag(const RunOptions& options, const std::string& out_dir);
 
 // The topics a simulated bag holds.

@@ -56,6 +56,13 @@ std::string FindArgument(int argc, const char* const* argv, std::string_view fla
 
 void TakePreset(YAML::Node& root, const std::string& path, const PresetHook& on_preset) {
   if (!on_preset || !root.IsMap() || !root["preset"]) return;
+  // A second `preset:` would be left behind as an unknown key once the first is taken.
+  bool seen = false;
+  for (const auto& entry : root) {
+    if (!entry.first.IsScalar() || entry.first.Scalar() != "preset") continue;
+    if (seen) Fail("{}: line {}: option 'preset' is given twice", path, entry.first.Mark().line + 1);
+    seen = true;
+  }
   const YAML::Node node = root["preset"];
   if (!node.IsScalar()) Fail("{}.preset: expected a name", path);
   const std::string name = node.Scalar();

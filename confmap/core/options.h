@@ -4,6 +4,7 @@
 // that echoes the effective options into every output folder.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -104,7 +105,11 @@ class OptionsWriter {
     if constexpr (std::is_enum_v<T>) {
       out_ << EnumToString(value);
     } else if constexpr (std::is_floating_point_v<T>) {
-      out_ << fmt::format("{}", value);  // shortest text that reads back to the same value
+      // The shortest text that reads back to the same value; NaN (an unset field) and infinities in
+      // YAML's spelling, which the reader takes back.
+      if (std::isnan(value)) out_ << ".nan";
+      else if (std::isinf(value)) out_ << (value > 0 ? ".inf" : "-.inf");
+      else out_ << fmt::format("{}", value);
     } else if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, std::string>) {
       out_ << value;
     } else {

@@ -1,5 +1,6 @@
 #include "confmap/core/options.h"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -122,6 +123,20 @@ TEST(Options, WrittenYamlLoadsBackToTheSameValues) {
   EXPECT_EQ(back.inner.count, 11);
 }
 
+// An unset field (NaN, as fuse-depth's intrinsics before they are given) and infinities are
+// written in YAML's spelling, so an echoed config.yaml loads back; "nan" as fmt writes it does not.
+TEST(Options, NotANumberAndInfinitiesRoundTrip) {
+  for (const float value : {NAN, INFINITY, -INFINITY}) {
+    Outer o;
+    o.size = value;
+    const std::string yaml = OptionsToYaml(o);
+    const Outer back = Load(yaml);
+    if (std::isnan(value)) EXPECT_TRUE(std::isnan(back.size)) << yaml;
+    else EXPECT_EQ(back.size, value) << yaml;
+  }
+  EXPECT_NE(ErrorOf("size: nan\n").find("cfg.yaml.size: expected a number, got 'nan'"), std::string::npos);
+}
+
 TEST(Options, APresetKeyIsHandedOnBeforeTheFileValuesThatOverrideIt) {
   const std::string path = ::testing::TempDir() + "/preset_options.yaml";
   {
@@ -147,6 +162,23 @@ TEST(Options, APresetKeyIsHandedOnBeforeTheFileValuesThatOverrideIt) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("preset"), std::string::npos) << e.what();
   }
+}
+
+// Control for the preset's own check: a repeated preset is named as repeated, as any other key,
+// not as the unknown key the second one would be once the first is taken.
+TEST(Options, APresetGivenTwiceIsNamedAsGivenTwice) {
+  YAML::Node root = YAML::Load("preset: quality\nsize: 0.25\npreset: paper\n");
+  std::string message;
+  try {
+    TakePreset(root, "cfg.yaml", [](const std::string&, const std::string&) {});
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  EXPECT_EQ(message, "cfg.yaml: line 3: option 'preset' is given twice");
+  YAML::Node once = YAML::Load("preset: quality\nsize: 0.25\n");
+  std::string taken;
+  TakePreset(once, "cfg.yaml", [&](const std::string& name, const std::string&) { taken = name; });
+  EXPECT_EQ(taken, "quality");
 }
 
 TEST(Options, FindsConfigArgumentInBothSpellings) {

@@ -59,16 +59,25 @@ TEST_F(AloePair, QualityPresetMatchesAccuratelyAndItsConfidenceRanksErrors) {
   EXPECT_GT(blank, confidence.rows / 2);
 }
 
+// The left padding gives OpenCV's matcher the leftmost num_disparities columns it never matches
+// otherwise (17 % of this image): the padded pair is denser by about that share, and as accurate.
+// The unpadded matcher is the control.
 TEST_F(AloePair, PaddingRaisesDensity) {
   StereoOptions options;
   options.sgbm.mode = SgbmMode::kThreeWay;  // OpenCV's; census matches every column anyway
   options.sgbm.num_disparities = 224;
   options.sgbm.pad_left = false;
-  const SgbmMatcher matcher(options.sgbm, options.features, false, 0);
-  const StereoMetrics unpadded = EvaluateDisparity(matcher.MatchDisparity(left_, right_), cv::Mat(), gt_);
-  // OpenCV never matches the leftmost num_disparities columns (17 % of this image).
+  const SgbmMatcher unpadded_matcher(options.sgbm, options.features, false, 0);
+  const StereoMetrics unpadded = EvaluateDisparity(unpadded_matcher.MatchDisparity(left_, right_), cv::Mat(), gt_);
+  options.sgbm.pad_left = true;
+  const SgbmMatcher padded_matcher(options.sgbm, options.features, false, 0);
+  const StereoMetrics padded = EvaluateDisparity(padded_matcher.MatchDisparity(left_, right_), cv::Mat(), gt_);
+  std::printf("aloe density: unpadded %.4f, padded %.4f; bad-2 (est.) %.4f, %.4f\n", unpadded.density, padded.density,
+              unpadded.bad2_est, padded.bad2_est);
   EXPECT_LT(unpadded.density, 0.80);
   EXPECT_GT(unpadded.density, 0.65);
+  EXPECT_GT(padded.density, unpadded.density + 0.08);
+  EXPECT_LT(padded.bad2_est, unpadded.bad2_est + 0.01);
 }
 
 }  // namespace

@@ -4,8 +4,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
+#include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
 #include "confmap/core/error.h"
@@ -101,8 +103,9 @@ std::vector<std::pair<int64_t, std::string>> ReadCameraCsv(const std::string& pa
   std::ifstream in(path);
   if (!in) Fail("{}: cannot open (the camera folder needs a data.csv)", path);
   std::vector<std::pair<int64_t, std::string>> rows;
+  std::map<int64_t, std::pair<int, std::string>> seen;  // stamp → its first line and file
   std::string line;
-  int number = 0;
+  int number = 0, repeated = 0;
   while (std::getline(in, line)) {
     ++number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -112,8 +115,19 @@ std::vector<std::pair<int64_t, std::string>> ReadCameraCsv(const std::string& pa
     const int64_t stamp = ParseStamp(line.substr(0, comma), path, number);
     std::string name = line.substr(comma + 1);
     name.erase(0, name.find_first_not_of(" \t"));
+    // One image is fused once: a row repeated whole is dropped (and said); two images at one stamp
+    // cannot both be the camera's frame, so the file is refused.
+    if (const auto it = seen.find(stamp); it != seen.end()) {
+      if (it->second.second != name)
+        Fail("{}:{}: stamp {} is also line {}'s, with another image ({} and {}); one image per stamp", path, number,
+             stamp, it->second.first, it->second.second, name);
+      ++repeated;
+      continue;
+    }
+    seen.emplace(stamp, std::pair{number, name});
     rows.emplace_back(stamp, name);
   }
+  if (repeated > 0) spdlog::warn("{}: {} rows repeat an earlier row; each image is fused once", path, repeated);
   if (rows.empty()) Fail("{}: lists no frames", path);
   std::sort(rows.begin(), rows.end());
   return rows;

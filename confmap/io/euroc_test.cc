@@ -81,6 +81,21 @@ TEST_F(EurocFolder, TimestampsAreDigitsOnly) {
   EXPECT_EQ(ErrorOf(), "no error");
 }
 
+// A row repeated whole would fuse one image twice: it is dropped, the frame kept once. Two images
+// at one stamp are refused naming both lines. Control: the folder as written reads its 2 frames.
+TEST_F(EurocFolder, ARepeatedRowIsFusedOnceAndTwoImagesAtOneStampAreRefused) {
+  ASSERT_EQ(ReadEuroc(root_.string()).frames.size(), 2u);
+  Write("mav0/cam0/data.csv", "#timestamp [ns],filename\n1000000000,a.png\n1100000000,b.png\n1000000000,a.png\n");
+  const EurocDataset d = ReadEuroc(root_.string());
+  ASSERT_EQ(d.frames.size(), 2u);
+  EXPECT_EQ(d.frames[0].stamp_ns, 1000000000);
+  EXPECT_EQ(d.frames[1].stamp_ns, 1100000000);
+  Write("mav0/cam0/data.csv", "#timestamp [ns],filename\n1000000000,a.png\n1100000000,b.png\n1000000000,c.png\n");
+  EXPECT_NE(ErrorOf().find("cam0/data.csv:4: stamp 1000000000 is also line 2's, with another image (a.png and c.png)"),
+            std::string::npos)
+      << ErrorOf();
+}
+
 TEST_F(EurocFolder, GroundTruthMustBeFinite) {
   Write("mav0/state_groundtruth_estimate0/data.csv", "#t\n1000000000,nan,0,1,1,0,0,0\n");
   EXPECT_NE(ErrorOf().find("data.csv:2: 'nan' is not a finite number"), std::string::npos) << ErrorOf();

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <climits>
 #include <cmath>
@@ -11,6 +12,8 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <iterator>
+#include <memory>
 #include <optional>
 #include <tuple>
 #include <utility>
@@ -37,76 +40,15 @@
 namespace confmap {
 namespace {
 
-cv::Mat ReadGrey(const std::string& path) {
-  std::error_code ec;
-  // Checked first so that OpenCV prints no warning of its own for a missing file.
-  if (!std::filesystem::is_regular_file(path, ec)) Fail("{}: cannot read image (no such file)", path);
-  cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (image.empty()) Fail("{}: cannot read image", path);
-  return image;
-}
-
-// A PNG's size from its IHDR chunk (bytes 16–23, big-endian), without decoding it; none for
-// anything else.
-std::optional<cv::Size> PngSize(const std::string& path) {
-  unsigned char head[24] = {};
-  std::ifstream in(path, std::ios::binary);
-  if (!in.read(reinterpret_cast<char*>(head), sizeof(head))) return std::nullopt;
-  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (std::memcmp(head, kSignature, 8) != 0 || std::memcmp(head + 12, "IHDR", 4) != 0) return std::nullopt;
-  auto be32 = [&](int at) {
-    return static_cast<uint32_t>(head[at]) << 24 | static_cast<uint32_t>(head[at + 1]) << 16 |
-           static_cast<uint32_t>(head[at + 2]) << 8 | static_cast<uint32_t>(head[at + 3]);
-  };
-  const uint32_t w = be32(16), h = be32(20);
-  if (w > static_cast<uint32_t>(INT32_MAX) || h > static_cast<uint32_t>(INT32_MAX)) return cv::Size(-1, -1);
-  return cv::Size(static_cast<int>(w), static_cast<int>(h));
-}
-
-cv::Mat ReadGrey(const std::string& path, const cv::Size& size, const std::string& calibration) {
-  // A PNG of the wrong size is refused from its header: a 30000×30000 image would otherwise be
-  // decoded (900 MB) before it could be refused.
-  if (const std::optional<cv::Size> header = PngSize(path); header && *header != size)
-    Fail("{}: image is {}x{}, {} says {}x{}", path, header->width, header->height, calibration, size.width, size.height);
-  cv::Mat image = ReadGrey(path);
-  if (image.size() != size)
-    Fail("{}: image is {}x{}, {} says {}x{}", path, image.cols, image.rows, calibration, size.width, size.height);
-  return image;
-}
-
-// Every n-th frame, at most max_frames of them.
-std::vector<const EurocFrame*> SelectFrames(const EurocDataset& data, const RunOptions& options) {
-  std::vector<const EurocFrame*> frames;
-  for (std::size_t i = 0; i < data.frames.size(); i += options.frame_step) {
-    if (options.max_frames > 0 && static_cast<int>(frames.size()) >= options.max_frames) break;
-    frames.push_back(&data.frames[i]);
-  }
-  return frames;
-}
-
-// T_world_cam0 of every frame, all checked before anything is written. EuRoC's ground truth is the
-// body (IMU) pose: T_world_cam0 = T_world_body · T_cam0_imu⁻¹.
-std::vector<Transform> Cam0Poses(const EurocDataset& data, const StereoCalibration& calibration, const RunOptions& options,
-                                 const std::vector<const EurocFrame*>& frames) {
-  std::vector<StampedPose> trajectory;
-  std::string pose_source = data.root + "/mav0/state_groundtruth_estimate0/data.csv";
-  if (!options.poses.empty()) {
-    trajectory = ReadTumTrajectory(options.poses);
-    pose_source = options.poses;
-  } else if (data.ground_truth_body.empty()) {
-    Fail("{}: no ground truth (mav0/state_groundtruth_estimate0/data.csv); give a trajectory with --poses", data.root);
-  } else if (!calibration.T_cam0_imu) {
-    Fail("{}: gives no camera-to-IMU transform (T_cam_imu), which the body-frame ground truth of {} needs; add it "
-         "or give cam0 poses with --poses",
-         calibration.source, data.root);
-  } else {
-    const Transform T_imu_cam0 = calibration.T_cam0_imu->inverse();
-    for (const StampedPose& p : data.ground_truth_body) trajectory.push_back({p.time, p.T_world_frame * T_imu_cam0});
-  }
-  std::vector<Transform> poses;
-  for (const EurocFrame* f : frames) poses.push_back(InterpolatePose(trajectory, f->stamp_ns * 1e-9, pose_source, 1e-3));
-  return poses;
-}
+// What the loop needs of a sequence whatever its frames are: their poses (cam0 of a stereo rig,
+// or the depth camera), stamps and truth.
+struct SequenceView {
+  const std::vector<Transform>& T_world_cam;
+  const std::vector<double>& times;
+  const std::string& ground_truth_mesh;
+  bool stereo;
+  std::function<nlohmann::json()> input_counts;  // a depth source's `depth_input` counts; empty for stereo
+};
 
 // Stage times and pixel counts summed over the frames.
 struct LoopTotals {
@@ -129,25 +71,32 @@ struct LoopTotals {
   }
 };
 
+// One kind of source's frames as the loop takes them: each call fuses the next frame, in order.
+class FrameFeed {
+ public:
+  virtual ~FrameFeed() = default;
+  virtual MapperFrameStats FuseNext(const Transform& T_world_cam) = 0;
+};
+
 // The sequence's prepared pairs from `first` on, in order. Frames are read one ahead on a reader
 // thread (so the reads stay in order and one at a time); with k frames in flight the stereo of
 // the next k − 1 frames runs on worker threads, each with its own matcher slot, while the caller
 // fuses the current one. Frame i uses slot i mod k: it is taken before frame i + k is launched,
 // so no slot serves two frames at once.
-class PreparedFrames {
+class StereoFeed : public FrameFeed {
  public:
-  PreparedFrames(Mapper& mapper, const StereoSequence& sequence, std::size_t first, std::size_t in_flight)
+  StereoFeed(Mapper& mapper, const StereoSequence& sequence, std::size_t first, std::size_t in_flight)
       : mapper_(mapper), sequence_(sequence), n_(sequence.T_world_cam0.size()), in_flight_(in_flight), next_(first) {
     mapper_.SetStereoSlots(in_flight_);
     if (next_ < n_) StartRead(next_);
   }
 
-  // The next frame's pair; rethrows what reading or matching it threw.
-  Mapper::PreparedPair Next() {
+  // Fuses the next pair; rethrows what reading or matching it threw.
+  MapperFrameStats FuseNext(const Transform& T_world_cam0) override {
     while (next_ < n_ && queue_.size() < in_flight_) Launch();
     Mapper::PreparedPair pair = queue_.front().get();
     queue_.pop_front();
-    return pair;
+    return mapper_.Fuse(std::move(pair), T_world_cam0);
   }
 
  private:
@@ -187,23 +136,49 @@ class PreparedFrames {
   std::future<std::pair<cv::Mat, cv::Mat>> read_ahead_;
 };
 
+// Depth frames from `first` on, each read on a reader thread while the one before it is fused.
+class DepthFeed : public FrameFeed {
+ public:
+  DepthFeed(Mapper& mapper, const DepthSequence& sequence, std::size_t first)
+      : mapper_(mapper), sequence_(sequence), n_(sequence.T_world_cam.size()), next_(first) {
+    if (next_ < n_) StartRead();
+  }
+
+  MapperFrameStats FuseNext(const Transform& T_world_cam) override {
+    DepthFrame frame = read_ahead_.get();  // rethrows what reading it threw; nothing after it is read
+    if (++next_ < n_) StartRead();
+    return mapper_.IntegrateDepth(std::move(frame), T_world_cam);
+  }
+
+ private:
+  void StartRead() {
+    read_ahead_ = std::async(std::launch::async, [this, i = next_] { return sequence_.read(i); });
+  }
+
+  Mapper& mapper_;
+  const DepthSequence& sequence_;
+  const std::size_t n_;
+  std::size_t next_;
+  std::future<DepthFrame> read_ahead_;
+};
+
 // Fuses frames first..n−1 in order (so the map is the one a serial loop makes); after_frame(i)
 // runs after each (checkpoints).
-LoopTotals FuseFrames(Mapper& mapper, const StereoSequence& sequence, std::size_t first, int frames_in_flight,
+LoopTotals FuseFrames(Mapper& mapper, const SequenceView& sequence, FrameFeed& feed, std::size_t first,
                       const std::function<void(std::size_t)>& after_frame) {
   LoopTotals totals;
-  const std::size_t n = sequence.T_world_cam0.size();
-  PreparedFrames frames(mapper, sequence, first, static_cast<std::size_t>(std::max(frames_in_flight, 1)));
-  ProgressLine progress("run", n - first);
+  const std::size_t n = sequence.T_world_cam.size();
+  ProgressLine progress(sequence.stereo ? "run" : "fuse-depth", n - first);
   Timer wall;
   for (std::size_t i = first; i < n; ++i) {
-    const MapperFrameStats s = mapper.Fuse(frames.Next(), sequence.T_world_cam0[i]);
+    const MapperFrameStats s = feed.FuseNext(sequence.T_world_cam[i]);
     totals.Add(s);
     std::string memory;
     if (mapper.spilled_blocks() > 0)
       memory = fmt::format(", map {:.0f} MiB in memory, {} blocks spilled", mapper.resident_mb(), mapper.spilled_blocks());
-    progress.Update(i + 1 - first, fmt::format("stereo {:.0f} ms, confidence {:.0f} ms, integration {:.0f} ms{}", s.stereo_ms,
-                                               s.confidence_ms, s.integration_ms, memory));
+    const std::string stages =
+        sequence.stereo ? fmt::format("stereo {:.0f} ms, confidence {:.0f} ms, ", s.stereo_ms, s.confidence_ms) : "";
+    progress.Update(i + 1 - first, fmt::format("{}integration {:.0f} ms{}", stages, s.integration_ms, memory));
     if (after_frame) after_frame(i);
   }
   progress.Finish();
@@ -213,7 +188,7 @@ LoopTotals FuseFrames(Mapper& mapper, const StereoSequence& sequence, std::size_
 
 // What the map is scored and written as: the thresholded mesh and voxels, and every observed voxel.
 struct MapOutputs {
-  Mesh mesh;                // grey, the mesh options' thresholds
+  Mesh mesh;                // the mesh options' colour and thresholds
   double mesh_ms = 0;
   PointCloud voxels;        // confidence-coloured, the same thresholds
   MeshOptions all;          // every observed voxel (the plain struct's min_weight, no confidence cut)
@@ -224,16 +199,14 @@ MapOutputs ExtractOutputs(Mapper& mapper, const MeshOptions& mesh_options) {
   mapper.RestoreAll();  // the whole map, spilled blocks included
   MapOutputs out;
   Timer mesh_timer;
-  MeshOptions grey = mesh_options;
-  grey.color = MeshColor::kGrey;
-  out.mesh = mapper.ExtractMesh(grey);
+  out.mesh = mapper.ExtractMesh(mesh_options);
   out.mesh_ms = 1e3 * mesh_timer.Seconds();
   MeshOptions coloured = mesh_options;
   coloured.color = MeshColor::kConfidence;
   out.voxels = mapper.SurfaceVoxels(coloured);
   // The mesh thresholds trade completeness for accuracy and keep only voxels the confidence already
   // trusts, so the map is also scored without them.
-  out.all = grey;
+  out.all = mesh_options;
   out.all.min_weight = MeshOptions().min_weight;
   out.all.min_confidence = 0.0f;
   out.all_voxels = mapper.SurfaceVoxels(out.all);
@@ -245,18 +218,23 @@ void ScoreAgainstTruth(Mapper& mapper, const MapOutputs& map, const std::string&
                        const EvaluationOptions& evaluation, nlohmann::json& metrics) {
   Mesh truth = ReadPlyMesh(truth_path);
   MoveOrigin(truth, mapper.origin().vector());  // the map's frame, where the voxels below are
-  const MeshAccuracy acc = EvaluateMesh(map.mesh, truth, evaluation.tolerance, evaluation.sample_spacing);
   metrics["ground_truth_mesh"] = truth_path;
-  metrics["accuracy_mean_m"] = acc.mean;
-  metrics["accuracy_rmse_m"] = acc.rmse;
-  metrics["accuracy_p90_m"] = acc.p90;
-  metrics["completeness"] = acc.completeness;
+  // A mesh without a vertex has no accuracy: null with the reason, not the perfect 0 that an
+  // average over no vertices would give. Its completeness, 0, is honest.
+  auto accuracy = [&](const Mesh& mesh, const std::string& suffix, const char* reason) {
+    const MeshAccuracy acc = EvaluateMesh(mesh, truth, evaluation.tolerance, evaluation.sample_spacing);
+    for (const auto& [key, value] : {std::pair{"accuracy_mean_m", acc.mean}, std::pair{"accuracy_rmse_m", acc.rmse},
+                                     std::pair{"accuracy_p90_m", acc.p90}}) {
+      if (mesh.vertices.empty()) metrics[key + suffix] = nullptr;
+      else metrics[key + suffix] = value;
+    }
+    if (mesh.vertices.empty()) metrics["accuracy_missing" + suffix] = reason;
+    metrics["completeness" + suffix] = acc.completeness;
+    return acc;
+  };
+  const MeshAccuracy acc = accuracy(map.mesh, "", "the mesh is empty: no voxel passes the mesh thresholds");
   metrics["completeness_tolerance_m"] = acc.tolerance;
-  const MeshAccuracy acc_all = EvaluateMesh(mapper.ExtractMesh(map.all), truth, evaluation.tolerance, evaluation.sample_spacing);
-  metrics["accuracy_mean_m_unthresholded"] = acc_all.mean;
-  metrics["accuracy_rmse_m_unthresholded"] = acc_all.rmse;
-  metrics["accuracy_p90_m_unthresholded"] = acc_all.p90;
-  metrics["completeness_unthresholded"] = acc_all.completeness;
+  accuracy(mapper.ExtractMesh(map.all), "_unthresholded", "the map has no observed surface");
   const MeshDistance to_truth(truth, 1.0, 0.1);
   auto confidence_quality = [&](const PointCloud& cloud, const std::string& suffix) {
     if (cloud.points.empty()) return false;
@@ -279,12 +257,12 @@ void ScoreAgainstTruth(Mapper& mapper, const MapOutputs& map, const std::string&
 // Checks the map's memory estimate against mapper.max_memory_mb; true when eviction is to be on.
 // A cap without the ESDF turns eviction on: then only the blocks near the camera must fit, and the
 // check is on one view's map; otherwise on the whole path's.
-bool CheckMemory(const Mapper& mapper, const StereoSequence& sequence, const RunOptions& options, nlohmann::json& metrics) {
+bool CheckMemory(const Mapper& mapper, const SequenceView& sequence, const RunOptions& options, nlohmann::json& metrics) {
   const TsdfOptions& tsdf = mapper.options().tsdf;
   const bool evict = options.mapper.max_memory_mb > 0 && !options.mapper.esdf.enabled;
-  const std::vector<Transform> one_view(sequence.T_world_cam0.begin(), sequence.T_world_cam0.begin() + 1);
+  const std::vector<Transform> one_view(sequence.T_world_cam.begin(), sequence.T_world_cam.begin() + 1);
   const MapMemoryEstimate memory = EstimateMapMemory(tsdf, tsdf.allocate_free_space, options.mapper.esdf.enabled,
-                                                     mapper.camera(), evict ? one_view : sequence.T_world_cam0);
+                                                     mapper.camera(), evict ? one_view : sequence.T_world_cam);
   CheckMapMemory(memory, tsdf, options.mapper.max_memory_mb, "mapper.max_memory_mb / --max-memory-mb");
   metrics["map_memory_estimate_mb"] = memory.megabytes;
   return evict;
@@ -298,10 +276,16 @@ struct ResumePoint {
 };
 
 // Loads options.resume (if any) into the mapper; the frames up to its last stamp are skipped.
-ResumePoint Resume(Mapper& mapper, const StereoSequence& sequence, const RunOptions& options, nlohmann::json& metrics) {
+ResumePoint Resume(Mapper& mapper, const SequenceView& sequence, const RunOptions& options, nlohmann::json& metrics) {
   ResumePoint point;
   if (options.resume.empty()) return point;
   const MapFileInfo saved = mapper.LoadMap(options.resume);
+  // The rule decides what a voxel's weight and confidence mean; frames fused under another would
+  // give a map that follows neither (merge refuses the same).
+  if (saved.tsdf.weight_update != options.mapper.tsdf.weight_update)
+    Fail("{}: the map was fused with weight update '{}', not mapper.tsdf.weight_update (--weight-update) '{}'; resume "
+         "it with its own rule", options.resume, EnumToString(saved.tsdf.weight_update),
+         EnumToString(options.mapper.tsdf.weight_update));
   while (point.first < sequence.times.size() && sequence.times[point.first] <= saved.last_time + 1e-9) ++point.first;
   point.frames_before = saved.frames;
   point.last_time = saved.last_time;
@@ -311,20 +295,23 @@ ResumePoint Resume(Mapper& mapper, const StereoSequence& sequence, const RunOpti
   return point;
 }
 
-// The loop's speed, stage times, filtering, map size and memory figures.
+// The loop's speed, stage times, filtering, map size and memory figures; the stereo stages' times
+// and the stereo filtering only where the frames are stereo pairs.
 void AddLoopMetrics(const Mapper& mapper, const MapOutputs& map, const LoopTotals& t, std::size_t frames, double esdf_ms,
-                    const RunOptions& options, bool evict, nlohmann::json& metrics) {
+                    const RunOptions& options, bool stereo, bool evict, nlohmann::json& metrics) {
   const std::size_t n = std::max<std::size_t>(1, frames);
+  nlohmann::json stage_ms = {{"integration", t.integration_ms / n}, {"mesh", map.mesh_ms}, {"esdf", esdf_ms}};
+  if (stereo) {
+    stage_ms.update({{"rectify", t.rectify_ms / n}, {"stereo", t.stereo_ms / n}, {"confidence", t.confidence_ms / n},
+                     {"depth", t.depth_ms / n}});
+    metrics["filtering"] = {{"pixels", t.pixels}, {"matched", t.matched}, {"kept_after_confidence_and_range", t.kept},
+                            {"matched_share", t.pixels ? double(t.matched) / t.pixels : 0.0},
+                            {"kept_share", t.pixels ? double(t.kept) / t.pixels : 0.0}};
+  }
   metrics.update({
       {"frames", frames},
       {"fps", frames / std::max(t.loop_s, 1e-9)},
-      {"stage_ms",
-       {{"rectify", t.rectify_ms / n}, {"stereo", t.stereo_ms / n}, {"confidence", t.confidence_ms / n},
-        {"depth", t.depth_ms / n}, {"integration", t.integration_ms / n}, {"mesh", map.mesh_ms}, {"esdf", esdf_ms}}},
-      {"filtering",
-       {{"pixels", t.pixels}, {"matched", t.matched}, {"kept_after_confidence_and_range", t.kept},
-        {"matched_share", t.pixels ? double(t.matched) / t.pixels : 0.0},
-        {"kept_share", t.pixels ? double(t.kept) / t.pixels : 0.0}}},
+      {"stage_ms", stage_ms},
       {"map", {{"blocks", mapper.tsdf().size()}, {"mesh_vertices", map.mesh.vertices.size()},
                {"mesh_triangles", map.mesh.triangles.size()}, {"surface_voxels", map.voxels.points.size()},
                {"surface_voxels_all", map.all_voxels.points.size()}}},
@@ -341,15 +328,15 @@ void AddLoopMetrics(const Mapper& mapper, const MapOutputs& map, const LoopTotal
 }
 
 // The page a run writes: its map, camera path, ESDF slice and figures.
-ViewData RunView(Mapper& mapper, const MapOutputs& map, const StereoSequence& sequence, const RunOptions& options,
+ViewData RunView(Mapper& mapper, const MapOutputs& map, const SequenceView& sequence, const RunOptions& options,
                  const std::string& out_dir, const nlohmann::json& metrics) {
   ViewData view;
   view.title = std::filesystem::path(out_dir).lexically_normal().filename().string();
   // Every observed surface, not only what the mesh thresholds keep: the page's slider thresholds.
   view.mesh = mapper.ExtractMesh(map.all);
   view.voxels = map.all_voxels;
-  for (const Transform& T_world_cam0 : sequence.T_world_cam0)
-    view.trajectory.push_back((T_world_cam0.translation() - mapper.origin().vector()).cast<float>());
+  for (const Transform& T_world_cam : sequence.T_world_cam)
+    view.trajectory.push_back((T_world_cam.translation() - mapper.origin().vector()).cast<float>());
   if (options.mapper.esdf.enabled) {
     view.esdf_slice = SampleEsdfSlice(mapper.esdf(), options.mapper.esdf.slice_height);
     view.esdf_max_distance = options.mapper.esdf.max_distance;
@@ -363,15 +350,15 @@ ViewData RunView(Mapper& mapper, const MapOutputs& map, const StereoSequence& se
 }
 
 // The camera path as a TUM trajectory (cam0 in the world), for evo and `confmap view`.
-void WriteTrajectory(const std::string& path, const StereoSequence& sequence) {
+void WriteTrajectory(const std::string& path, const SequenceView& sequence) {
   std::vector<StampedPose> poses;
-  for (std::size_t i = 0; i < sequence.T_world_cam0.size(); ++i) poses.push_back({sequence.times[i], sequence.T_world_cam0[i]});
+  for (std::size_t i = 0; i < sequence.T_world_cam.size(); ++i) poses.push_back({sequence.times[i], sequence.T_world_cam[i]});
   WriteTumTrajectory(path, poses);
 }
 
 // The run's files; config.yaml and then metrics.json last, so a folder with metrics.json is complete.
-void WriteOutputs(Mapper& mapper, const MapOutputs& map, const StereoSequence& sequence, const RunOptions& options,
-                  const std::string& out_dir, double esdf_ms, nlohmann::json& metrics) {
+void WriteOutputs(Mapper& mapper, const MapOutputs& map, const SequenceView& sequence, const RunOptions& options,
+                  const std::string& out_dir, double esdf_ms, const SequenceJobHooks& hooks, nlohmann::json& metrics) {
   EnsureDirectory(out_dir);
   WritePly(out_dir + "/mesh.ply", map.mesh);
   WriteConfidenceGlb(out_dir + "/mesh.glb", map.mesh, options.mapper.mesh.confidence_min, options.mapper.mesh.confidence_max);
@@ -392,10 +379,26 @@ void WriteOutputs(Mapper& mapper, const MapOutputs& map, const StereoSequence& s
   }
   WriteTrajectory(out_dir + "/trajectory.txt", sequence);
   if (!WriteView(out_dir, RunView(mapper, map, sequence, options, out_dir, metrics))) RemoveStaleOutputs(out_dir, {"view.html"});
+  if (hooks.before_metrics) hooks.before_metrics(metrics);
   RunOptions effective = options;
   effective.mapper.tsdf.allocate_free_space = mapper.options().tsdf.allocate_free_space;
-  WriteTextFileAtomically(out_dir + "/config.yaml", PresetYamlLine(options.preset) + OptionsToYaml(effective));
+  WriteTextFileAtomically(out_dir + "/config.yaml", !hooks.config_yaml.empty()
+                                                        ? hooks.config_yaml
+                                                        : PresetYamlLine(options.preset) + OptionsToYaml(effective));
   WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+}
+
+// Removes the spill files of runs killed before they could (SIGKILL, a power cut): the folder is
+// claimed, so no other job is spilling into it.
+void RemoveStaleSpills(const std::string& out_dir) {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(out_dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("map.spill.tmp-", 0) != 0) continue;
+    std::filesystem::remove(entry.path(), ec);
+    if (ec) Fail("{}: cannot remove the spill file a killed run left: {}", entry.path().string(), ec.message());
+    spdlog::info("removed {}, left by a run that was killed", entry.path().string());
+  }
 }
 
 // Creates the file's folder and makes sure a file can be written there.
@@ -428,34 +431,106 @@ void RunOptions::Validate() const {
   if (!(evaluation.sample_spacing > 0)) Fail("evaluation.sample_spacing: must be positive, got {}", evaluation.sample_spacing);
 }
 
+void RunOptions::ValidateInput() const {
+  const int inputs = !dataset.empty() + !bag.path.empty() + !tum.path.empty();
+  if (inputs == 0) Fail("run: give an input: --dataset (an EuRoC/ASL folder), --bag (a ROS 1 bag) or --tum (fuse-depth)");
+  if (inputs > 1) {
+    std::vector<std::string> given;
+    if (!dataset.empty()) given.push_back("--dataset");
+    if (!bag.path.empty()) given.push_back("--bag");
+    if (!tum.path.empty()) given.push_back("--tum");
+    Fail("run: give one input, not {}", fmt::format("{}", fmt::join(given, " and ")));
+  }
+  const std::string input = !dataset.empty() ? "--dataset" : !bag.path.empty() ? "--bag" : "--tum";
+  // An option of another input is a mistake to say, not to ignore: it would map nothing, or
+  // something else than the user meant.
+  const BagOptions b;
+  const TumOptions t;
+  struct Foreign {
+    bool set;
+    const char* key;
+    const char* belongs_to;
+  };
+  const bool is_bag = !bag.path.empty(), is_tum = !tum.path.empty();
+  const Foreign foreign[] = {
+      {!is_bag && bag.left_topic != b.left_topic, "bag.left_topic (--left-topic)", "--bag"},
+      {!is_bag && bag.right_topic != b.right_topic, "bag.right_topic (--right-topic)", "--bag"},
+      {!is_bag && bag.pose_topic != b.pose_topic, "bag.pose_topic (--pose-topic)", "--bag"},
+      {!is_bag && (bag.tf_parent != b.tf_parent || bag.tf_child != b.tf_child), "bag.tf_parent/tf_child (--tf-frames)", "--bag"},
+      {!is_bag && bag.max_pair_dt != b.max_pair_dt, "bag.max_pair_dt (--max-pair-dt)", "--bag"},
+      {!is_bag && bag.depth_topic != b.depth_topic, "bag.depth_topic (--depth-topic)", "--bag"},
+      {!is_bag && bag.confidence_topic != b.confidence_topic, "bag.confidence_topic (--confidence-topic)", "--bag"},
+      {!is_bag && bag.confidence_convention != b.confidence_convention,
+       "bag.confidence_convention (--confidence-convention)", "--bag"},
+      {!is_bag && bag.ground_truth_mesh != b.ground_truth_mesh, "bag.ground_truth_mesh (--ground-truth)", "--bag"},
+      {!is_tum && !(std::isnan(tum.fx) && std::isnan(tum.fy) && std::isnan(tum.cx) && std::isnan(tum.cy)),
+       "tum.fx/fy/cx/cy", "--tum"},
+      {!is_tum && (tum.depth_scale != t.depth_scale || tum.max_time_difference != t.max_time_difference),
+       "tum.depth_scale/max_time_difference", "--tum"},
+      {is_tum && !calib.empty(), "calib (--calib)", "--dataset or --bag"},
+      {is_tum && !poses.empty(), "poses (--poses)", "--dataset"},
+      {is_bag && !poses.empty(), "poses (--poses)", "--dataset"},
+  };
+  for (const Foreign& f : foreign)
+    if (f.set) Fail("{}: applies to {} input, not to {}", f.key, f.belongs_to, input);
+}
+
+void RunOptions::CheckOutputApart(const std::string& out_dir) const {
+  namespace fs = std::filesystem;
+  auto real = [](const std::string& path) {
+    std::error_code ec;
+    const fs::path p = fs::weakly_canonical(fs::absolute(path), ec);
+    return ec ? fs::absolute(path).lexically_normal() : p;
+  };
+  // Whether `path` is `folder` or lies inside it.
+  auto within = [](const fs::path& path, const fs::path& folder) {
+    const auto [f, p] = std::mismatch(folder.begin(), folder.end(), path.begin(), path.end());
+    return f == folder.end() || (std::next(f) == folder.end() && f->empty());
+  };
+  const fs::path out = real(out_dir);
+  const bool is_bag = !bag.path.empty();
+  const std::string input = !dataset.empty() ? dataset : is_bag ? bag.path : tum.path;
+  if (input.empty()) return;
+  const fs::path data = is_bag ? real(bag.path).parent_path() : real(input);
+  const char* kind = !dataset.empty() ? "data set" : is_bag ? "bag's folder" : "TUM folder";
+  if (out == data) Fail("--out {}: is the input {} {}; give an output folder apart from the data", out_dir, kind, data.string());
+  if (within(data, out))
+    Fail("--out {}: holds the input {} {}; give an output folder apart from the data", out_dir, kind, data.string());
+  if (!is_bag && within(out, data))
+    Fail("--out {}: lies inside the input {} {}; give an output folder apart from the data", out_dir, kind, data.string());
+}
+
 nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir, PointCloud* surface_voxels) {
   if (options.dataset.empty()) Fail("--dataset: an EuRoC/ASL folder is required");
+  options.ValidateInput();
+  options.CheckOutputApart(out_dir);
   options.Validate();
-  const EurocDataset data = ReadEuroc(options.dataset);
-  StereoSequence sequence;
-  sequence.calibration = options.calib.empty() ? data.calibration : LoadStereoCalibration(options.calib);
-  const std::vector<const EurocFrame*> frames = SelectFrames(data, options);
-  sequence.T_world_cam0 = Cam0Poses(data, sequence.calibration, options, frames);
-  for (const EurocFrame* f : frames) sequence.times.push_back(f->stamp_ns * 1e-9);
-  sequence.size = sequence.calibration.cam0.size.empty() ? ReadGrey(frames.front()->left_path).size()
-                                                         : sequence.calibration.cam0.size;
-  const std::string source = sequence.calibration.source;
-  const cv::Size size = sequence.size;
-  sequence.read = [frames, source, size](std::size_t i, cv::Mat& left, cv::Mat& right) {
-    left = ReadGrey(frames[i]->left_path, size, source);
-    right = ReadGrey(frames[i]->right_path, size, source);
-  };
-  sequence.ground_truth_mesh = data.ground_truth_mesh;
+  const StereoSequence sequence =
+      ReadEurocSequence(options.dataset, options.calib, options.poses, options.frame_step, options.max_frames);
   return MapSequence(sequence, options, out_dir, nlohmann::json::object(), surface_voxels);
 }
 
-nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& options, const std::string& out_dir,
-                           nlohmann::json metrics, PointCloud* surface_voxels) {
+nlohmann::json RunTum(const RunOptions& options, const std::string& out_dir) {
+  if (options.tum.path.empty()) Fail("--tum: a TUM RGB-D folder is required");
+  options.ValidateInput();
+  options.CheckOutputApart(out_dir);
   options.Validate();
-  if (sequence.T_world_cam0.empty()) Fail("run: no frames to map");
-  Mapper mapper(options.mapper, sequence.calibration, sequence.size);
+  const DepthSequence sequence = ReadTumDepthSequence(options.tum, options.frame_step, options.max_frames);
+  return MapSequence(sequence, options, out_dir);
+}
+
+namespace {
+
+// The job over any source: `mapper` is built for the sequence's frames, `make_feed(first)` gives
+// the frames from `first` on.
+nlohmann::json MapFrames(Mapper& mapper, const SequenceView& sequence,
+                         const std::function<std::unique_ptr<FrameFeed>(std::size_t)>& make_feed,
+                         const RunOptions& options, const std::string& out_dir, nlohmann::json& metrics,
+                         PointCloud* surface_voxels, const SequenceJobHooks& hooks) {
   const bool evict = CheckMemory(mapper, sequence, options, metrics);
-  const OutputFolder folder(out_dir);  // before the first frame, not after the last
+  std::optional<OutputFolder> folder;  // before the first frame, not after the last
+  if (!hooks.folder_claimed) folder.emplace(out_dir);
+  RemoveStaleSpills(out_dir);
   if (evict) mapper.EnableEviction(out_dir + "/map.spill.tmp-" + std::to_string(::getpid()));
   std::optional<MapFileLock> map_lock;  // two runs given one --save-map would overwrite each other's checkpoints
   if (!options.save_map.empty()) {
@@ -469,7 +544,9 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
     const bool due = options.checkpoint_every > 0 && (i + 1 - first) % options.checkpoint_every == 0;
     if (!options.save_map.empty() && due) mapper.SaveMap(options.save_map, frames_fused(i + 1), sequence.times[i]);
   };
-  const LoopTotals totals = FuseFrames(mapper, sequence, first, options.frames_in_flight, checkpoint);
+  const std::unique_ptr<FrameFeed> feed = make_feed(first);
+  const LoopTotals totals = FuseFrames(mapper, sequence, *feed, first, checkpoint);
+  // The field brought up to date once, after the last frame: the blocks every frame changed.
   const double esdf_ms = options.mapper.esdf.enabled ? mapper.UpdateEsdf() : 0.0;
   if (!options.save_map.empty()) {
     // With no frame left to fuse the map keeps its own last stamp, so the next resume skips them too.
@@ -477,12 +554,42 @@ nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& opt
     mapper.SaveMap(options.save_map, frames_fused(sequence.times.size()), last);
   }
   const MapOutputs map = ExtractOutputs(mapper, options.mapper.mesh);
-  AddLoopMetrics(mapper, map, totals, sequence.times.size() - first, esdf_ms, options, evict, metrics);
+  AddLoopMetrics(mapper, map, totals, sequence.times.size() - first, esdf_ms, options, sequence.stereo, evict, metrics);
+  if (!sequence.stereo) {
+    metrics["depth_input"] = sequence.input_counts ? sequence.input_counts() : nlohmann::json::object();
+    metrics["depth_input"]["pixels"] = totals.pixels;
+  }
   if (!sequence.ground_truth_mesh.empty())
     ScoreAgainstTruth(mapper, map, sequence.ground_truth_mesh, options.evaluation, metrics);
-  WriteOutputs(mapper, map, sequence, options, out_dir, esdf_ms, metrics);
+  WriteOutputs(mapper, map, sequence, options, out_dir, esdf_ms, hooks, metrics);
   if (surface_voxels) *surface_voxels = map.voxels;
   return metrics;
+}
+
+}  // namespace
+
+nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& options, const std::string& out_dir,
+                           nlohmann::json metrics, PointCloud* surface_voxels, const SequenceJobHooks& hooks) {
+  options.Validate();
+  if (sequence.T_world_cam0.empty()) Fail("run: no frames to map");
+  Mapper mapper(options.mapper, sequence.calibration, sequence.size);
+  const SequenceView view{sequence.T_world_cam0, sequence.times, sequence.ground_truth_mesh, true, {}};
+  const std::size_t in_flight = static_cast<std::size_t>(std::max(options.frames_in_flight, 1));
+  return MapFrames(
+      mapper, view,
+      [&](std::size_t first) { return std::make_unique<StereoFeed>(mapper, sequence, first, in_flight); }, options,
+      out_dir, metrics, surface_voxels, hooks);
+}
+
+nlohmann::json MapSequence(const DepthSequence& sequence, const RunOptions& options, const std::string& out_dir,
+                           nlohmann::json metrics, PointCloud* surface_voxels, const SequenceJobHooks& hooks) {
+  options.Validate();
+  if (sequence.T_world_cam.empty()) Fail("run: no frames to map");
+  Mapper mapper(options.mapper, sequence.camera);
+  const SequenceView view{sequence.T_world_cam, sequence.times, sequence.ground_truth_mesh, false, sequence.input_counts};
+  return MapFrames(
+      mapper, view, [&](std::size_t first) { return std::make_unique<DepthFeed>(mapper, sequence, first); }, options,
+      out_dir, metrics, surface_voxels, hooks);
 }
 
 }  // namespace confmap

@@ -1,8 +1,11 @@
-// The main job behind `confmap run`: a stereo sequence and poses in (an EuRoC-layout folder here,
-// a ROS bag through ros/); a mesh, confidence-coloured surface voxels, pictures, the effective
-// config and metrics out. Owns: the frame loop around the Mapper (read ahead, prepare, fuse), the output
-// folder and every figure in metrics.json, including accuracy and confidence quality where the
-// sequence has a ground-truth mesh.
+// The one sequence job behind `confmap run`, `confmap fuse-depth`, the demo and explore: a
+// sequence of frames (a stereo pair or a depth image each, with a pose; frame_sources.h) and one
+// RunOptions in; a mesh, confidence-coloured surface voxels, pictures, the page, the trajectory,
+// the effective config and metrics.json out. Owns: the frame loop around the Mapper (read ahead,
+// prepare, fuse), the memory check, checkpoints and resume, the ESDF policy, the output folder and
+// every figure in metrics.json (docs/metrics.md, one schema for every input), including accuracy and
+// confidence quality where the sequence has a ground-truth mesh. Does not own: reading a source's
+// files or messages (frame_sources.h, ros/) or the mapping itself (pipeline/mapper.h).
 #pragma once
 
 #include <functional>
@@ -13,6 +16,7 @@
 
 #include "confmap/core/confidence_convention.h"
 #include "confmap/eval/mesh_metrics.h"
+#include "confmap/jobs/frame_sources.h"
 #include "confmap/pipeline/mapper.h"
 #include "confmap/pipeline/presets.h"
 
@@ -52,9 +56,20 @@ void VisitFields(V& v, BagOptions& o) {
   v("ground_truth_mesh", o.ground_truth_mesh);
 }
 
+// The Mapper's options as a run starts from them: the plain struct's, with the mesh written grey
+// (the confidence colours the voxels and pictures; mapper.mesh.color: intensity or confidence
+// colours mesh.ply instead).
+inline MapperOptions RunMapperDefaults() {
+  MapperOptions o;
+  o.mesh.color = MeshColor::kGrey;
+  return o;
+}
+
 struct RunOptions {
+  // The input: exactly one of these (ValidateInput).
   std::string dataset;         // EuRoC/ASL folder (holding mav0/)
   BagOptions bag;              // or a ROS bag
+  TumOptions tum;              // or a TUM RGB-D depth folder (`confmap fuse-depth`)
   std::string calib;           // Kalibr camchain or OpenCV stereo YAML/XML; empty = the sensor.yaml files
   std::string poses;           // TUM trajectory of cam0; empty = the data set's ground truth
   int max_frames = 0;          // 0 = all
@@ -66,20 +81,27 @@ struct RunOptions {
   // Frames whose stereo runs at once: the next ones' while this one is fused, each with its own
   // matcher and its buffers. The map does not depend on it. 1 = one frame at a time.
   int frames_in_flight = 1;
-  MapperOptions mapper;
+  MapperOptions mapper = RunMapperDefaults();
   EvaluationOptions evaluation;
   // The preset the loader applied to `mapper` before the config file and the command line; not a
   // field of its own but the line that heads the echoed config.yaml (`preset: realtime`).
   Preset preset = kDefaultPreset;
 
-  // Checks everything but the input (dataset or bag), which its reader checks.
+  // Checks everything but the input (dataset, bag or tum), which its reader checks.
   void Validate() const;
+  // Checks that exactly one input is given and that no option of another input is set (naming the
+  // option and the input it belongs to).
+  void ValidateInput() const;
+  // Refuses an output folder that would write over the input: one that is, holds or lies inside
+  // the data set or TUM folder, or that is or holds the bag's folder.
+  void CheckOutputApart(const std::string& out_dir) const;
 };
 
 template <class V>
 void VisitFields(V& v, RunOptions& o) {
   v("dataset", o.dataset);
   v("bag", o.bag);
+  v("tum", o.tum);
   v("calib", o.calib);
   v("poses", o.poses);
   v("max_frames", o.max_frames);
@@ -93,28 +115,36 @@ void VisitFields(V& v, RunOptions& o) {
   v("evaluation", o.evaluation);
 }
 
-// Runs the job, writing OUT/mesh.ply, surface_voxels.ply, top.png, side.png, config.yaml (with the
-// ESDF enabled also esdf.ply and esdf_slice.png) and, last,
-// metrics.json (so a folder with metrics.json is complete). Ground truth is EuRoC's body pose,
-// composed with the calibration's T_cam0_imu; docs/frames.md spells out the frames. Returns the metrics; the surface voxels
-// (with their `confidence` property) go to `surface_voxels` if given.
+// Maps an EuRoC/ASL folder (options.dataset), writing OUT/mesh.ply, mesh.glb, surface_voxels.ply,
+// top.png, side.png, trajectory.txt, view.html, config.yaml (with the ESDF enabled also esdf.ply and
+// esdf_slice.png) and, last, metrics.json (so a folder with metrics.json is complete). Ground truth
+// is EuRoC's body pose, composed with the calibration's T_cam0_imu; docs/frames.md spells out the
+// frames. Returns the metrics; the surface voxels (with their `confidence` property) go to
+// `surface_voxels` if given.
 nlohmann::json RunDataset(const RunOptions& options, const std::string& out_dir, PointCloud* surface_voxels = nullptr);
 
-// A stereo sequence from any source, as a run maps it.
-struct StereoSequence {
-  StereoCalibration calibration;        // the raw rig (StereoRig::From decides whether to rectify)
-  cv::Size size;                        // raw image size
-  std::vector<Transform> T_world_cam0;  // one per frame
-  std::vector<double> times;            // seconds, one per frame
-  // Reads frame i's raw pair as 8-bit grey; called for i = 0, 1, … in order, once each, one call
-  // at a time, on a reader thread (not the caller's).
-  std::function<void(std::size_t i, cv::Mat& left, cv::Mat& right)> read;
-  std::string ground_truth_mesh;        // empty: no accuracy figures
+// Maps a TUM RGB-D depth folder (options.tum) through the same loop and into the same files.
+nlohmann::json RunTum(const RunOptions& options, const std::string& out_dir);
+
+// What a job built on the sequence job adds to the folder (explore: its plan and figures), so that
+// metrics.json is still written once, last.
+struct SequenceJobHooks {
+  // The caller claimed the folder (OutputFolder) before writing files of its own into it.
+  bool folder_claimed = false;
+  std::string config_yaml;  // config.yaml as echoed; empty = the run's options
+  // Writes the job's own files and adds its figures, after the run's outputs and before
+  // config.yaml and metrics.json.
+  std::function<void(nlohmann::json& metrics)> before_metrics;
 };
 
-// The run's frame loop and outputs (as RunDataset) over any sequence; `metrics` holds what the
-// source already reports (its topics, counts) and comes back completed.
+// The run's frame loop and outputs over any sequence; `metrics` holds what the source already
+// reports (its topics, counts) and comes back completed. A stereo sequence's metrics also hold the
+// stereo stages' times and filtering; a depth sequence's its `depth_input` counts.
 nlohmann::json MapSequence(const StereoSequence& sequence, const RunOptions& options, const std::string& out_dir,
-                           nlohmann::json metrics = nlohmann::json::object(), PointCloud* surface_voxels = nullptr);
+                           nlohmann::json metrics = nlohmann::json::object(), PointCloud* surface_voxels = nullptr,
+                           const SequenceJobHooks& hooks = {});
+nlohmann::json MapSequence(const DepthSequence& sequence, const RunOptions& options, const std::string& out_dir,
+                           nlohmann::json metrics = nlohmann::json::object(), PointCloud* surface_voxels = nullptr,
+                           const SequenceJobHooks& hooks = {});
 
 }  // namespace confmap

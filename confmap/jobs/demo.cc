@@ -51,7 +51,11 @@ DemoSummary RunDemo(const DemoOptions& options, const std::string& out_dir) {
   run.dataset = summary.dataset;
   Timer run_timer;
   PointCloud voxels;
-  summary.metrics = RunDataset(run, out_dir, &voxels);
+  // The demo's data set lives in its own output folder by design, so it is read here rather than
+  // through RunDataset, which refuses an output folder that holds its input.
+  run.Validate();
+  const StereoSequence sequence = ReadEurocSequence(run.dataset, run.calib, run.poses, run.frame_step, run.max_frames);
+  summary.metrics = MapSequence(sequence, run, out_dir, nlohmann::json::object(), &voxels);
   summary.run_s = run_timer.Seconds();
 
   const sim::World world = sim::MakeSimulation(options.simulator).world;

@@ -26,8 +26,11 @@ const std::vector<std::pair<ExplorePlanner, std::string>>& EnumNames<ExplorePlan
 }
 
 void ExploreOptions::Validate() const {
-  if (!(budget_m > 0)) Fail("budget_m: must be positive metres, got {}", budget_m);
-  if (!(frame_spacing_m > 0.01)) Fail("frame_spacing_m: must be more than 0.01 m, got {}", frame_spacing_m);
+  // A dive ends when its budget is flown: an infinite or astronomical one would never end.
+  if (!(budget_m > 0 && budget_m <= kMaxExploreBudgetM))
+    Fail("budget_m (--budget-m): must be more than 0 and at most {} m, got {}", kMaxExploreBudgetM, budget_m);
+  if (!(frame_spacing_m > 0.01 && frame_spacing_m <= 10))
+    Fail("frame_spacing_m (--frame-spacing): must be more than 0.01 m and at most 10 m, got {}", frame_spacing_m);
   if (!(max_turn_deg > 0 && max_turn_deg <= 180)) Fail("max_turn_deg: must be in (0, 180], got {}", max_turn_deg);
   if (warmup_frames < 0) Fail("warmup_frames: must be at least 0, got {}", warmup_frames);
   if (max_failed_decisions < 1) Fail("max_failed_decisions: must be at least 1, got {}", max_failed_decisions);
@@ -312,7 +315,10 @@ void FlyPlanned(Dive& dive, const Mesh& truth, nlohmann::json& decisions, double
 nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir) {
   options.Validate();
   options.run.Validate();
-  EnsureDirectory(out_dir);
+  // Claimed before the first file, and cleared of an earlier dive's results, so the folder never
+  // holds one dive's figures beside another's ground truth.
+  const OutputFolder folder(out_dir);
+  RemoveStaleOutputs(out_dir, {"plan.json", "explore.png"});
   Dive dive(options, LapAtFrameSpacing(options));
   const Mesh truth = sim::WorldMesh(dive.sim_.world, options.simulator.mesh_resolution);
   WritePly(out_dir + "/ground_truth_mesh.ply", truth);
@@ -336,30 +342,32 @@ nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir
   const StereoSequence sequence = FlownSequence(dive.sim_, out_dir + "/ground_truth_mesh.ply");
   RunOptions run = options.run;
   run.mapper = ExploreMapperOptions(options);
-  nlohmann::json metrics = MapSequence(sequence, run, out_dir);
-  const MeshDistance to_truth(truth, 1.0, 0.1);
-  double min_clearance = 1.0;
-  for (const Transform& T : sequence.T_world_cam0)
-    min_clearance = std::min(min_clearance, to_truth.Distance(T.translation().cast<float>()));
-  metrics["explore"] = {{"planner", EnumToString(options.planner_kind)}, {"seed", options.simulator.seed}};
-  metrics["path_length_m"] = dive.length_;
-  metrics["budget_m"] = options.budget_m;
-  metrics["decisions"] = decided;
-  metrics["planning_ms_per_view"] = decided ? planning_ms / decided : 0.0;
-  metrics["explore_loop_s"] = loop_s;
-  metrics["min_clearance_m"] = min_clearance;
-  metrics["observed_surface_share"] = coverage.observed_share;
-  metrics["low_confidence_share"] = coverage.low_confidence_share;
-  metrics["mean_surface_confidence"] = coverage.mean_confidence;
-  ExploreOptions echoed = options;  // the explore options, not only the run's that MapSequence echoed
-  WriteTextFileAtomically(out_dir + "/config.yaml", OptionsToYaml(echoed));
-  WriteProgressPlot(out_dir + "/explore.png", decisions, dive.length_, coverage);
-  // The lap's "decisions" are its progress every 25 frames: it decides nothing.
-  nlohmann::json plan = {{options.planner_kind == ExplorePlanner::kLap ? "progress" : "decisions", decisions},
-                         {"confidence_model", ModelJson(dive.model_)}};
-  WriteTextFileAtomically(out_dir + "/plan.json", plan.dump(2) + "\n");
-  WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
-  return metrics;
+  SequenceJobHooks hooks;
+  hooks.folder_claimed = true;
+  ExploreOptions echoed = options;  // the explore options, not only the run's
+  hooks.config_yaml = OptionsToYaml(echoed);
+  hooks.before_metrics = [&](nlohmann::json& metrics) {
+    const MeshDistance to_truth(truth, 1.0, 0.1);
+    double min_clearance = 1.0;
+    for (const Transform& T : sequence.T_world_cam0)
+      min_clearance = std::min(min_clearance, to_truth.Distance(T.translation().cast<float>()));
+    metrics["explore"] = {{"planner", EnumToString(options.planner_kind)}, {"seed", options.simulator.seed}};
+    metrics["path_length_m"] = dive.length_;
+    metrics["budget_m"] = options.budget_m;
+    metrics["decisions"] = decided;
+    metrics["planning_ms_per_view"] = decided ? planning_ms / decided : 0.0;
+    metrics["explore_loop_s"] = loop_s;
+    metrics["min_clearance_m"] = min_clearance;
+    metrics["observed_surface_share"] = coverage.observed_share;
+    metrics["low_confidence_share"] = coverage.low_confidence_share;
+    metrics["mean_surface_confidence"] = coverage.mean_confidence;
+    WriteProgressPlot(out_dir + "/explore.png", decisions, dive.length_, coverage);
+    // The lap's "decisions" are its progress every 25 frames: it decides nothing.
+    nlohmann::json plan = {{options.planner_kind == ExplorePlanner::kLap ? "progress" : "decisions", decisions},
+                           {"confidence_model", ModelJson(dive.model_)}};
+    WriteTextFileAtomically(out_dir + "/plan.json", plan.dump(2) + "\n");
+  };
+  return MapSequence(sequence, run, out_dir, nlohmann::json::object(), nullptr, hooks);
 }
 
 }  // namespace confmap

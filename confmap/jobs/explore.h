@@ -26,12 +26,15 @@ struct EnumNames<ExplorePlanner> {
   static const std::vector<std::pair<ExplorePlanner, std::string>>& Get();
 };
 
+// The longest dive explore flies, metres (budget_m): at the default frame spacing 25,000 frames.
+inline constexpr double kMaxExploreBudgetM = 5000.0;
+
 struct ExploreOptions {
   sim::SimulatorOptions simulator;  // scene, seed, camera, water; its trajectory is the lap and the start
   RunOptions run;                   // mapper options (the ESDF is always on), evaluation
   ViewPlannerOptions planner;
   ExplorePlanner planner_kind = ExplorePlanner::kConfidence;
-  double budget_m = 50.0;         // metres of path to fly
+  double budget_m = 50.0;         // metres of path to fly; at most kMaxExploreBudgetM
   double frame_spacing_m = 0.2;   // metres flown between frames
   double max_turn_deg = 20.0;     // heading change per frame
   int warmup_frames = 12;         // a turn on the spot at the start, 360° over these frames

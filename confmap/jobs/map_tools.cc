@@ -1,6 +1,7 @@
 #include "confmap/jobs/map_tools.h"
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 
 #include "confmap/core/atomic_file.h"
@@ -144,6 +145,21 @@ BlockIndex OriginShift(const LoadedMap& a, const std::string& a_path, const Load
   return {static_cast<int>(whole.x()), static_cast<int>(whole.y()), static_cast<int>(whole.z())};
 }
 
+// Whether two loaded maps hold the same voxels at the same place: a copy of one map under another
+// name, which merged with the original would count every observation twice.
+bool SameContent(const LoadedMap& a, const LoadedMap& b) {
+  if (a.info.origin != b.info.origin || a.tsdf.size() != b.tsdf.size() ||
+      a.tsdf.geometry().voxels_per_block() != b.tsdf.geometry().voxels_per_block() ||
+      a.tsdf.geometry().voxel_size() != b.tsdf.geometry().voxel_size())
+    return false;
+  const std::size_t bytes = a.tsdf.geometry().voxels_per_block() * sizeof(TsdfVoxel);
+  for (const BlockIndex& index : a.tsdf.SortedIndices()) {
+    const TsdfBlock* other = b.tsdf.Find(index);
+    if (!other || std::memcmp(a.tsdf.Find(index)->begin(), other->begin(), bytes) != 0) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 // Fuses every observed voxel of `from` into `into`; returns how many both had observed.
@@ -174,6 +190,8 @@ nlohmann::json MergeMaps(const std::string& a_path, const std::string& b_path, c
     if (SameFile(out, input)) Fail("--out {}: is the input {}; write the merged map to a new file", out, input);
   LoadedMap a = LoadMap(a_path);
   const LoadedMap b = LoadMap(b_path);
+  if (SameContent(a, b))
+    Fail("{} and {}: the same map twice (their voxels are identical); merge two different maps", a_path, b_path);
   const GridGeometry& ga = a.tsdf.geometry();
   const GridGeometry& gb = b.tsdf.geometry();
   if (ga.voxel_size() != gb.voxel_size() || ga.voxels_per_side() != gb.voxels_per_side())

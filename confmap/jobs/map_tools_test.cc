@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 
 #include "confmap/core/error.h"
 #include "confmap/eval/mesh_metrics.h"
@@ -349,6 +350,43 @@ TEST(MapTools, TwoHalvesMergedGiveTheMapOfAllFrames) {
     EXPECT_NE(std::string(e.what()).find("weight update 'average' differs"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(std::filesystem::exists(dir + "/bad.cmap"));
+}
+
+// An empty result has no accuracy: a mesh with no vertex (every voxel under the mesh thresholds)
+// reports null with the reason, not the perfect 0 mm an average over nothing gives, and zero
+// completeness. Control: the same run's unthresholded mesh, which has vertices, reports a number.
+TEST(MapTools, AnEmptyMeshReportsNoAccuracyWithItsReason) {
+  const sim::Simulation sim = QuarterSizeLap(4);
+  const std::string dir = testing::FreshTempDir("empty_mesh");
+  WritePly(dir + "/truth.ply", sim::WorldMesh(sim.world, 0.1));
+  StereoSequence sequence = SimulatedSequence(sim);
+  sequence.ground_truth_mesh = dir + "/truth.ply";
+  RunOptions o = SmallRun();
+  o.mapper.mesh.min_weight = 1e9f;
+  const nlohmann::json m = MapSequence(sequence, o, dir + "/run");
+  EXPECT_EQ(m["map"]["mesh_vertices"], 0);
+  EXPECT_TRUE(m["accuracy_mean_m"].is_null()) << m["accuracy_mean_m"];
+  EXPECT_TRUE(m["accuracy_p90_m"].is_null());
+  EXPECT_EQ(m["accuracy_missing"], "the mesh is empty: no voxel passes the mesh thresholds");
+  EXPECT_EQ(m["completeness"].get<double>(), 0.0);
+  ASSERT_TRUE(m["accuracy_mean_m_unthresholded"].is_number());
+  EXPECT_GT(m["accuracy_mean_m_unthresholded"].get<double>(), 0.0);
+  EXPECT_LT(m["accuracy_mean_m_unthresholded"].get<double>(), 0.05);
+  EXPECT_FALSE(m.contains("accuracy_missing_unthresholded"));
+}
+
+// A run killed while it spilled blocks (SIGKILL skips every clean-up) leaves its spill file; the
+// next run into the folder removes it, and leaves other files alone (the control).
+TEST(MapTools, ARunRemovesTheSpillFileOfAKilledOne) {
+  const sim::Simulation sim = QuarterSizeLap(2);
+  const std::string out = testing::FreshTempDir("stale_spill") + "/run";
+  std::filesystem::create_directories(out);
+  std::ofstream(out + "/map.spill.tmp-99999") << std::string(4096, 'x');
+  std::ofstream(out + "/notes.txt") << "mine\n";
+  MapSequence(SimulatedSequence(sim), SmallRun(), out);
+  EXPECT_FALSE(std::filesystem::exists(out + "/map.spill.tmp-99999"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/notes.txt"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/metrics.json"));
 }
 
 }  // namespace

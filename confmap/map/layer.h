@@ -1,6 +1,6 @@
 // Sparse block storage for one kind of voxel. Owns: blocks of voxels_per_side³ voxels in a hash
-// map keyed by BlockIndex, allocated on demand, and per-consumer change bits, so the ESDF, the
-// mesher, a publisher and a map writer each see the blocks changed since they last looked.
+// map keyed by BlockIndex, allocated on demand, and per-consumer change bits (ChangeConsumer), so
+// the ESDF and the incremental mesher each see the blocks changed since they last looked.
 // Does not own: what goes into a voxel (integrators) or how it is read out; a layer may attach a
 // small per-block summary of its own (SummaryT) that its writers keep and its readers trust.
 // Blocks live behind unique_ptr so pointers stay valid while other blocks are allocated.

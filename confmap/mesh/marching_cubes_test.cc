@@ -154,9 +154,12 @@ TEST(MeshOptions, NonFiniteThresholdsAndRangesAreRefusedByName) {
   }
 }
 
+// Control first: the same layer under the default threshold has a surface, so the empty mesh
+// above the threshold is the threshold's doing.
 TEST(MarchingCubes, VoxelsUnderMinimumWeightMakeNoSurface) {
   const TsdfLayer layer = FuseSphere(Eigen::Vector3d::Zero(), 0.7, 8);
   MeshOptions options;
+  EXPECT_GT(ExtractMesh(layer, options).triangles.size(), 1000u);
   options.min_weight = 1e6f;
   EXPECT_TRUE(ExtractMesh(layer, options).triangles.empty());
 }

@@ -106,27 +106,38 @@ MapperFrameStats Mapper::Fuse(PreparedPair pair, const Transform& T_world_cam0) 
 }
 
 // The camera in the map's frame, the origin taken in double; the map's blocks must reach it and
-// everything it sees.
-Transform Mapper::InMapFrame(const Transform& T_world_cam) {
+// everything it sees. `origin` is the origin to use: the map's, or the one the first frame would
+// fix (committed by the caller only once that frame has been fused, so a refused or failed first
+// frame leaves the map as it was).
+Transform Mapper::InMapFrame(const Transform& T_world_cam, MapOrigin& origin) const {
+  origin = origin_;
   if (!origin_fixed_) {
-    origin_ = OriginForFirstCamera(T_world_cam.translation(), layer_.geometry().block_size());
-    origin_fixed_ = true;
+    // No survey lies this far out (the Earth's radius is 6.4e6 m): such a pose is a fault of its
+    // source, and an origin taken from it would put every later frame out of the map's reach.
+    constexpr double kMaxWorldCoordinate = 1e8;  // metres
+    const Eigen::Vector3d p = T_world_cam.translation();
+    if (!(p.cwiseAbs().maxCoeff() <= kMaxWorldCoordinate))
+      Fail("T_world_cam: the first camera lies at ({}, {}, {}) m, beyond {} m of the world origin where no survey "
+           "lies; the map's origin is not taken from it",
+           p.x(), p.y(), p.z(), kMaxWorldCoordinate);
+    origin = OriginForFirstCamera(p, layer_.geometry().block_size());
   }
   Transform T_map_cam = T_world_cam;
-  T_map_cam.translation() -= origin_.vector();
+  T_map_cam.translation() -= origin.vector();
   const Eigen::Vector3d eye = T_map_cam.translation();
   const double reach = layer_.geometry().Reach() - options_.tsdf.max_depth - options_.tsdf.TruncationDistance();
   if (!(eye.cwiseAbs().maxCoeff() < reach))
     Fail("mapper.origin ({}, {}, {}): a camera lies farther from it than a map of {} m voxels reaches ({:.0f} m "
          "from its origin): the camera at ({:.1f}, {:.1f}, {:.1f}) m; set --map-origin near the survey, or leave the "
-         "origin automatic", origin_.x, origin_.y, origin_.z, layer_.geometry().voxel_size(), reach,
+         "origin automatic", origin.x, origin.y, origin.z, layer_.geometry().voxel_size(), reach,
          T_world_cam.translation().x(), T_world_cam.translation().y(), T_world_cam.translation().z());
   return T_map_cam;
 }
 
 MapperFrameStats Mapper::IntegrateDepth(DepthFrame frame, const Transform& T_world_cam) {
   frame.camera = camera_;
-  frame.T_world_cam = InMapFrame(T_world_cam);  // the integrator's world is the map's frame
+  MapOrigin origin;
+  frame.T_world_cam = InMapFrame(T_world_cam, origin);  // the integrator's world is the map's frame
   MapperFrameStats stats;
   stats.pixels = frame.depth.total();
   const Eigen::Vector3d eye = frame.T_world_cam.translation();
@@ -140,6 +151,8 @@ MapperFrameStats Mapper::IntegrateDepth(DepthFrame frame, const Transform& T_wor
     for (const BlockIndex& b : spill_->Indices())
       if (distance(b) <= radius && spill_->Restore(layer_, b)) ++stats.blocks_restored;
   stats.voxels_updated = integrator_->Integrate(frame, layer_).voxels_updated;
+  origin_ = origin;  // fixed by the first frame fused, not by one refused
+  origin_fixed_ = true;
   peak_resident_mb_ = std::max(peak_resident_mb_, resident_mb());
   if (spill_ && resident_mb() > options_.max_memory_mb) {
     for (const BlockIndex& b : layer_.SortedIndices())

@@ -199,7 +199,7 @@ class Mapper {
   EsdfLayer esdf_;
   IncrementalMesher mesher_;
   StereoFrame last_;
-  Transform InMapFrame(const Transform& T_world_cam);
+  Transform InMapFrame(const Transform& T_world_cam, MapOrigin& origin) const;
 
   std::unique_ptr<BlockSpill<TsdfVoxel, TsdfBlockSummary>> spill_;  // null: eviction off
   double peak_resident_mb_ = 0;

@@ -73,5 +73,36 @@ TEST(MapperDepth, NegativeThreadsAreNamedAsTheMappersOption) {
   EXPECT_EQ(Mapper(options, testing::SmallCamera()).options().tsdf.threads, 1);
 }
 
+// One absurd first pose (a fault of its source, 1e12 m out) is refused and does not fix the
+// automatic origin, so the frames after it map where they are; a frame that fails leaves the map
+// as it was. Control: a first camera 5 km out, a real survey's, fixes the origin there.
+TEST(MapperDepth, AnAbsurdFirstPoseIsRefusedWithoutFixingTheOrigin) {
+  const sim::Scene scene = testing::SphereScene(Eigen::Vector3d::Zero(), 0.8);
+  const PinholeCamera camera = testing::SmallCamera();
+  MapperOptions options;
+  options.tsdf.threads = 1;
+  Mapper mapper(options, camera);
+  const Transform T = testing::SpherePoses().front();
+  const DepthFrame frame = testing::RenderFrame(scene, camera, T);
+  Transform absurd = T;
+  absurd.translation().x() = 1e12;
+  try {
+    mapper.IntegrateDepth(frame, absurd);
+    ADD_FAILURE() << "a camera 1e12 m out was fused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("T_world_cam: the first camera lies at (1000000000000, "), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(mapper.tsdf().size(), 0u);
+  EXPECT_GT(mapper.IntegrateDepth(frame, T).voxels_updated, 0u);
+  EXPECT_EQ(mapper.origin(), MapOrigin());
+
+  Mapper surveying(options, camera);
+  Transform far = T;
+  far.translation().x() += 5000;
+  EXPECT_GT(surveying.IntegrateDepth(frame, far).voxels_updated, 0u);
+  EXPECT_NEAR(surveying.origin().x, far.translation().x(), options.tsdf.voxel_size * options.tsdf.voxels_per_side);
+}
+
 }  // namespace
 }  // namespace confmap

@@ -16,12 +16,11 @@ namespace confmap {
 
 // The prior: `best` up to near_range, falling linearly to 0 at far_range (turbid water and texture
 // fade with distance), times the cosine of the angle between the ray and the surface normal (a
-// slanted surface stretches the matching window across depths). Measured, the response is not that
-// shape (on the simulator's tank it holds about 0.9 from 1 to 3 m down to a cosine of 0.25, and
-// falls at grazing incidence, past 3 m and nearer than 1 m), so Observe learns it from the mapped
-// frames: the mean confidence of the pixels that reached the map, per 0.5 m of range and 0.2 of
-// cosine. Predict shrinks each cell's mean towards the prior by `prior_pixels` pseudo-pixels, so a
-// cell seen little says little and an empty one gives the prior.
+// slanted surface stretches the matching window across depths). A real matcher's response has
+// another shape (docs/planner.md), so Observe learns it from the mapped frames: the mean
+// confidence of the pixels that reached the map, per 0.5 m of range and 0.2 of cosine. Predict
+// shrinks each cell's mean towards the prior by `prior_pixels` pseudo-pixels, so a cell seen
+// little says little and an empty one gives the prior.
 // Calls `visit(range, cos_incidence, confidence)` for every 4th pixel of a mapped frame (depth
 // CV_32F metres, NaN or 0 where none reached the map; confidence CV_32F) that has a depth, a
 // confidence and a normal: the incidence comes from the depth's own neighbours ±3 pixels away,

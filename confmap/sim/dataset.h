@@ -3,7 +3,7 @@
 // camera), the TUM RGB-D layout (left image, depth ×5000, groundtruth.txt, intrinsics), and the
 // ground-truth mesh (all of it, and the part the trajectory saw) and echoed options beside them. Every file is written atomically; the index
 // files (data.csv, rgb.txt, …) come last, so an interrupted run never looks finished.
-// Does not own: rendering (simulator.h) or reading data sets back (that is the pipeline's).
+// Does not own: rendering (simulator.h) or reading data sets back (io/ and jobs/frame_sources.h).
 //
 // EuRoC layout under OUT:
 //   mav0/cam0/data/<ns>.png, mav0/cam0/data.csv, mav0/cam0/sensor.yaml   left, 8-bit grey

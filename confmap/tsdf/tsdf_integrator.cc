@@ -25,6 +25,10 @@ void TsdfOptions::Validate(const std::string& context) const {
     if (!(std::isfinite(value) && value > 0)) Fail("{}.{}: must be a positive number, got {}", context, name, value);
   };
   positive(voxel_size, "voxel_size");
+  // Beyond these a map is no map: a 0.1 mm voxel allocates gigabytes for a metre of wall, and one of
+  // tens of metres holds no surface a camera can see (and its grid overflows float at 1e30).
+  if (!(voxel_size >= kMinVoxelSize && voxel_size <= kMaxVoxelSize))
+    Fail("{}.voxel_size: must be between {} and {} m, got {}", context, kMinVoxelSize, kMaxVoxelSize, voxel_size);
   positive(max_depth, "max_depth");
   positive(max_weight, "max_weight");
   if (voxels_per_side < 2 || voxels_per_side > 64) Fail("{}.voxels_per_side: must be in [2, 64], got {}", context, voxels_per_side);

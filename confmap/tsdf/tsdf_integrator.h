@@ -41,6 +41,10 @@ struct EnumNames<DistanceModel> {
   static const std::vector<std::pair<DistanceModel, std::string>>& Get();
 };
 
+// The voxel sizes a map may have, metres (TsdfOptions::Validate).
+inline constexpr float kMinVoxelSize = 1e-4f;
+inline constexpr float kMaxVoxelSize = 10.0f;
+
 struct TsdfOptions {
   float voxel_size = 0.05f;      // μ, metres
   int voxels_per_side = 16;      // block edge in voxels

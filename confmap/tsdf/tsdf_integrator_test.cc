@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include "confmap/core/error.h"
 #include "tests/support/scenes.h"
@@ -165,28 +166,40 @@ TEST(TsdfIntegrator, ProjectiveAndRaycastAgree) {
   EXPECT_LT(sum / n, 0.1 * kVoxel);
 }
 
+// Voxel for voxel the same layers (every field), or not.
+bool SameLayers(const TsdfLayer& a, const TsdfLayer& b) {
+  if (a.SortedIndices() != b.SortedIndices()) return false;
+  for (const BlockIndex& index : a.SortedIndices())
+    for (int i = 0; i < a.geometry().voxels_per_block(); ++i) {
+      const TsdfVoxel& x = a.Find(index)->voxel(i);
+      const TsdfVoxel& y = b.Find(index)->voxel(i);
+      if (std::memcmp(&x, &y, sizeof(TsdfVoxel)) != 0) return false;  // 20 bytes, no padding
+    }
+  return true;
+}
+
+// Threads split a frame's blocks, never a voxel's frames, so the map is the same to the bit. The
+// maps compared are not empty, and the comparison sees a change: the same sphere with one frame
+// fewer (the control) is another map.
 TEST(TsdfIntegrator, ResultsDoNotDependOnThreadCount) {
   const sim::Scene scene = testing::SphereScene(Eigen::Vector3d::Zero(), 0.6);
+  std::vector<Transform> fewer = SpherePoses();
+  fewer.pop_back();
   for (IntegratorKind kind : {IntegratorKind::kProjective, IntegratorKind::kRaycast}) {
     TsdfOptions o = Options(kind);
     o.weighting = Weighting::kInverseSquare;
     o.weight_update = WeightUpdate::kDecoupled;
     o.threads = 1;
     const TsdfLayer one = Fuse(scene, SpherePoses(), o);
+    const TsdfLayer control = Fuse(scene, fewer, o);
     o.threads = 3;
     const TsdfLayer many = Fuse(scene, SpherePoses(), o);
-    ASSERT_EQ(one.size(), many.size());
-    for (const BlockIndex& b : one.SortedIndices()) {
-      const auto* other = many.Find(b);
-      ASSERT_NE(other, nullptr);
-      for (int i = 0; i < one.geometry().voxels_per_block(); ++i) {
-        const TsdfVoxel& x = one.Find(b)->voxel(i);
-        const TsdfVoxel& y = other->voxel(i);
-        ASSERT_TRUE(x.distance == y.distance && x.weight == y.weight && x.confidence == y.confidence &&
-                    x.intensity == y.intensity)
-            << EnumToString(kind);
-      }
-    }
+    std::size_t observed = 0;
+    for (const BlockIndex& b : one.SortedIndices())
+      for (const TsdfVoxel& v : *one.Find(b)) observed += v.weight > 0;
+    EXPECT_GT(observed, 10000u) << EnumToString(kind);
+    EXPECT_TRUE(SameLayers(one, many)) << EnumToString(kind);
+    EXPECT_FALSE(SameLayers(one, control)) << EnumToString(kind);
   }
 }
 

@@ -126,13 +126,16 @@ Mesh FitMesh(const Mesh& mesh, float voxel_size, std::size_t max, bool& decimate
   return fitted;
 }
 
-// JSON for a <script> element: "</" would end the element early.
+// JSON for a <script> element. "</script" would end the element early, and "<!--" followed by
+// "<script" would put the parser in the script data's escaped states, where "</script>" no longer
+// ends it; a '<' appears in JSON only inside strings, so every one is written as the JSON escape
+// \u003c, which no HTML parser state reads as a tag.
 std::string ScriptSafe(const std::string& json) {
   std::string out;
   out.reserve(json.size());
-  for (std::size_t i = 0; i < json.size(); ++i) {
-    out += json[i];
-    if (json[i] == '<' && i + 1 < json.size() && json[i + 1] == '/') out += '\\';
+  for (const char c : json) {
+    if (c == '<') out += "\\u003c";
+    else out += c;
   }
   return out;
 }

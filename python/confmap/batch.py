@@ -50,6 +50,37 @@ def _unique_names(dives):
     return names
 
 
+# Names batch writes into OUT itself: a dive of one of these names would collide with them.
+RESERVED_NAMES = ("batch.json",)
+
+
+def _check_names(dives, names):
+    """Refuses dive names that batch keeps for itself (its unfinished folders, batch.json)."""
+    for dive, name in zip(dives, names):
+        if name.startswith(PARTIAL_PREFIX) or name in RESERVED_NAMES:
+            raise _confmap.Error(f"{dive}: a dive named '{name}' would be taken for batch's own "
+                                 f"{'unfinished folder' if name.startswith(PARTIAL_PREFIX) else 'file'} "
+                                 "and lost; rename the dive")
+
+
+def _inside(path, folder):
+    """Whether ``path`` is ``folder`` or lies inside it (both real, absolute paths)."""
+    return os.path.commonpath([path, folder]) == folder
+
+
+def _check_apart(dives, names, out):
+    """Refuses an output folder that would write over an input: OUT or a dive's run folder that is,
+    contains or sits inside a dive's data (its folder, or the bag file)."""
+    out = os.path.realpath(out)
+    for dive, name in zip(dives, names):
+        data = os.path.realpath(dive)
+        final = os.path.join(out, name)
+        for folder, what in ((out, "--out"), (final, f"the run folder {final}")):
+            if _inside(folder, data) or _inside(data, folder):
+                raise _confmap.Error(f"--out {out}: {what} would hold or overwrite the dive {dive}; give an output "
+                                     "folder apart from the dives")
+
+
 def _worker_name():
     try:
         from distributed import get_worker
@@ -161,8 +192,10 @@ def map_dives(dives, out, workers=2, threads_per_worker=1, scheduler=None, confi
     dives = [os.path.abspath(os.fspath(d)) for d in dives]
     if not dives:
         raise _confmap.Error("dives: give at least one dive")
-    _unique_names(dives)
+    names = _unique_names(dives)
+    _check_names(dives, names)
     out = os.path.abspath(os.fspath(out))
+    _check_apart(dives, names, out)
     os.makedirs(out, exist_ok=True)
     _clear_partials(out)
     config = os.path.abspath(config) if config else None

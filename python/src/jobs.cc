@@ -30,16 +30,21 @@ py::object Run(const std::string& out, const std::string& dataset, const std::st
   RunOptions o = RunOptionsFrom(options);
   if (!dataset.empty()) o.dataset = dataset;
   if (!bag.empty()) o.bag.path = bag;
-  if (o.dataset.empty() == o.bag.path.empty()) Fail("run: give dataset (an EuRoC folder) or bag, not both or neither");
+  o.ValidateInput();
   nlohmann::json metrics;
   {
     py::gil_scoped_release release;
+    if (!o.tum.path.empty()) {
+      metrics = RunTum(o, out);
+    } else if (!o.bag.path.empty()) {
 #ifdef CONFMAP_WITH_ROS
-    metrics = o.bag.path.empty() ? RunDataset(o, out) : ros1::RunBag(o, out);
+      metrics = ros1::RunBag(o, out);
 #else
-    if (!o.bag.path.empty()) Fail("bag: this build has no ROS 1 support (build with -DCONFMAP_WITH_ROS=ON)");
-    metrics = RunDataset(o, out);
+      Fail("bag: this build has no ROS 1 support (build with -DCONFMAP_WITH_ROS=ON)");
 #endif
+    } else {
+      metrics = RunDataset(o, out);
+    }
   }
   return JsonToPython(metrics);
 }
@@ -61,7 +66,8 @@ void BindJobs(py::module_& m) {
 Maps a data set into the folder `out` exactly as `confmap run` does (the same files: mesh.ply,
 surface_voxels.ply, view.html, config.yaml, metrics.json, …) and returns the metrics as a dict.
 
-dataset: an EuRoC/ASL folder; or bag: a ROS 1 bag (its topics in options["bag"]). options: a dict
+dataset: an EuRoC/ASL folder; or bag: a ROS 1 bag (its topics in options["bag"]); or neither, with
+options["tum"] naming a TUM RGB-D depth folder as `confmap fuse-depth` maps it. options: a dict
 with the keys of `confmap run`'s config.yaml (confmap.default_options("run")), "preset" first, or
 a YAML file of them; save_map in it also writes the map file. Raises confmap.Error on bad input.)doc");
   m.def("merge_maps", &Merge, py::arg("a"), py::arg("b"), py::arg("out"), R"doc(

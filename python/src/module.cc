@@ -16,6 +16,7 @@
 #include "confmap/esdf/esdf_query.h"
 #include "confmap/io/ply.h"
 #include "confmap/jobs/dataset_run.h"
+#include "confmap/pipeline/depth_input.h"
 #include "confmap/pipeline/mapper.h"
 #include "confmap/pipeline/presets.h"
 #include "confmap/plan/view_planner.h"
@@ -494,7 +495,13 @@ class PyMapper {
     const PinholeCamera& cam = mapper_->camera();
     DepthFrame frame;
     frame.depth = ImageView(depth, "depth", CV_32F, false, cam.height, cam.width);
-    if (!confidence.is_none()) frame.confidence = ImageView(confidence, "confidence", CV_32F, false, cam.height, cam.width);
+    DepthInputCounts counts;
+    if (!confidence.is_none()) {
+      // As a bag's confidence: clamped to [0, 1] and counted, NaN taken as 0 (depth_input.h), so a
+      // confidence of 5 cannot weigh a pixel five times.
+      frame.confidence = ConfidenceToUnit(ImageView(confidence, "confidence", CV_32F, false, cam.height, cam.width),
+                                          ConfidenceConvention::kUnit, "confidence", counts);
+    }
     if (!intensity.is_none()) frame.intensity = ImageView(intensity, "intensity", CV_8U, false, cam.height, cam.width);
     const Transform T = RigidPose(pose, "T_world_cam");
     MapperFrameStats stats;
@@ -507,7 +514,10 @@ class PyMapper {
       total_ms = MsSince(start);
       Record(stats, total_ms);
     }
-    return StatsDict(stats, total_ms);
+    py::dict out = StatsDict(stats, total_ms);
+    out["out_of_range_confidence"] = counts.out_of_range_confidence;
+    out["invalid_confidence"] = counts.invalid_confidence_pixels;
+    return out;
   }
 
   void Save(const std::string& path) {
@@ -934,7 +944,14 @@ class PyViewPlanner {
   }
 
   py::dict Next(const py::object& position, int decision_index) {
-    const std::vector<Eigen::Vector3f> from = Points(py::array_t<double>(position).reshape({1, 3}), "position");
+    py::array_t<double> xyz(position);
+    if (xyz.size() != 3)  // reshape's own error would name no argument
+      Fail("position: expected 3 numbers (x, y, z in metres), got an array of shape ({})", [&] {
+        std::string shape;
+        for (py::ssize_t d = 0; d < xyz.ndim(); ++d) shape += (d ? ", " : "") + std::to_string(xyz.shape(d));
+        return shape;
+      }());
+    const std::vector<Eigen::Vector3f> from = Points(xyz.reshape({1, 3}), "position");
     RequireFinite(from, "position");
     ViewDecision decision;
     Eigen::Vector3d origin = Eigen::Vector3d::Zero();

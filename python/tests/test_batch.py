@@ -116,3 +116,23 @@ def wait_for_worker_running(client, out, name, timeout=120):
             return busy[0]
         time.sleep(0.1)
     raise AssertionError(f"dive {name} was never the only one running")
+
+
+def test_an_output_folder_over_the_dives_or_a_reserved_dive_name_is_refused_and_nothing_is_lost(tmp_path, capsys):
+    parent = tmp_path / "site"
+    dive = parent / "d1"
+    (dive / "mav0").mkdir(parents=True)
+    (dive / "mav0" / "keep.txt").write_text("the dive's own data\n")
+    for out in (parent, dive, dive / "results"):
+        assert batch.main([str(dive), "--out", str(out)]) == 1, out
+        assert "would hold or overwrite the dive" in capsys.readouterr().err
+    assert (dive / "mav0" / "keep.txt").read_text() == "the dive's own data\n"
+    assert not (parent / "batch.json").exists()
+    for name, what in ((".partial-survey", "unfinished folder"), ("batch.json", "file")):
+        odd = tmp_path / "odd" / name
+        (odd / "mav0").mkdir(parents=True)
+        assert batch.main([str(odd), "--out", str(tmp_path / "out")]) == 1, name
+        assert f"would be taken for batch's own {what}" in capsys.readouterr().err
+        assert (odd / "mav0").is_dir()
+    # Control: an output folder beside the dive passes the same check.
+    batch._check_apart([str(dive)], ["d1"], str(tmp_path / "apart"))

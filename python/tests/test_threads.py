@@ -32,9 +32,12 @@ def test_threads_on_separate_mappers_give_the_sequential_mesh(sim_frames):
     for t in threads:
         t.join()
     assert not errors
+    assert len(reference["vertices"]) > 1000  # an empty map would equal any other
     for mesh in results:
         for key in ("vertices", "triangles", "colors", "confidence", "normals"):
             np.testing.assert_array_equal(mesh[key], reference[key])
+    # Control: the comparison sees a frame less.
+    assert map_frames(frames[:3], camera, baseline)["vertices"].shape != reference["vertices"].shape
 
 
 def test_threads_sharing_one_mapper_are_serialised(sim_frames):
@@ -57,7 +60,17 @@ def test_threads_sharing_one_mapper_are_serialised(sim_frames):
         t.join()
     assert not errors
     assert mapper.frames == 4 and len(mapper.history) == 4
-    assert len(mapper.mesh()["vertices"]) > 0
+    # Each frame was fused whole, whatever the threads' order: the blocks are those of the same four
+    # frames fused one after another (which blocks a frame touches does not depend on the order),
+    # and not those of three of them (the control).
+    sequential = confmap.Mapper(None, camera, baseline)
+    for f in frames[0::2][:2] + frames[1::2][:2]:
+        sequential.integrate(f["left"], f["right"], f["T_world_cam"])
+    fewer = confmap.Mapper(None, camera, baseline)
+    for f in frames[0::2][:2] + frames[1::2][:1]:
+        fewer.integrate(f["left"], f["right"], f["T_world_cam"])
+    assert mapper.blocks == sequential.blocks != fewer.blocks
+    assert len(mapper.mesh()["vertices"]) > 1000
 
 
 def test_the_gil_is_released_while_mapping(sim_frames):

@@ -109,7 +109,11 @@ def test_non_rigid_or_wrong_poses_raise_value_error(stereo_mapper, depth_mapper,
 
 
 def test_a_pose_rounded_to_six_decimals_is_still_rigid(depth_mapper):
-    depth_mapper.integrate_depth(np.ones((H, W), np.float32), np.round(rotation_z(0.7), 6))
+    stats = depth_mapper.integrate_depth(np.ones((H, W), np.float32), np.round(rotation_z(0.7), 6))
+    assert stats["voxels_updated"] > 0
+    # Control: rounded to two decimals (|RᵀR − I| about 1e-3) it is no rotation any more.
+    with pytest.raises(ValueError, match=r"T_world_cam: the rotation is not orthonormal"):
+        depth_mapper.integrate_depth(np.ones((H, W), np.float32), np.round(rotation_z(0.7), 2))
 
 
 @pytest.mark.parametrize(
@@ -236,3 +240,34 @@ def test_unaligned_and_byte_swapped_arrays_raise_value_error(depth_mapper):
         depth_mapper.integrate_depth(unaligned, POSE)
     with pytest.raises(ValueError, match=r"depth: expected dtype float32, got a >f4 array"):
         depth_mapper.integrate_depth(np.ones((H, W), ">f4"), POSE)
+
+
+def test_out_of_range_confidence_is_clamped_and_counted_as_a_bags_is():
+    depth = np.full((H, W), 1.5, np.float32)
+    maps = {}
+    for c in (5.0, 1.0):
+        mapper = confmap.Mapper({"tsdf": {"weighting": "confidence"}}, CAMERA)
+        stats = mapper.integrate_depth(depth, rotation_z(0.3), confidence=np.full((H, W), c, np.float32))
+        assert stats["out_of_range_confidence"] == (H * W if c > 1 else 0), c
+        maps[c] = mapper.surface_voxels({"min_weight": 0.0, "min_confidence": 0.0})
+    assert maps[5.0]["confidence"].max() <= 1.0
+    # Control: a confidence of 5 fuses as the largest valid one, 1, does.
+    np.testing.assert_array_equal(maps[5.0]["confidence"], maps[1.0]["confidence"])
+
+
+def test_an_absurd_first_pose_is_refused_and_leaves_the_origin_to_the_next_frame():
+    mapper = confmap.Mapper({}, CAMERA)
+    absurd = rotation_z(0.3)
+    absurd[0, 3] = 1e12
+    with pytest.raises(ValueError, match=r"T_world_cam: the first camera lies at \(1000000000000, "):
+        mapper.integrate_depth(np.full((H, W), 1.5, np.float32), absurd)
+    assert mapper.blocks == 0
+    assert mapper.integrate_depth(np.full((H, W), 1.5, np.float32), rotation_z(0.3))["voxels_updated"] > 0
+    assert tuple(mapper.origin) == (0.0, 0.0, 0.0)
+
+
+def test_a_view_planner_position_of_the_wrong_shape_names_the_argument():
+    mapper = confmap.Mapper({"esdf": {"enabled": True}}, CAMERA, 0.1)
+    planner = confmap.ViewPlanner(mapper)
+    with pytest.raises(ValueError, match=r"position: expected 3 numbers \(x, y, z in metres\), got an array of shape \(2\)"):
+        planner.next(np.array([0.0, 0.0]))

@@ -244,6 +244,25 @@ const std::map<std::string, Case>& Cases() {
       // Command line
       {"cli-run-no-dataset", [](const std::string& d) { return "run --out " + d + "/out"; }},
       {"cli-bag-and-dataset", [](const std::string& d) { WriteDataset(d); return Run(d, "--bag " + d + "/x.bag"); }},
+      {"cli-out-inside-dataset",
+       [](const std::string& d) {
+         WriteDataset(d);
+         return "run --dataset " + d + "/ds --out " + d + "/ds/out";
+       }},
+      {"cli-out-holds-dataset",
+       [](const std::string& d) {
+         WriteDataset(d);
+         return "run --dataset " + d + "/ds --out " + d;
+       }},
+      {"cli-bag-option-with-dataset",
+       [](const std::string& d) { WriteDataset(d); return Run(d, "--depth-topic /depth/image"); }},
+      {"cli-bag-topic-with-dataset",
+       [](const std::string& d) { WriteDataset(d); return Run(d, "--left-topic /l --right-topic /r"); }},
+      {"cli-poses-with-tum",
+       [](const std::string& d) {
+         std::ofstream(d + "/cfg.yaml") << "poses: " << d << "/t.txt\n";
+         return FuseDepth(d) + " --config " + d + "/cfg.yaml";
+       }},
       {"cli-stereo-no-calib",
        [](const std::string& d) {
          WriteDataset(d);
@@ -259,6 +278,12 @@ const std::map<std::string, Case>& Cases() {
        [](const std::string& d) {
          WriteDataset(d);
          std::ofstream(d + "/cfg.yaml") << "preset: fastest\n";
+         return Run(d, "--config " + d + "/cfg.yaml");
+       }},
+      {"config-preset-twice",
+       [](const std::string& d) {
+         WriteDataset(d);
+         std::ofstream(d + "/cfg.yaml") << "preset: quality\nmax_frames: 2\npreset: realtime\n";
          return Run(d, "--config " + d + "/cfg.yaml");
        }},
 
@@ -277,6 +302,12 @@ const std::map<std::string, Case>& Cases() {
        [](const std::string& d) {
          WriteDataset(d);
          Write(d + "/ds/mav0/cam0/data.csv", kCsvHead + "1.0e9,1000000000.png\n");
+         return Run(d);
+       }},
+      {"euroc-csv-stamp-twice",
+       [](const std::string& d) {
+         WriteDataset(d);
+         Write(d + "/ds/mav0/cam0/data.csv", CameraCsv() + "1100000000,1200000000.png\n");
          return Run(d);
        }},
       {"euroc-unpaired",
@@ -421,6 +452,19 @@ const std::map<std::string, Case>& Cases() {
          Write(d + "/map.cmap", MapFile());
          return Run(d, "--resume " + d + "/map.cmap");
        }},
+      {"map-resume-rule",
+       [](const std::string& d) {
+         WriteDataset(d);
+         Write(d + "/map.cmap", MapFile());
+         Write(d + "/cfg.yaml", "mapper:\n  tsdf:\n    voxels_per_side: 2\n");
+         return Run(d, "--config " + d + "/cfg.yaml --weight-update accumulate --resume " + d + "/map.cmap");
+       }},
+      {"map-merge-copy",
+       [](const std::string& d) {
+         Write(d + "/a.cmap", MapFile());
+         Write(d + "/b.cmap", MapFile());
+         return "merge " + d + "/a.cmap " + d + "/b.cmap --out " + d + "/out.cmap";
+       }},
       {"map-merge-twice",
        [](const std::string& d) {
          Write(d + "/a.cmap", MapFile());
@@ -478,6 +522,10 @@ const std::map<std::string, Case>& Cases() {
       // Option ranges
       {"range-map-origin", [](const std::string& d) { WriteDataset(d); return Run(d, "--map-origin 1e6,0,0"); }},
       {"range-voxel-size", [](const std::string& d) { WriteDataset(d); return Run(d, "--voxel-size 0"); }},
+      {"range-explore-budget", [](const std::string& d) { return "explore --budget-m inf --out " + d + "/out"; }},
+      {"range-explore-seed",
+       [](const std::string& d) { return "explore --seed 9223372036854775808 --out " + d + "/out"; }},
+      {"range-voxel-size-absurd", [](const std::string& d) { WriteDataset(d); return Run(d, "--voxel-size 1e30"); }},
       {"range-truncation",
        [](const std::string& d) {
          WriteDataset(d);

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -80,8 +81,10 @@ TEST(FuseDepthCli, WritesAccurateMeshVoxelsConfigAndTiming) {
 
   const auto timing = nlohmann::json::parse(testing::ReadFile(out + "/metrics.json"));
   EXPECT_EQ(timing.at("frames").get<int>(), 12);
-  for (const char* key : {"integration_s", "mesh_s", "blocks", "peak_rss_mb"}) EXPECT_TRUE(timing.contains(key)) << key;
-  EXPECT_GT(timing.at("blocks").get<int>(), 0);
+  for (const char* key : {"fps", "stage_ms", "map", "peak_rss_mb", "depth_input"}) EXPECT_TRUE(timing.contains(key)) << key;
+  EXPECT_GT(timing.at("map").at("blocks").get<int>(), 0);
+  EXPECT_GT(timing.at("stage_ms").at("integration").get<double>(), 0.0);
+  EXPECT_EQ(timing.at("depth_input").at("pixels").get<int>(), 12 * 128 * 96);
 
   // The echoed config reproduces the run.
   const std::string config = testing::ReadFile(out + "/config.yaml");
@@ -148,10 +151,10 @@ TEST(FuseDepthCli, BadInputStopsWithOneLineErrorAndNoOutputs) {
   ExpectOneLineError("fuse-depth --tum " + seq + " --fx 100 --fy 100 --cx 64", "--cy", out);
   ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics() + " --voxel-size -1", "tsdf.voxel_size", out);
   ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics() + " --weighting best", "--weighting", out);
-  ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics() + " --voxel-size 0.001 --esdf",
+  ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics() + " --voxel-size 0.001 --esdf --esdf-max-distance 0.1",
                      "MiB of map, more than the ", out);
   ExpectOneLineError("fuse-depth --tum " + seq + " " + Intrinsics() + " --max-memory-mb 0.01",
-                     "more than the cap of 0.01 MiB (--max-memory-mb)", out);
+                     "more than the cap of 0.01 MiB (mapper.max_memory_mb / --max-memory-mb)", out);
 
   // A pose line that does not parse names file and line.
   std::ofstream(seq + "/groundtruth.txt", std::ios::app) << "101.5 1 2 3 0 0 0\n";
@@ -167,12 +170,78 @@ TEST(FuseDepthCli, BadInputStopsWithOneLineErrorAndNoOutputs) {
   ExpectOneLineError("fuse-depth --tum " + seq2 + " " + Intrinsics(), image + ": image is 10x10, expected 128x96", out);
 }
 
+// The sequence job's one schema: a simulated EuRoC lap through `run` and the TUM copy of a lap
+// through `fuse-depth` report the same figures under the same keys, and fuse-depth writes no key
+// that run lacks but its depth input's counts. Both also refuse an option of another input.
+TEST(FuseDepthCli, RunAndFuseDepthWriteOneMetricsSchema) {
+  const std::string dir = testing::FreshTempDir("one_schema");
+  const std::string lap = "simulate --scene tank --frames 6 --width 240 --height 180 --seed 5 ";
+  ASSERT_EQ(RunCommand(CONFMAP_CLI_PATH, lap + "--out " + dir + "/euroc").exit_code, 0);
+  const auto tum = RunCommand(CONFMAP_CLI_PATH, lap + "--format tum --with-depth --out " + dir + "/tum");
+  ASSERT_EQ(tum.exit_code, 0) << tum.output;
+  std::ifstream intrinsics(dir + "/tum/intrinsics.txt");
+  std::string line;
+  while (std::getline(intrinsics, line) && line.rfind('#', 0) == 0) {}
+  std::istringstream k(line);
+  double fx, fy, cx, cy;
+  ASSERT_TRUE(k >> fx >> fy >> cx >> cy) << line;
+  std::ostringstream camera;
+  camera << std::setprecision(12) << " --fx " << fx << " --fy " << fy << " --cx " << cx << " --cy " << cy;
+  const auto run = RunCommand(CONFMAP_CLI_PATH, "run --dataset " + dir + "/euroc --out " + dir + "/run");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto fused = RunCommand(CONFMAP_CLI_PATH, "fuse-depth --tum " + dir + "/tum" + camera.str() + " --out " + dir + "/fd");
+  ASSERT_EQ(fused.exit_code, 0) << fused.output;
+  const auto a = nlohmann::json::parse(testing::ReadFile(dir + "/run/metrics.json"));
+  const auto b = nlohmann::json::parse(testing::ReadFile(dir + "/fd/metrics.json"));
+  for (const char* key : {"/frames", "/fps", "/map/surface_voxels", "/map/blocks", "/stage_ms/integration", "/stage_ms/mesh",
+                          "/accuracy_mean_m", "/completeness"}) {
+    EXPECT_TRUE(a.contains(nlohmann::json::json_pointer(key))) << "run lacks " << key;
+    EXPECT_TRUE(b.contains(nlohmann::json::json_pointer(key))) << "fuse-depth lacks " << key;
+  }
+  for (const auto& [key, value] : b.items()) EXPECT_TRUE(key == "depth_input" || a.contains(key)) << key;
+  for (const auto& [key, value] : b["stage_ms"].items()) EXPECT_TRUE(a["stage_ms"].contains(key)) << key;
+  // Control: the stereo stages are the run's alone.
+  EXPECT_TRUE(a["stage_ms"].contains("stereo"));
+  EXPECT_FALSE(b["stage_ms"].contains("stereo"));
+  EXPECT_FALSE(a.contains("depth_input"));
+  for (const char* file : {"mesh.ply", "surface_voxels.ply", "top.png", "trajectory.txt", "config.yaml"}) {
+    EXPECT_TRUE(fs::is_regular_file(dir + "/run/" + file)) << file;
+    EXPECT_TRUE(fs::is_regular_file(dir + "/fd/" + file)) << file;
+  }
+  // An option of another input is refused by name, before anything is written.
+  const auto stray = RunCommand(CONFMAP_CLI_PATH, "run --dataset " + dir + "/euroc --depth-topic /depth/image --out " + dir + "/stray");
+  EXPECT_NE(stray.exit_code, 0);
+  EXPECT_NE(stray.output.find("confmap: error: bag.depth_topic (--depth-topic): applies to --bag input, not to --dataset"),
+            std::string::npos) << stray.output;
+  EXPECT_FALSE(fs::exists(dir + "/stray/metrics.json"));
+}
+
+// Depth runs go through the run's loop, checkpoints and resume included: half the frames saved,
+// then resumed with all of them, end with the mesh of the uninterrupted run, to the byte.
+TEST(FuseDepthCli, ASavedDepthMapResumesToTheUninterruptedMap) {
+  const std::string seq = WriteSequence("cli_resume_seq");
+  const std::string dir = testing::FreshTempDir("cli_resume");
+  const std::string common = "fuse-depth --tum " + seq + " " + Intrinsics() + " --voxel-size 0.04 --threads 2";
+  ASSERT_EQ(RunCommand(CONFMAP_CLI_PATH, common + " --out " + dir + "/whole").exit_code, 0);
+  const auto half = RunCommand(CONFMAP_CLI_PATH, common + " --max-frames 6 --save-map " + dir + "/m.cmap --out " + dir + "/half");
+  ASSERT_EQ(half.exit_code, 0) << half.output;
+  const auto resumed = RunCommand(CONFMAP_CLI_PATH, common + " --resume " + dir + "/m.cmap --out " + dir + "/resumed");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  const auto m = nlohmann::json::parse(testing::ReadFile(dir + "/resumed/metrics.json"));
+  EXPECT_EQ(m["frames"], 6);
+  EXPECT_EQ(m["resumed"]["frames_in_map"], 6);
+  EXPECT_EQ(testing::ReadFile(dir + "/resumed/mesh.ply"), testing::ReadFile(dir + "/whole/mesh.ply"));
+  // Control: the half map alone is another mesh.
+  EXPECT_NE(testing::ReadFile(dir + "/half/mesh.ply"), testing::ReadFile(dir + "/whole/mesh.ply"));
+}
+
 TEST(FuseDepthCli, HelpDocumentsEveryOption) {
   const auto r = RunCommand(CONFMAP_CLI_PATH, "fuse-depth --help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* flag : {"--tum", "--fx", "--fy", "--cx", "--cy", "--depth-scale", "--voxel-size", "--truncation",
                            "--max-depth", "--integrator", "--weighting", "--weight-update", "--threads", "--out", "--config",
-                           "--esdf", "--esdf-max-distance", "--esdf-variant", "--esdf-slice-height", "--max-memory-mb"})
+                           "--esdf", "--esdf-max-distance", "--esdf-variant", "--esdf-slice-height", "--max-memory-mb",
+                           "--preset", "--save-map", "--resume", "--max-frames"})
     EXPECT_NE(r.output.find(flag), std::string::npos) << flag;
   EXPECT_NE(r.output.find("confidence_inverse_square"), std::string::npos);
 }

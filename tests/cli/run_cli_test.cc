@@ -239,5 +239,46 @@ TEST(RunCli, BadInputNamesTheFileAndLeavesNoFinishedFolder) {
   ExpectRunError("--dataset " + copy, "missing camera folder cam1");
 }
 
+// `explore --seed S` seeds the world and the planner's samples alike (the planner kept its default
+// of 1 once: the flag's callback read the simulator's field before CLI11 had set it); a seed past
+// 2^63 - 1 or an endless budget is refused in one line, before anything is rendered.
+TEST(ExploreCli, TheSeedReachesThePlannerAndAbsurdDivesAreRefused) {
+  const std::string out = testing::FreshTempDir("explore_seed");
+  const std::string small = " --scene tank --budget-m 0.5 --width 160 --height 120";
+  const auto r = RunCommand(CONFMAP_CLI_PATH, "explore" + small + " --seed 3 --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const YAML::Node config = YAML::LoadFile(out + "/config.yaml");
+  EXPECT_EQ(config["planner"]["seed"].as<uint64_t>(), 3u);
+  EXPECT_EQ(config["simulator"]["seed"].as<int64_t>(), 3);
+  const auto metrics = nlohmann::json::parse(testing::ReadFile(out + "/metrics.json"));
+  EXPECT_EQ(metrics["explore"]["seed"], 3);
+  EXPECT_TRUE(fs::is_regular_file(out + "/plan.json"));
+  for (const auto& [args, message] :
+       {std::pair{std::string(" --budget-m inf"), std::string("budget_m (--budget-m): must be more than 0 and at most 5000 m, got inf")},
+        std::pair{std::string(" --budget-m 1e9"), std::string("budget_m (--budget-m): must be more than 0 and at most 5000 m")},
+        std::pair{std::string(" --seed 9223372036854775808"),
+                  std::string("--seed: must be a whole number from 0 to 9223372036854775807, got '9223372036854775808'")},
+        std::pair{std::string(" --seed -1"), std::string("--seed: must be a whole number")}}) {
+    const std::string bad = testing::FreshTempDir("explore_bad");
+    const auto refused = RunCommand(CONFMAP_CLI_PATH, "explore --scene tank --out " + bad + args);
+    EXPECT_NE(refused.exit_code, 0) << args;
+    EXPECT_NE(refused.output.find("confmap: error: " + message), std::string::npos) << refused.output;
+    EXPECT_FALSE(fs::exists(bad + "/metrics.json")) << args;
+  }
+}
+
+// A dive killed over a finished one leaves no metrics.json, plan.json or explore.png of the old
+// dive beside the new one's files: explore claims and clears the folder before its first file
+// and writes metrics.json once, last.
+TEST(ExploreCli, ADiveKilledOverAFinishedOneLeavesNoOldResults) {
+  const std::string out = testing::FreshTempDir("explore_killed");
+  for (const char* file : {"metrics.json", "plan.json", "explore.png"}) std::ofstream(out + "/" + file) << "old dive\n";
+  const auto killed = RunCommand("/usr/bin/timeout", std::string("-s KILL 4 '") + CONFMAP_CLI_PATH +
+                                                         "' explore --scene tank --budget-m 40 --width 160 --height 120"
+                                                         " --out " + out);
+  ASSERT_NE(killed.exit_code, 0) << "the dive finished inside 4 s; give it a longer budget\n" << killed.output;
+  for (const char* file : {"metrics.json", "plan.json", "explore.png"}) EXPECT_FALSE(fs::exists(out + "/" + file)) << file;
+}
+
 }  // namespace
 }  // namespace confmap

@@ -17,11 +17,15 @@ node "$web/test/view_test.mjs" --page "$work/run/view.html" --ply "$work/run/sur
   --screenshot "$work/run/screenshot.png"
 node "$web/test/validate_gltf.mjs" "$work/run/mesh.glb"
 
-mkdir -p "$work/again"
-cp "$work/run/"{mesh.ply,surface_voxels.ply,metrics.json,config.yaml,trajectory.txt} "$work/again/"
-"$cli" view "$work/again"
+# The page's title is its folder's name, and it goes into the page's inline data: a name holding
+# "<!--<script>" must neither end that data early nor put the parser in the script's escaped state.
+again="$work/again<!--<script>"
+mkdir -p "$again"
+cp "$work/run/"{mesh.ply,surface_voxels.ply,metrics.json,config.yaml,trajectory.txt} "$again/"
+"$cli" view "$again"
+if grep -qF -- '<!--<script>' "$again/view.html"; then echo "view.html carries the folder's name unescaped"; exit 1; fi
 # These files are the thresholded map (a 30-frame run keeps patches of it), so less of it is drawn.
-node "$web/test/view_test.mjs" --page "$work/again/view.html" --ply "$work/again/surface_voxels.ply" --min-drawn 0.03
+node "$web/test/view_test.mjs" --page "$again/view.html" --ply "$again/surface_voxels.ply" --min-drawn 0.03
 
 "$cli" mesh --map "$work/map.cmap" --out "$work/mesh"
 test -s "$work/mesh/view.html" || { echo "mesh --map wrote no view.html"; exit 1; }

@@ -134,7 +134,6 @@ class VoxelProjector {
 
   const DepthTiles& tiles() const { return tiles_; }
   const Eigen::Matrix3f& R_cam_world() const { return R_; }
-  const Eigen::Vector3f& t_cam_world() const { return t_; }
   float fx() const { return fx_; }
   float fy() const { return fy_; }
   float cx() const { return cx_; }
