@@ -44,39 +44,40 @@ inline bool Invoked(const CLI::App& app) {
   return false;
 }
 
-// Options come from defaults, then the `--config` YAML file, then the command line. Subcommand
-// setup runs before parsing, so the file is loaded here when this subcommand is the one invoked;
-// the CLI options bound afterwards start from the file's values and override them.
+// Options come from defaults, then the `--config` YAML file, then the command line (commands
+// without presets; those with one take AddPresetAndConfigOptions). Subcommand setup runs before
+// parsing, so the file is loaded here when this subcommand is the one invoked; the CLI options
+// bound afterwards start from the file's values and override them.
 template <typename Options>
-void AddConfigOption(CLI::App& app, Options& options, const PresetHook& on_preset = {}) {
-  // The value was read from argv above; the option is declared so that parsing accepts it.
+void AddConfigOption(CLI::App& app, Options& options) {
+  // The value is read from argv here; the option is declared so that parsing accepts it.
   app.add_option_function<std::string>("--config", [](const std::string&) {},
                                        "YAML file of options (keys as in the echoed config.yaml); "
                                        "command-line options override it");
   const std::string path = ::confmap::FindArgument(Argc(), Argv(), "--config");
-  if (Invoked(app) && !path.empty()) ::confmap::LoadOptionsFile(path, options, on_preset);
+  if (Invoked(app) && !path.empty()) ::confmap::LoadOptionsFile(path, options);
 }
 
 // --preset and --config: the preset (the command line's, else the config file's `preset` key,
-// else realtime) is applied to `target` first, then the file, then the command line's values.
-// Returns the preset applied, for the echo.
+// else realtime) is applied to `target` first, then the file, then the command line's values
+// (pipeline/presets.h, LoadWithPreset). Returns the preset applied, for the echo.
 template <typename Options, typename Target>
 Preset AddPresetAndConfigOptions(CLI::App& app, Options& options, Target& target) {
   app.add_option_function<std::string>("--preset", [](const std::string&) {},
                                        "Named bundle of option values, applied before --config and the other "
                                        "options (" + EnumChoices<Preset>() + "; docs/configuration.md)")
       ->default_str(EnumToString(kDefaultPreset));
+  app.add_option_function<std::string>("--config", [](const std::string&) {},
+                                       "YAML file of options (keys as in the echoed config.yaml); "
+                                       "command-line options override it");
   if (!Invoked(app)) return kDefaultPreset;
+  // Both were read from argv here, before CLI11 parses: the options bound after this start from
+  // the preset's and the file's values, and the command line overrides them.
   const std::string flag = FindArgument(Argc(), Argv(), "--preset");
-  Preset preset = flag.empty() ? kDefaultPreset : EnumFromString<Preset>(flag, "--preset");
-  ApplyPreset(preset, target);
-  AddConfigOption(app, options, [&](const std::string& name, const std::string& where) {
-    const Preset from_file = EnumFromString<Preset>(name, where);
-    if (!flag.empty()) return;  // --preset wins over the file's
-    preset = from_file;
-    ApplyPreset(preset, target);
-  });
-  return preset;
+  const std::string path = FindArgument(Argc(), Argv(), "--config");
+  std::optional<Preset> forced;
+  if (!flag.empty()) forced = EnumFromString<Preset>(flag, "--preset");
+  return LoadWithPreset(path.empty() ? YAML::Node() : LoadConfigYaml(path), path, forced, options, target);
 }
 
 // The sequence job's own options (run and fuse-depth): which frames, the map file, resume, the

@@ -25,11 +25,11 @@ std::function<void()> SetupDefaults(CLI::App& app) {
     std::string yaml;
     if (*which == "run" || *which == "fuse-depth") {  // one job, one options struct
       RunOptions o;
-      ApplyPreset(p, o.mapper);
+      LoadWithPreset(YAML::Node(), "", p, o, o.mapper);
       yaml = PresetYamlLine(p) + OptionsToYaml(o);
     } else if (*which == "stereo") {
       StereoOptions o;
-      ApplyPreset(p, o);
+      LoadWithPreset(YAML::Node(), "", p, o, o);
       yaml = PresetYamlLine(p) + OptionsToYaml(o);
     } else if (p != kDefaultPreset) {
       Fail("--preset: only run, fuse-depth and stereo take a preset, not {}", *which);

@@ -45,8 +45,7 @@ int ComparePresets(const std::string& dataset, const std::string& out, int threa
     if (child == 0) {
       RunOptions o;
       o.dataset = dataset;
-      o.preset = preset;
-      ApplyPreset(preset, o.mapper);
+      o.preset = LoadWithPreset(YAML::Node(), "", preset, o, o.mapper);
       if (preset == Preset::kPaper) o.mapper.stereo.raft.weights = weights;
       o.mapper.threads = threads;
       try {
@@ -141,7 +140,8 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--dataset")) dataset = argv[i + 1];
     if (!std::strcmp(argv[i], "--weights")) weights = argv[i + 1];
     if (!std::strcmp(argv[i], "--out")) out_dir = argv[i + 1];
-    if (!std::strcmp(argv[i], "--preset")) ApplyPreset(EnumFromString<Preset>(argv[i + 1], "--preset"), options);
+    if (!std::strcmp(argv[i], "--preset"))
+      LoadWithPreset(YAML::Node(), "", EnumFromString<Preset>(argv[i + 1], "--preset"), options, options);
     if (!std::strcmp(argv[i], "--sgbm-mode"))
       options.stereo.sgbm.mode = EnumFromString<SgbmMode>(argv[i + 1], "--sgbm-mode");
     if (!std::strcmp(argv[i], "--confidence"))

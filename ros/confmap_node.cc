@@ -25,11 +25,11 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cstdio>
-#include <optional>
 #include <condition_variable>
+#include <cstdio>
 #include <deque>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include <boost/bind/bind.hpp>
@@ -93,23 +93,21 @@ MapperOptions LoadMapperOptions(::ros::NodeHandle& pnh) {
   MapperOptions options;
   options.mesh.color = MeshColor::kConfidence;
   std::string preset_name;
-  const bool preset_param = pnh.getParam("preset", preset_name);
-  Preset preset = preset_param ? EnumFromString<Preset>(preset_name, pnh.resolveName("preset")) : kDefaultPreset;
+  std::optional<Preset> forced;
+  if (pnh.getParam("preset", preset_name)) forced = EnumFromString<Preset>(preset_name, pnh.resolveName("preset"));
   std::string config;
   YAML::Node root;
   if (pnh.getParam("config", config) && !config.empty()) {
-    root = YAML::LoadFile(config);
-    TakePreset(root, config, [&](const std::string& name, const std::string& where) {
-      const Preset from_file = EnumFromString<Preset>(name, where);
-      if (!preset_param) preset = from_file;
-    });
+    const YAML::Node file = LoadConfigYaml(config);
+    // A run's config.yaml gives its `mapper` section, under the preset at its top.
+    if (file.IsMap() && file["mapper"]) {
+      root = YAML::Clone(file["mapper"]);
+      if (file["preset"]) root["preset"] = YAML::Clone(file["preset"]);
+    } else {
+      root = file;
+    }
   }
-  ApplyPreset(preset, options);
-  if (root) {
-    OptionsReader reader(root["mapper"] ? root["mapper"] : root, config);
-    VisitFields(reader, options);
-    reader.Finish();
-  }
+  const Preset preset = LoadWithPreset(root, config, forced, options, options);
   XmlRpc::XmlRpcValue mapper;
   if (pnh.getParam("mapper", mapper)) {
     OptionsReader reader(ToYaml(mapper), pnh.resolveName("mapper"));

@@ -54,6 +54,23 @@ std::string FindArgument(int argc, const char* const* argv, std::string_view fla
   return {};
 }
 
+YAML::Node LoadConfigYaml(const std::string& path) {
+  if (std::filesystem::is_directory(path)) Fail("{}: cannot open the config file (it is a folder)", path);
+  CheckConfigFileSize(path);
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    Fail("{}: cannot open the config file", path);
+  } catch (const YAML::DeepRecursion& e) {  // yaml-cpp words it "bad file"
+    Fail("{}: nested too deep ({} levels); a config is a map of options a few levels deep", path, e.depth());
+  } catch (const YAML::Exception& e) {
+    Fail("{}: line {}: {}", path, e.mark.line + 1, e.msg);
+  }
+  if (!root.IsNull() && !root.IsMap()) Fail("{}: expected a map of options at the top level", path);
+  return root;
+}
+
 void TakePreset(YAML::Node& root, const std::string& path, const PresetHook& on_preset) {
   if (!on_preset || !root.IsMap() || !root["preset"]) return;
   // A second `preset:` would be left behind as an unknown key once the first is taken.

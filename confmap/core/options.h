@@ -136,27 +136,27 @@ void TakePreset(YAML::Node& root, const std::string& path, const PresetHook& on_
 inline constexpr std::uintmax_t kMaxConfigBytes = 1 << 20;
 void CheckConfigFileSize(const std::string& path);
 
+// The YAML of a config file, checked: a folder, a missing file, one over kMaxConfigBytes, a syntax
+// error or nesting too deep are refused naming the file; an empty file is a null node, and a top
+// level other than a map is refused.
+YAML::Node LoadConfigYaml(const std::string& path);
+
+// Fills `options` from a YAML map (`where` names it in messages), after handing its top-level
+// `preset` to `on_preset`; a null node leaves them as they are.
+template <typename Options>
+void ReadOptionsYaml(YAML::Node root, const std::string& where, Options& options, const PresetHook& on_preset = {}) {
+  if (root.IsNull()) return;
+  if (!root.IsMap()) Fail("{}: expected a map of options at the top level", where);
+  TakePreset(root, where, on_preset);
+  OptionsReader reader(root, where);
+  VisitFields(reader, options);
+  reader.Finish();
+}
+
 // Loads `options` from the YAML file at `path` (a map whose keys are the struct's fields).
 template <typename Options>
 void LoadOptionsFile(const std::string& path, Options& options, const PresetHook& on_preset = {}) {
-  YAML::Node root;
-  if (std::filesystem::is_directory(path)) Fail("{}: cannot open the config file (it is a folder)", path);
-  CheckConfigFileSize(path);
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    Fail("{}: cannot open the config file", path);
-  } catch (const YAML::DeepRecursion& e) {  // yaml-cpp words it "bad file"
-    Fail("{}: nested too deep ({} levels); a config is a map of options a few levels deep", path, e.depth());
-  } catch (const YAML::Exception& e) {
-    Fail("{}: line {}: {}", path, e.mark.line + 1, e.msg);
-  }
-  if (root.IsNull()) return;
-  if (!root.IsMap()) Fail("{}: expected a map of options at the top level", path);
-  TakePreset(root, path, on_preset);
-  OptionsReader reader(root, path);
-  VisitFields(reader, options);
-  reader.Finish();
+  ReadOptionsYaml(LoadConfigYaml(path), path, options, on_preset);
 }
 
 template <typename Options>

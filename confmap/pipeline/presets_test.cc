@@ -31,7 +31,9 @@ TEST(Presets, EachSetsTheSameFieldsSoTheLastOneAppliedWins) {
       EXPECT_EQ(Yaml(o), Yaml(With(second))) << EnumToString(first) << " then " << EnumToString(second);
       // The control: the presets differ, so the second one had something to undo (an ApplyPreset
       // that changed nothing would pass the line above).
-      if (first != second) EXPECT_NE(Yaml(With(first)), Yaml(With(second))) << EnumToString(first);
+      if (first != second) {
+        EXPECT_NE(Yaml(With(first)), Yaml(With(second))) << EnumToString(first);
+      }
     }
 }
 

@@ -17,6 +17,7 @@
 #include "confmap/core/camera.h"
 #include "confmap/core/mesh.h"
 #include "confmap/core/options.h"
+#include "confmap/pipeline/presets.h"
 
 namespace confmap::python {
 
@@ -71,31 +72,26 @@ py::object JsonToPython(const nlohmann::json& json);
 // A Python value as a YAML node, as a YAML file would have spelled it; `where` names it in errors.
 YAML::Node ToYaml(const py::handle& object, const std::string& where);
 
-// The YAML map a file at `path` holds (null for an empty file), with the loader's messages.
-YAML::Node LoadYamlFile(const std::string& path);
+// A dict of options, or a YAML file's path, as the YAML map it stands for; null for None (and an
+// empty file). `name` is the argument, `where` comes back as what messages name (the file, or it).
+YAML::Node OptionsYaml(const py::handle& object, const char* name, std::string& where);
 
 // Fills `options` from None (left as they are), a dict (keys as in config.yaml; `name` prefixes
-// errors) or a path to a YAML file. Unknown keys and wrong types raise confmap.Error. A top-level
-// `preset` goes to `on_preset` before the other keys are read (refused without one).
+// errors) or a path to a YAML file. Unknown keys, wrong types and a `preset` (for options no
+// preset sets) raise confmap.Error.
 template <typename Options>
-void ReadOptions(const py::handle& object, const char* name, Options& options, const PresetHook& on_preset = {}) {
-  if (object.is_none()) return;
-  YAML::Node root;
-  std::string where = name;
-  if (py::isinstance<py::dict>(object)) {
-    root = ToYaml(object, where);
-  } else if (py::isinstance<py::str>(object) || py::hasattr(object, "__fspath__")) {
-    where = py::str(py::module_::import("os").attr("fspath")(object)).cast<std::string>();
-    root = LoadYamlFile(where);
-    if (root.IsNull()) return;
-  } else {
-    ArgumentError(name, "expected a dict of options or a YAML file path, got " + Describe(object));
-  }
-  if (!root.IsMap()) Fail("{}: expected a map of options at the top level", where);
-  TakePreset(root, where, on_preset);
-  OptionsReader reader(root, where);
-  VisitFields(reader, options);
-  reader.Finish();
+void ReadOptions(const py::handle& object, const char* name, Options& options) {
+  std::string where;
+  ReadOptionsYaml(OptionsYaml(object, name, where), where, options);
+}
+
+// Options by the shells' one rule (pipeline/presets.h): the dict's or file's `preset`, else
+// realtime, applied to `target`, then its keys. Returns the preset applied.
+template <typename Options, typename Target>
+Preset ReadOptionsWithPreset(const py::handle& object, const char* name, Options& options, Target& target) {
+  std::string where;
+  const YAML::Node root = OptionsYaml(object, name, where);
+  return LoadWithPreset(root, where, std::nullopt, options, target);
 }
 
 // Options as a dict with the keys and types of config.yaml (enums by name).

@@ -17,12 +17,7 @@ namespace {
 // then the options over it.
 RunOptions RunOptionsFrom(const py::object& options) {
   RunOptions o;
-  o.preset = kDefaultPreset;
-  ApplyPreset(o.preset, o.mapper);
-  ReadOptions(options, "options", o, [&](const std::string& name, const std::string& where) {
-    o.preset = EnumFromString<Preset>(name, where);
-    ApplyPreset(o.preset, o.mapper);
-  });
+  o.preset = ReadOptionsWithPreset(options, "options", o, o.mapper);
   return o;
 }
 

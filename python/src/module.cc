@@ -353,15 +353,19 @@ YAML::Node ToYaml(const py::handle& object, const std::string& where) {
   Fail("{}: cannot use {} as an option value", where, Describe(object));
 }
 
-YAML::Node LoadYamlFile(const std::string& path) {
-  if (std::filesystem::is_directory(path)) Fail("{}: cannot open the config file (it is a folder)", path);
-  try {
-    return YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    Fail("{}: cannot open the config file", path);
-  } catch (const YAML::Exception& e) {
-    Fail("{}: line {}: {}", path, e.mark.line + 1, e.msg);
+YAML::Node OptionsYaml(const py::handle& object, const char* name, std::string& where) {
+  where = name;
+  if (object.is_none()) return YAML::Node();
+  if (py::isinstance<py::dict>(object)) {
+    const YAML::Node root = ToYaml(object, where);
+    if (!root.IsMap()) Fail("{}: expected a map of options at the top level", where);
+    return root;
   }
+  if (py::isinstance<py::str>(object) || py::hasattr(object, "__fspath__")) {
+    where = py::str(py::module_::import("os").attr("fspath")(object)).cast<std::string>();
+    return LoadConfigYaml(where);  // the checks of a --config file
+  }
+  ArgumentError(name, "expected a dict of options or a YAML file path, got " + Describe(object));
 }
 
 namespace {
@@ -370,30 +374,17 @@ namespace {
 // threads), or a whole `confmap run` config.yaml whose `mapper` section is taken. Either may name a
 // `preset` at the top, applied before the other keys; none means realtime.
 MapperOptions MapperOptionsFrom(const py::object& object) {
-  MapperOptions options;
-  Preset preset = kDefaultPreset;
-  const PresetHook apply = [&](const std::string& name, const std::string& where) {
-    preset = EnumFromString<Preset>(name, where);
-    ApplyPreset(preset, options);
-  };
-  if (!object.is_none() && !py::isinstance<py::dict>(object) &&
-      (py::isinstance<py::str>(object) || py::hasattr(object, "__fspath__"))) {
-    const std::string path = py::str(py::module_::import("os").attr("fspath")(object)).cast<std::string>();
-    YAML::Node root = LoadYamlFile(path);
-    if (root.IsMap() && root["mapper"]) {
-      TakePreset(root, path, apply);
-      RunOptions run;
-      run.mapper = options;
-      OptionsReader reader(root, path);
-      VisitFields(reader, run);
-      reader.Finish();
-      options = run.mapper;
-    } else {
-      ReadOptions(object, "options", options, apply);
-    }
+  std::string where;
+  const YAML::Node root = OptionsYaml(object, "options", where);
+  RunOptions run;
+  run.mapper = MapperOptions();  // the Mapper's defaults, not a run's (which writes its mesh grey)
+  Preset preset;
+  if (root.IsMap() && root["mapper"] && !py::isinstance<py::dict>(object)) {
+    preset = LoadWithPreset(root, where, std::nullopt, run, run.mapper);  // a run's config.yaml, checked whole
   } else {
-    ReadOptions(object, "options", options, apply);
+    preset = LoadWithPreset(root, where, std::nullopt, run.mapper, run.mapper);
   }
+  const MapperOptions& options = run.mapper;
   CheckPresetInputs(preset, options.stereo, "options.stereo.raft.weights");
   options.tsdf.Validate("options.tsdf");
   if (options.esdf.enabled) options.esdf.Validate("options.esdf");
@@ -634,11 +625,7 @@ class PyMapper {
 py::dict Stereo(const py::object& left, const py::object& right, const py::object& camera, double baseline,
                 const py::object& options, bool bgr) {
   StereoOptions o;
-  Preset preset = kDefaultPreset;
-  ReadOptions(options, "options", o, [&](const std::string& name, const std::string& where) {
-    preset = EnumFromString<Preset>(name, where);
-    ApplyPreset(preset, o);
-  });
+  const Preset preset = ReadOptionsWithPreset(options, "options", o, o);
   CheckPresetInputs(preset, o, "options.raft.weights");
   const PinholeCamera cam = CameraFrom(camera, "camera");
   if (!(std::isfinite(baseline) && baseline > 0)) ArgumentError("baseline", fmt::format("must be positive metres, got {}", baseline));
@@ -665,7 +652,7 @@ py::dict DefaultOptions(const std::string& kind, const std::string& preset_name)
   const Preset preset = EnumFromString<Preset>(preset_name, "preset");
   if (kind == "mapper" || kind == "stereo" || kind == "run") {
     RunOptions run;
-    ApplyPreset(preset, run.mapper);
+    LoadWithPreset(YAML::Node(), "", preset, run, run.mapper);
     py::dict out = kind == "mapper" ? OptionsDict(run.mapper) : kind == "stereo" ? OptionsDict(run.mapper.stereo) : OptionsDict(run);
     out["preset"] = preset_name;
     return out;
