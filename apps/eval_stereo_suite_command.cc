@@ -90,7 +90,7 @@ void Run(SuiteArgs& a) {
   if (a.json == "-") {
     std::printf("%s\n", out.dump(2).c_str());
   } else {
-    WriteTextFileAtomically(a.json, out.dump(2) + "\n");
+    WriteTextFileAtomically(a.json, JsonFileText(out));
   }
 }
 

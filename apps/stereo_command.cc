@@ -183,7 +183,7 @@ void Run(StereoArgs& a) {
       {"confidence_ms", frame.confidence_ms},
       {"depth_ms", frame.depth_ms},
   };
-  WriteTextFileAtomically(dir + "stereo.json", summary.dump(2) + "\n");
+  WriteTextFileAtomically(dir + "stereo.json", JsonFileText(summary));
   spdlog::info("stereo: {} points, matcher {:.0f} ms, confidence {:.0f} ms, depth {:.0f} ms -> {}", points.size(),
                frame.matcher_ms, frame.confidence_ms, frame.depth_ms, a.out);
 }

@@ -108,6 +108,10 @@ void WriteFileAtomically(const std::string& given, const std::function<void(std:
   Sync(std::filesystem::absolute(path).parent_path().string(), O_RDONLY | O_DIRECTORY);
 }
 
+std::string JsonFileText(const nlohmann::json& json, int indent) {
+  return json.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
 void WriteTextFileAtomically(const std::string& path, const std::string& text) {
   WriteFileAtomically(path, [&](std::ostream& out) { out << text; });
 }

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace confmap {
 
 // Calls write(stream) on a temporary file next to `path`, syncs it and renames it to `path` (to the
@@ -17,6 +19,11 @@ namespace confmap {
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 
 void WriteTextFileAtomically(const std::string& path, const std::string& text);
+
+// JSON as the text of an output file (indented, a newline at the end). Strings that are not valid
+// UTF-8, such as a folder's name in another encoding, are written with U+FFFD in place of their
+// bad bytes rather than failing the write at the end of a run.
+std::string JsonFileText(const nlohmann::json& json, int indent = 2);
 
 // Makes SIGINT, SIGTERM and SIGHUP remove the temporaries of the writes in progress before the
 // process ends with that signal, so an interrupted job leaves no `*.tmp-<pid>` beside its

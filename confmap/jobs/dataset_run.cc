@@ -385,7 +385,7 @@ void WriteOutputs(Mapper& mapper, const MapOutputs& map, const SequenceView& seq
   WriteTextFileAtomically(out_dir + "/config.yaml", !hooks.config_yaml.empty()
                                                         ? hooks.config_yaml
                                                         : PresetYamlLine(options.preset) + OptionsToYaml(effective));
-  WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+  WriteTextFileAtomically(out_dir + "/metrics.json", JsonFileText(metrics));
 }
 
 // Removes the spill files of runs killed before they could (SIGKILL, a power cut): the folder is

@@ -365,7 +365,7 @@ nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir
     // The lap's "decisions" are its progress every 25 frames: it decides nothing.
     nlohmann::json plan = {{options.planner_kind == ExplorePlanner::kLap ? "progress" : "decisions", decisions},
                            {"confidence_model", ModelJson(dive.model_)}};
-    WriteTextFileAtomically(out_dir + "/plan.json", plan.dump(2) + "\n");
+    WriteTextFileAtomically(out_dir + "/plan.json", JsonFileText(plan));
   };
   return MapSequence(sequence, run, out_dir, nlohmann::json::object(), nullptr, hooks);
 }

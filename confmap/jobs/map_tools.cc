@@ -64,7 +64,7 @@ nlohmann::json MeshMap(const MeshMapOptions& options, const std::string& out_dir
                                   {"mesh_triangles", mesh.triangles.size()},
                                   {"surface_voxels", voxels.points.size()},
                                   {"mesh_ms", mesh_ms}};
-  WriteTextFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+  WriteTextFileAtomically(out_dir + "/metrics.json", JsonFileText(metrics));
   return metrics;
 }
 

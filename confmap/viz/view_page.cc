@@ -229,7 +229,7 @@ void WriteViewPage(const std::string& path, const ViewData& data, const ViewPage
     out << "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>confmap view - "
         << HtmlEscape(data.title) << "</title></head><body>\n"
         << "<pre id=\"confmap-status\">{\"ready\": false, \"errors\": [], \"triangles_shown\": 0, \"voxels_shown\": 0}</pre>\n"
-        << "<script type=\"application/json\" id=\"confmap-meta\">" << ScriptSafe(meta.dump()) << "</script>\n"
+        << "<script type=\"application/json\" id=\"confmap-meta\">" << ScriptSafe(meta.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)) << "</script>\n"
         << "<script type=\"application/octet-stream\" id=\"confmap-data\">" << Base64(blob.bytes) << "</script>\n"
         << "<script>" << script << "</script>\n</body></html>\n";
   });

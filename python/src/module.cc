@@ -318,7 +318,7 @@ py::dict CloudDict(PointCloud cloud) {
 }
 
 py::object JsonToPython(const nlohmann::json& json) {
-  return py::module_::import("json").attr("loads")(json.dump());
+  return py::module_::import("json").attr("loads")(json.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -239,6 +239,21 @@ TEST(RunCli, BadInputNamesTheFileAndLeavesNoFinishedFolder) {
   ExpectRunError("--dataset " + copy, "missing camera folder cam1");
 }
 
+// A data set and an output folder whose names are not valid UTF-8 (another encoding's) map to the
+// end: the JSON outputs carry U+FFFD in place of the bad byte instead of failing the last write
+// (once, "invalid UTF-8 byte at index 5" naming no file, and no metrics.json).
+TEST(RunCli, FolderNamesThatAreNotUtf8AreWrittenWithAReplacementCharacter) {
+  const std::string dir = testing::FreshTempDir("not_utf8");
+  const std::string data = dir + "/ds\xff", out = dir + "/out\xfe";
+  fs::create_directory_symlink(Dataset(), data);
+  const auto r = RunCommand(CONFMAP_CLI_PATH, "run --dataset '" + data + "' --max-frames 4 --threads 2 --out '" + out + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto metrics = nlohmann::json::parse(testing::ReadFile(out + "/metrics.json"));  // valid UTF-8, or it throws
+  EXPECT_NE(metrics["ground_truth_mesh"].get<std::string>().find("ds\xEF\xBF\xBD/"), std::string::npos)
+      << metrics["ground_truth_mesh"];
+  EXPECT_TRUE(fs::is_regular_file(out + "/config.yaml"));
+}
+
 // `explore --seed S` seeds the world and the planner's samples alike (the planner kept its default
 // of 1 once: the flag's callback read the simulator's field before CLI11 had set it); a seed past
 // 2^63 - 1 or an endless budget is refused in one line, before anything is rendered.
