@@ -1,7 +1,8 @@
-# The `confmap` Python package: the compiled `_confmap` extension (three translation units over the
+# The `confmap` Python package: the compiled `_confmap` extension (translation units by topic over the
 # Mapper and the stages beneath it) and the pure-Python package around it, assembled in
 # build/python/confmap so that PYTHONPATH=build/python imports it.
-pybind11_add_module(_confmap MODULE NO_EXTRAS src/module.cc src/eval_sim.cc src/jobs.cc)
+pybind11_add_module(_confmap MODULE NO_EXTRAS src/module.cc src/convert.cc src/mapper.cc src/planner.cc src/eval_sim.cc
+                    src/jobs.cc)
 target_link_libraries(_confmap PRIVATE confmap)
 if(CONFMAP_WITH_ROS)
   target_link_libraries(_confmap PRIVATE confmap_ros)  # run(bag=…)

@@ -1,7 +1,7 @@
 // How much memory a map will need, told before the first frame. Owns: the estimate from the options
 // and the camera's path, the memory the machine has free, and the refusal when the first exceeds
 // the cap, so that `--voxel-size 0.002` stops with one line instead of dying of bad_alloc a minute in.
-// Does not own: the blocks themselves (map/) or what a run does with the figure (dataset_run, depth_fusion).
+// Does not own: the blocks themselves (map/) or what a run does with the figure (jobs/dataset_run.h).
 #pragma once
 
 #include <cstddef>

@@ -129,5 +129,6 @@ py::dict OptionsDict(Options options) {
 // The second translation unit: confmap.eval, confmap.simulate and PLY files.
 void BindEvalAndSimulation(py::module_& m);
 void BindJobs(py::module_& m);  // jobs.cc
+void BindViewPlanner(py::module_& m);  // planner.cc
 
 }  // namespace confmap::python
