@@ -28,6 +28,7 @@ else()
   set(CONFMAP_VIEWER OFF CACHE INTERNAL "view.html can be written")
 endif()
 
-confmap_add_stage(viz SOURCES map_render.cc esdf_slice.cc plots.cc view_page.cc viewer_script_text.cc ${viewer_cc}
+confmap_add_stage(viz SOURCES map_render.cc esdf_slice.cc plots.cc stereo_pictures.cc view_page.cc viewer_script_text.cc
+                  ${viewer_cc}
                   DEPENDS core esdf)
 confmap_add_test(viz_test map_render_test.cc esdf_slice_test.cc plots_test.cc view_page_test.cc)
