@@ -56,6 +56,7 @@
 #include "confmap/pipeline/depth_input.h"
 #include "confmap/pipeline/mapper.h"
 #include "confmap/pipeline/presets.h"
+#include "confmap/plan/inspection.h"
 #include "confmap/plan/view_planner.h"
 #include "ros/messages.h"
 
@@ -118,6 +119,11 @@ MapperOptions LoadMapperOptions(::ros::NodeHandle& pnh) {
   return options;
 }
 
+// The Mapper's map as the planner reads it.
+InspectedMap InspectedMapOf(const Mapper& mapper) {
+  return {mapper.tsdf(), mapper.esdf(), mapper.camera(), mapper.origin().vector()};
+}
+
 // ~planner/...: the view planner's options (plan/view_planner.h), as `confmap explore` reads them.
 ViewPlannerOptions LoadPlannerOptions(::ros::NodeHandle& pnh) {
   ViewPlannerOptions options;
@@ -174,7 +180,7 @@ class MappingNode {
       : nh_(nh),
         options_(LoadMapperOptions(pnh)),
         planner_options_(LoadPlannerOptions(pnh)),
-        viewed_(planner_options_.viewed),
+        inspection_(planner_options_),
         tf_listener_(tf_),
         sync_(SyncPolicy(5)) {
     pnh.param<std::string>("world_frame", world_frame_, "world");
@@ -458,10 +464,7 @@ class MappingNode {
   // the ESDF is on, as the planner needs it.
   void RecordView(const Transform& T_world_cam, const cv::Mat& depth, const cv::Mat& confidence) {
     if (!options_.esdf.enabled) return;
-    Transform T_map_cam = T_world_cam;
-    T_map_cam.translation() -= mapper_->origin().vector();
-    viewed_.AddView(mapper_->camera(), T_map_cam, mapper_->tsdf(), planner_options_.min_weight);
-    confidence_model_.Observe(depth, confidence, mapper_->camera());
+    inspection_.RecordView(InspectedMapOf(*mapper_), T_world_cam, depth, confidence);
   }
 
   // The frame's depth and confidence out, and the counts.
@@ -575,11 +578,8 @@ class MappingNode {
     const Eigen::Vector3d start = from_request ? Eigen::Vector3d(p.x, p.y, p.z) : last_position_;
     const Eigen::Vector3d origin = mapper_->origin().vector();
     mapper_->UpdateEsdf();
-    StereoConfidenceModel model = confidence_model_;
-    model.FitBest(mapper_->tsdf(), planner_options_.min_weight);
-    const ViewPlanner planner(mapper_->tsdf(), mapper_->esdf(), mapper_->camera(), planner_options_, model, &viewed_);
     Timer timer;
-    const ViewDecision decision = planner.Next((start - origin).cast<float>(), decisions_++);
+    const ViewDecision decision = inspection_.Next(InspectedMapOf(*mapper_), start, decisions_++);
     candidates_pub_.publish(CandidateMarkers(decision, origin, world_frame_, response.plan.header.stamp));
     if (!decision.found) {
       ROS_WARN("confmap_node: plan_next_view: none of %zu candidates is reachable from (%.2f, %.2f, %.2f)",
@@ -611,8 +611,7 @@ class MappingNode {
     std::lock_guard<std::mutex> lock(map_mutex_);
     if (mapper_ && depth_camera_) mapper_ = std::make_unique<Mapper>(options_, *depth_camera_);
     else if (mapper_) mapper_ = std::make_unique<Mapper>(options_, *mapper_->rig());
-    viewed_ = ViewedSpace(planner_options_.viewed);
-    confidence_model_ = StereoConfidenceModel();
+    inspection_.Clear();
     ROS_INFO("confmap_node: map cleared");
     return true;
   }
@@ -620,8 +619,8 @@ class MappingNode {
   ::ros::NodeHandle& nh_;
   MapperOptions options_;
   ViewPlannerOptions planner_options_;
-  ViewedSpace viewed_;  // what the fused views have looked through, under map_mutex_
-  StereoConfidenceModel confidence_model_;  // learnt from the fused frames, under map_mutex_
+  // What the fused views have looked through and the confidence they got, under map_mutex_.
+  Inspection inspection_;
   std::string world_frame_, pose_source_, output_dir_;
   tf2_ros::Buffer tf_;
   tf2_ros::TransformListener tf_listener_;

@@ -13,6 +13,7 @@
 #include "confmap/eval/mesh_metrics.h"
 #include "confmap/io/ply.h"
 #include "confmap/pipeline/mapper.h"
+#include "confmap/plan/inspection.h"
 #include "confmap/stereo/stereo_rig.h"
 #include "confmap/viz/map_render.h"
 #include "confmap/viz/plots.h"
@@ -70,7 +71,7 @@ class Dive {
         sim_(sim::MakeSimulation(simulator)),
         lap_(sim_.poses),
         mapper_(ExploreMapperOptions(o), StereoRig::Rectified(sim_.rig.camera, sim_.rig.baseline)),
-        viewed_(o.planner.viewed) {
+        inspection_(o.planner) {
     sim_.poses.clear();
     const Transform& start = lap_.front().T_world_cam;
     position_ = start.translation().cast<float>();
@@ -84,8 +85,7 @@ class Dive {
     sim_.poses.push_back({stamp, T_world_cam});
     const sim::StereoFrame frame = sim_.Render(sim_.poses.size() - 1);
     mapper_.Integrate(frame.left, frame.right, T_world_cam);
-    viewed_.AddView(mapper_.camera(), T_world_cam, mapper_.tsdf(), options_.planner.min_weight);
-    model_.Observe(mapper_.last_stereo().depth, mapper_.last_stereo().confidence, mapper_.camera());
+    inspection_.RecordView(Map(), T_world_cam, mapper_.last_stereo().depth, mapper_.last_stereo().confidence);
     position_ = T_world_cam.translation().cast<float>();
     length_ += moved;
   }
@@ -128,13 +128,13 @@ class Dive {
   }
 
   bool Spent() const { return length_ >= options_.budget_m; }
+  InspectedMap Map() const { return {mapper_.tsdf(), mapper_.esdf(), mapper_.camera(), mapper_.origin().vector()}; }
 
   const ExploreOptions& options_;
   sim::Simulation sim_;
   std::vector<sim::TrajectoryPose> lap_;
   Mapper mapper_;
-  ViewedSpace viewed_;  // what the views flown have looked through
-  StereoConfidenceModel model_;  // learnt from the frames flown
+  Inspection inspection_;  // what the views flown have looked through, and the confidence they got
   Eigen::Vector3f position_;
   float yaw_ = 0;
   double length_ = 0;
@@ -217,12 +217,9 @@ bool Decide(Dive& dive, int index, const Mesh& truth, nlohmann::json& decisions,
   options.path.max_z = std::min(options.path.max_z, static_cast<float>(water.max().z()) - options.path.robot_radius);
   options.path.min_z =
       std::max(options.path.min_z, static_cast<float>(water.min().z()) + options.path.robot_radius);
-  StereoConfidenceModel model = dive.model_;
-  model.FitBest(dive.mapper_.tsdf(), options.min_weight);
-  const ViewPlanner views(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), options, model,
-                          &dive.viewed_);
+  StereoConfidenceModel model;
   Timer timer;
-  const ViewDecision decision = views.Next(dive.position_, index);
+  const ViewDecision decision = dive.inspection_.Next(dive.Map(), dive.position_.cast<double>(), index, options, &model);
   const double ms = 1e3 * timer.Seconds();
   planning_ms += ms;
   nlohmann::json record = {{"index", index}, {"planning_ms", ms}, {"path_length_m", dive.length_},
@@ -238,6 +235,7 @@ bool Decide(Dive& dive, int index, const Mesh& truth, nlohmann::json& decisions,
     record["path_points"] = decision.path.points.size();
   }
   decisions.push_back(record);
+  const ViewPlanner views(dive.mapper_.tsdf(), dive.mapper_.esdf(), dive.mapper_.camera(), options);  // camera poses
   if (!decision.found) {
     dive.TurnTo(views, WrapAngle(dive.yaw_ + static_cast<float>(M_PI / 3)));  // look elsewhere, then try again
     return false;
@@ -364,7 +362,7 @@ nlohmann::json Explore(const ExploreOptions& options, const std::string& out_dir
     WriteProgressPlot(out_dir + "/explore.png", decisions, dive.length_, coverage);
     // The lap's "decisions" are its progress every 25 frames: it decides nothing.
     nlohmann::json plan = {{options.planner_kind == ExplorePlanner::kLap ? "progress" : "decisions", decisions},
-                           {"confidence_model", ModelJson(dive.model_)}};
+                           {"confidence_model", ModelJson(dive.inspection_.model())}};
     WriteTextFileAtomically(out_dir + "/plan.json", JsonFileText(plan));
   };
   return MapSequence(sequence, run, out_dir, nlohmann::json::object(), nullptr, hooks);

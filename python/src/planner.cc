@@ -17,6 +17,7 @@
 #include "confmap/pipeline/depth_input.h"
 #include "confmap/pipeline/mapper.h"
 #include "confmap/pipeline/presets.h"
+#include "confmap/plan/inspection.h"
 #include "confmap/plan/view_planner.h"
 #include "confmap/stereo/calibration.h"
 #include "confmap/sim/simulator.h"
@@ -50,19 +51,17 @@ py::dict ViewScoreDict(const ViewScore& s) {
 class PyViewPlanner {
  public:
   PyViewPlanner(py::object mapper, const py::object& options) : mapper_(std::move(mapper)) {
-    ReadOptions(options, "options", options_);
-    options_.Validate("options");
-    viewed_ = ViewedSpace(options_.viewed);
+    ViewPlannerOptions o;
+    ReadOptions(options, "options", o);
+    o.Validate("options");
+    inspection_ = Inspection(o);
   }
 
   // Marks what a view flown from T_world_cam looked through (plan/viewed_space.h), in the map's frame.
   void RecordView(const py::object& T_world_cam) {
     const Transform T = RigidPose(T_world_cam, "T_world_cam");
     mapper_.cast<PyMapper&>().Locked([&](Mapper& mapper) {
-      Transform T_map_cam = T;
-      T_map_cam.translation() -= mapper.origin().vector();
-      viewed_.AddView(mapper.camera(), T_map_cam, mapper.tsdf(), options_.min_weight);
-      model_.Observe(mapper.last_stereo().depth, mapper.last_stereo().confidence, mapper.camera());
+      inspection_.RecordView(MapOf(mapper), T, mapper.last_stereo().depth, mapper.last_stereo().confidence);
     });
   }
 
@@ -85,12 +84,10 @@ class PyViewPlanner {
         Fail("ViewPlanner: the Mapper keeps no ESDF to plan in; make it with options {{'esdf': {{'enabled': True}}}}");
       mapper.UpdateEsdf();
       origin = mapper.origin().vector();
-      StereoConfidenceModel model = model_;
-      model.FitBest(mapper.tsdf(), options_.min_weight);
+      StereoConfidenceModel model;
+      decision = inspection_.Next(MapOf(mapper), from[0].cast<double>(), decision_index, &model);
       best = model.best;
       pixels = model.pixels();
-      const ViewPlanner planner(mapper.tsdf(), mapper.esdf(), mapper.camera(), options_, model, &viewed_);
-      decision = planner.Next(from[0] - origin.cast<float>(), decision_index);
     });
     // Back to the world: the planner works in the map's frame (Mapper::origin).
     auto to_world = [&](ViewScore s) {
@@ -117,10 +114,12 @@ class PyViewPlanner {
   }
 
  private:
+  static InspectedMap MapOf(const Mapper& mapper) {
+    return {mapper.tsdf(), mapper.esdf(), mapper.camera(), mapper.origin().vector()};
+  }
+
   py::object mapper_;  // keeps the Mapper alive
-  ViewPlannerOptions options_;
-  ViewedSpace viewed_;  // the views recorded with record_view
-  StereoConfidenceModel model_;  // learnt from the stereo frames recorded with record_view
+  Inspection inspection_;  // the views recorded with record_view and the confidence their frames got
 };
 
 }  // namespace
